@@ -1,0 +1,77 @@
+"""The `hrl-from-scratch` command line (also `python -m hrl_from_scratch`).
+
+    hrl-from-scratch gradcheck [--case NAME]   every registered gradient check, as one table
+    hrl-from-scratch equations                 the index of Eqs. (1)-(13) and where they live
+    hrl-from-scratch demo                      the main job (for now: the gradcheck table)
+
+Bad arguments print one line and exit 2 (argparse's convention); a failed check exits 1.
+"""
+
+import argparse
+import sys
+
+
+def _format_table(header, rows):
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    line = "  ".join("{:<%d}" % w for w in widths)
+    out = [line.format(*header), line.format(*("-" * w for w in widths))]
+    out.extend(line.format(*map(str, r)) for r in rows)
+    return "\n".join(out)
+
+
+def cmd_gradcheck(args):
+    from hrl_from_scratch.cases import load_all_cases
+    from hrl_from_scratch.core.gradcheck import run_case
+
+    names = load_all_cases()
+    if args.case is not None and args.case not in names:
+        print(f"error: --case: expected one of {names}, got {args.case!r}", file=sys.stderr)
+        return 2
+    rows, failed = [], 0
+    for name in [args.case] if args.case else names:
+        for r in run_case(name):
+            failed += not r.passed
+            rows.append((r.case, r.name, f"{r.max_rel_error:.2e}", f"{r.tol:.0e}",
+                         "pass" if r.passed else "FAIL"))
+    print(_format_table(("case", "parameter or input", "max rel error", "tol", "result"), rows))
+    print(f"\n{len(rows) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+def cmd_equations(args):
+    from hrl_from_scratch.core.equations import EQUATIONS
+
+    rows = [(f"({e.number})", e.statement, e.target or "-", e.status) for e in EQUATIONS]
+    print(_format_table(("eq.", "statement", "where it lives", "status"), rows))
+    return 0
+
+
+def cmd_demo(args):
+    print("hrl_from_scratch demo: the taxi agent is not built yet, so the demo checks every "
+          "hand-written gradient instead.\n")
+    return cmd_gradcheck(argparse.Namespace(case=None))
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="hrl-from-scratch",
+        description="NumPy networks of the hierarchical-RL dissertation: checks, demos, training.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("gradcheck", help="run the numerical gradient checks")
+    p.add_argument("--case", default=None, help="run only this registered case")
+    p.set_defaults(func=cmd_gradcheck)
+    p = sub.add_parser("equations", help="print the equation index")
+    p.set_defaults(func=cmd_equations)
+    p = sub.add_parser("demo", help="the main job")
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Core: activations, the Module protocol, layers, gradient checking, optimisers, checkpoints."""

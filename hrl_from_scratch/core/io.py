@@ -1,0 +1,129 @@
+"""Checkpoints: params + optimiser state + JSON config + the generator's state in one .npz.
+
+Layout inside the archive (plain arrays only, no pickle):
+    params/<name>      every parameter array
+    optim/<key>        the optimiser's state_dict()
+    extra/<key>        anything else a trainer needs to resume (counters, replay arrays)
+    __config__         JSON text of the config dict
+    __rng__            JSON text of the generator's bit_generator.state
+    __format__         the format version
+
+Writes are atomic: the archive goes to a temporary file in the same folder, is flushed to disk,
+and only then replaces the target with os.replace, so an interrupted write leaves the old
+checkpoint intact. Reads use allow_pickle=False, so a file that carries pickled objects is refused.
+"""
+
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FORMAT = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot be read: missing, truncated, pickled, or of another format."""
+
+
+@dataclass
+class Checkpoint:
+    params: dict
+    config: dict = field(default_factory=dict)
+    rng_state: dict | None = None
+    optim: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
+
+    def rng(self):
+        """A fresh np.random.Generator continuing exactly where the saved one stopped."""
+        if self.rng_state is None:
+            raise CheckpointError("checkpoint: it holds no generator state")
+        return restore_rng(self.rng_state)
+
+
+def restore_rng(state):
+    """Rebuild a Generator from a bit_generator.state dict."""
+    bitgen = getattr(np.random, state["bit_generator"])()
+    bitgen.state = state
+    return np.random.Generator(bitgen)
+
+
+def save_checkpoint(path, params, config=None, rng=None, optim=None, extra=None):
+    """Write the checkpoint atomically to `path` (a .npz file); return the path."""
+    path = os.fspath(path)
+    arrays = {f"params/{k}": np.asarray(v) for k, v in params.items()}
+    arrays.update({f"optim/{k}": np.asarray(v) for k, v in (optim or {}).items()})
+    arrays.update({f"extra/{k}": np.asarray(v) for k, v in (extra or {}).items()})
+    for key, a in arrays.items():
+        if a.dtype == object:
+            raise ValueError(f"{key}: expected a numeric array, got an object array")
+    arrays["__config__"] = np.array(json.dumps(config or {}, sort_keys=True))
+    arrays["__rng__"] = np.array(json.dumps(None if rng is None else rng.bit_generator.state))
+    arrays["__format__"] = np.array(FORMAT)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    return path
+
+
+def load_checkpoint(path):
+    """Read a checkpoint written by save_checkpoint; any unreadable file raises CheckpointError."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise CheckpointError(f"checkpoint: no such file {path!r}")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except ValueError as e:
+        raise CheckpointError(
+            f"checkpoint: {path!r} holds pickled objects, which are refused ({e})"
+        ) from None
+    except (zipfile.BadZipFile, EOFError, OSError) as e:
+        raise CheckpointError(f"checkpoint: {path!r} is truncated or not an .npz ({e})") from None
+    if "__format__" not in arrays or int(arrays["__format__"]) != FORMAT:
+        raise CheckpointError(f"checkpoint: {path!r} is not a hrl_from_scratch checkpoint "
+                              f"of format {FORMAT}")
+
+    def section(prefix):
+        n = len(prefix)
+        return {k[n:]: v for k, v in arrays.items() if k.startswith(prefix)}
+
+    return Checkpoint(
+        params=section("params/"),
+        config=json.loads(str(arrays["__config__"])),
+        rng_state=json.loads(str(arrays["__rng__"])),
+        optim=section("optim/"),
+        extra=section("extra/"),
+    )
+
+
+def assign_params(params, saved, source="checkpoint"):
+    """Copy `saved` arrays into the `params` dict in place, after checking names and shapes match.
+
+    A checkpoint from another architecture (other names or shapes) raises CheckpointError.
+    """
+    if set(saved) != set(params):
+        raise CheckpointError(
+            f"{source}: parameter names {sorted(saved)} do not match this model's {sorted(params)}"
+        )
+    for k, v in saved.items():
+        if v.shape != params[k].shape:
+            raise CheckpointError(
+                f"{source}: parameter {k!r} has shape {v.shape}, this model expects "
+                f"{params[k].shape}"
+            )
+    for k, v in saved.items():
+        params[k][...] = v
+    return params

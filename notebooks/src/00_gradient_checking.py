@@ -1,0 +1,107 @@
+# %% [markdown]
+# # 00 Gradient checking
+#
+# **Background.** Every network in this project has a backward pass written by hand. A hand-written
+# backward pass is a derivation, and derivations have typos. The cheapest proof that a backward
+# pass is right is to compare it with the definition of a derivative, evaluated numerically.
+#
+# **Key equations.**
+#
+# - Central difference: $\frac{\partial L}{\partial u} \approx \frac{L(u+\epsilon) - L(u-\epsilon)}{2\epsilon}$,
+#   with error $O(\epsilon^2)$ (a one-sided difference has error $O(\epsilon)$).
+# - A vector output is turned into a scalar with a fixed random projection: $L = \sum out \odot R$.
+#   Then backward, fed $R$ as the upstream gradient, must return exactly $\partial L / \partial \theta$.
+# - Relative error: $\frac{|a - n|}{\max(10^{-8}, |a| + |n|)}$; about $10^{-7}$ or less for one
+#   smooth step, $10^{-5}$ or less after backpropagation through time.
+# - The dueling head of Eq. (12): $Q = V + (A - \mathrm{mean}_a A)$.
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+
+from hrl_from_scratch.core.gradcheck import (
+    TOL_STEP, check_module, numerical_grad, randomize_params, rel_error)
+from hrl_from_scratch.core.layers import DuelingHead, Linear
+
+# %% [markdown]
+# ## Finite differences on a function we can differentiate by hand
+# $f(x) = \sum \sin(x)^2$ has $f'(x) = 2 \sin x \cos x$. The error of the central difference
+# falls as $\epsilon^2$ until rounding takes over; then it grows again as $1/\epsilon$.
+# That is why every check runs in float64: in float32 rounding dominates before $\epsilon$ is
+# small enough to be accurate.
+
+# %%
+x = np.random.default_rng(0).normal(size=5)
+exact = 2 * np.sin(x) * np.cos(x)
+epsilons = np.logspace(-12, -1, 23)
+errors = {}
+for dtype in (np.float64, np.float32):
+    xd = x.astype(dtype)
+    errors[dtype.__name__] = [
+        rel_error(exact, numerical_grad(lambda: float(np.sum(np.sin(xd) ** 2, dtype=dtype)), xd,
+                                        eps=dtype(e))).max()
+        for e in epsilons
+    ]
+plt.loglog(epsilons, errors["float64"], "o-", label="float64")
+plt.loglog(epsilons, errors["float32"], "s-", label="float32")
+plt.xlabel("epsilon"); plt.ylabel("max relative error"); plt.legend(); plt.title("central differences")
+plt.show()
+
+# %% [markdown]
+# ## Checks
+# Best error in float64 is far below float32's best.
+
+# %%
+best64, best32 = min(errors["float64"]), min(errors["float32"])
+print(f"best float64: {best64:.1e}   best float32: {best32:.1e}")
+assert best64 < 1e-9 < best32
+
+# %% [markdown]
+# ## Checking modules of the library
+# `check_module` perturbs every entry of every parameter and every input. Every parameter is
+# randomised first, biases included: with a zero bias, a missing bias term in backward is invisible.
+
+# %%
+rng = np.random.default_rng(1)
+for module in (Linear(4, 3, rng), DuelingHead(6, 4, rng)):
+    randomize_params(module, rng)
+    results = check_module(type(module).__name__, module, (rng.normal(size=(5, module.n_in)),),
+                           TOL_STEP, rng)
+    for r in results:
+        print(f"{r.case:12s} {r.name:10s} {r.max_rel_error:.2e} {'pass' if r.passed else 'FAIL'}")
+    assert all(r.passed for r in results)
+
+# %% [markdown]
+# ## A wrong backward is caught
+# Here the bias gradient forgets to sum over the batch, a common slip.
+
+# %%
+class BuggyLinear(Linear):
+    def backward(self, dy, cache):
+        dinputs, grads = super().backward(dy, cache)
+        grads["b"] = dy.mean(axis=0)  # should be dy.sum(axis=0)
+        return dinputs, grads
+
+buggy = randomize_params(BuggyLinear(4, 3, rng), rng)
+bad = {r.name: r for r in check_module("buggy", buggy, (rng.normal(size=(5, 4)),), TOL_STEP, rng)}
+print({k: f"{r.max_rel_error:.1e}" for k, r in bad.items()})
+assert not bad["b"].passed and bad["W"].passed
+
+# %% [markdown]
+# ## Results
+# The dueling head's V is the mean of Q over actions, the identifiable form of Eq. (12):
+
+# %%
+head = DuelingHead(6, 4, rng)
+h = rng.normal(size=(3, 6))
+Q, _ = head.forward(h)
+V, A = head.value_and_advantage(h)
+print("Q =\n", Q.round(3), "\nV =", V.ravel().round(3))
+assert np.allclose(Q.mean(axis=1, keepdims=True), V)
+
+# %% [markdown]
+# ## Exercises
+# 1. Replace the central difference by a one-sided one in `numerical_grad` and redo the
+#    epsilon plot: where is the best epsilon now, and why?
+# 2. Put a kink inside the checked region (a relu at 0) and see the check fail at that entry.
+# 3. Run `hrl-from-scratch gradcheck` and read the table for every cell of the project.

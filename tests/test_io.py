@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.core import io
-from hrl_from_scratch.core.io import CheckpointError, assign_params, load_checkpoint, save_checkpoint
+from hrl_from_scratch.core.io import (
+    CheckpointError,
+    assign_params,
+    load_checkpoint,
+    save_checkpoint,
+)
 
 
 def _params(seed=0):

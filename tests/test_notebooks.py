@@ -1,6 +1,5 @@
 """Execute every notebook in notebooks/ top to bottom, with HRL_FAST=1 shrinking the training."""
 
-import os
 from pathlib import Path
 
 import nbformat

@@ -1,6 +1,7 @@
 """Build a notebook from a plain-text source: cells separated by lines '# %% [markdown]' / '# %%'.
 
-    python tools/make_notebook.py notebooks/src/00_gradient_checking.py notebooks/00_gradient_checking.ipynb
+    python tools/make_notebook.py notebooks/src/00_gradient_checking.py \
+        notebooks/00_gradient_checking.ipynb
 
 The .py sources under notebooks/src/ are what a reviewer diffs; the .ipynb is written without
 outputs, as the tests expect.
@@ -31,10 +32,12 @@ def build(src_text):
             lines.append(line)
     flush()
     nb = nbformat.v4.new_notebook(cells=cells)
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
     return nb
 
 
 if __name__ == "__main__":
     src, dst = sys.argv[1], sys.argv[2]
-    nbformat.write(build(open(src).read()), dst)
+    with open(src) as f:
+        nbformat.write(build(f.read()), dst)

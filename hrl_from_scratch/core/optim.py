@@ -71,7 +71,8 @@ class Adam(Optimizer):
     """Kingma & Ba (2015), bias-corrected; lr 1e-3 as in Algorithm 1 of the dissertation.
 
     m <- b1 m + (1 - b1) g;  v <- b2 v + (1 - b2) g^2
-    theta <- theta - lr * m_hat / (sqrt(v_hat) + eps), m_hat = m / (1 - b1^t), v_hat = v / (1 - b2^t)
+    theta <- theta - lr * m_hat / (sqrt(v_hat) + eps),
+    with m_hat = m / (1 - b1^t) and v_hat = v / (1 - b2^t).
     """
 
     slots = ("m", "v")
@@ -94,7 +95,7 @@ class Adam(Optimizer):
 
 
 class RMSprop(Optimizer):
-    """Tieleman & Hinton (2012): s <- rho s + (1 - rho) g^2; theta <- theta - lr g / sqrt(s + eps)."""
+    """Tieleman & Hinton (2012): s <- rho s + (1 - rho) g^2; theta <- theta - lr g/sqrt(s + eps)."""
 
     slots = ("s",)
 

@@ -20,7 +20,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import (
-    TOL_STEP, check_module, numerical_grad, randomize_params, rel_error)
+    TOL_STEP,
+    check_module,
+    numerical_grad,
+    randomize_params,
+    rel_error,
+)
 from hrl_from_scratch.core.layers import DuelingHead, Linear
 
 # %% [markdown]

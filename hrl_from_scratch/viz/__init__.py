@@ -1,0 +1,1 @@
+"""Plots and tables: one function per table or figure of the dissertation."""

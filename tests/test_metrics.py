@@ -169,3 +169,9 @@ def test_summarize_without_references_or_indicators():
     assert out["boundary_alignment"] == [] and out["best_alignment_layer"] is None
     with pytest.raises(ValueError, match="traces: expected at least one Trace"):
         summarize_evaluation([])
+
+
+def test_best_layer_is_the_most_aligned_and_ties_go_to_the_lowest():
+    aligned, off = spike(10, K), spike(10, K + 3)
+    traces = [delivery_trace(K, np.stack([off, aligned, aligned], axis=1))]
+    assert summarize_evaluation(traces)["best_alignment_layer"] == 1

@@ -169,13 +169,13 @@ def summarize_evaluation(traces, oracle_steps=None, scripted_steps=None, thresho
             ratio = length_ratio(steps, ref, clip=None)
             out[f"mean_ratio_to_{name}"] = float(ratio.mean())
             out[f"mean_{name}_steps"] = float(np.mean(ref))
-    L = traces[0].n_layers
-    out["boundary_alignment"] = [boundary_alignment(traces, l, tolerance) for l in range(L)]
-    scored = [(a, l) for l, a in enumerate(out["boundary_alignment"]) if a is not None]
-    out["best_alignment_layer"] = max(scored, key=lambda p: (p[0], -p[1]))[1] if scored else None
-    out["boundary_prf"] = [boundary_prf(traces, l, threshold, tolerance) for l in range(L)]
-    out["firing_rates"] = [firing_rates(traces, l, threshold, tolerance) for l in range(L)]
-    out["indicators"] = [indicator_stats(traces, l) for l in range(L)]
+    layers = range(traces[0].n_layers)
+    out["boundary_alignment"] = [boundary_alignment(traces, k, tolerance) for k in layers]
+    scored = [(a, -k) for k, a in enumerate(out["boundary_alignment"]) if a is not None]
+    out["best_alignment_layer"] = -max(scored)[1] if scored else None  # ties: lowest layer
+    out["boundary_prf"] = [boundary_prf(traces, k, threshold, tolerance) for k in layers]
+    out["firing_rates"] = [firing_rates(traces, k, threshold, tolerance) for k in layers]
+    out["indicators"] = [indicator_stats(traces, k) for k in layers]
     return out
 
 

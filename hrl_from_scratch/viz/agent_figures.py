@@ -16,7 +16,7 @@ def plot_q_values(trace):
 
     Lines: one per action, then a dotted vertical line at the pickup step if there is one.
     """
-    fig = Figure(figsize=(7, 3.5))
+    fig = Figure(figsize=(7, 3.5), layout="constrained")
     ax = fig.subplots()
     steps = np.arange(trace.T)
     for a, name in enumerate(ACTION_NAMES):
@@ -30,10 +30,10 @@ def plot_q_values(trace):
 def plot_indicators(trace):
     """Fig. 27: each layer's indicator z over the steps, with events marked by vertical lines.
 
-    Lines: one per layer, then the pickup (red), each turn (grey dashed) and each base pass
+    Lines: one per layer, then the pickup (red dotted), each turn (grey dashed) and each base pass
     (green dotted).
     """
-    fig = Figure(figsize=(7, 3.5))
+    fig = Figure(figsize=(7, 3.5), layout="constrained")
     ax = fig.subplots()
     steps = np.arange(trace.T)
     for layer in range(_n_layers(trace)):
@@ -53,7 +53,7 @@ def plot_predictor(trace):
     """
     if trace.p_next_obs is None or trace.p_reward is None:
         raise ValueError("trace: expected predictor outputs p_next_obs and p_reward, got None")
-    fig = Figure(figsize=(7, 5))
+    fig = Figure(figsize=(7, 5), layout="constrained")
     top, bottom = fig.subplots(2, 1, sharex=True)
     steps = np.arange(trace.T)
     top.plot(steps, trace.p_next_obs[:, 1], marker=".", label="p(packet next)")
@@ -73,7 +73,7 @@ def plot_discrete_indicators(trace):
     (before and after the pickup) of a discrete gate read as levels. Lines per axes: z, then the
     pickup if there is one."""
     L = _n_layers(trace)
-    fig = Figure(figsize=(7, 1.6 * L + 1))
+    fig = Figure(figsize=(7, 1.6 * L + 1), layout="constrained")
     axes = np.atleast_1d(fig.subplots(L, 1, sharex=True, squeeze=False)[:, 0])
     steps = np.arange(trace.T)
     for layer, ax in enumerate(axes):

@@ -27,7 +27,7 @@ def plot_critic_error(history):
         raise ValueError(f"history: expected a key among {list(CRITIC_CURVES)}, got "
                          f"{sorted(history)}")
     x, *curves = _columns(history, ["episodes"] + keys)
-    fig = Figure(figsize=(7, 3.5))
+    fig = Figure(figsize=(7, 3.5), layout="constrained")
     ax = fig.subplots()
     for key, y in zip(keys, curves):
         ax.plot(x, y, label=CRITIC_CURVES[key])
@@ -53,7 +53,7 @@ def plot_length_ratio(history, title, compare=None, labels=("transferred", "from
     Lines: for `history` (and `compare`, e.g. from scratch beside transferred), the raw ratios as
     dots and their running mean; then the optimum, a horizontal line at 1.
     """
-    fig = Figure(figsize=(7, 3.5))
+    fig = Figure(figsize=(7, 3.5), layout="constrained")
     ax = fig.subplots()
     runs = [history] if compare is None else [history, compare]
     for run, label, color in zip(runs, labels, ("tab:blue", "tab:orange")):

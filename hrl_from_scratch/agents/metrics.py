@@ -27,7 +27,8 @@ def _aligned(x, pickup, tolerance):
 
 def boundary_alignment(traces, layer, tolerance=1):
     """Among successful traces, the fraction whose z[:, layer] peak_step is within `tolerance`
-    steps of pickup_step (issue 7's subgoal-discovery measure); None if no trace succeeded."""
+    steps of pickup_step: the spike of Table 3 and Fig. 27 (issue 7's subgoal-discovery
+    measure); None if no trace succeeded."""
     layer = _check_layer(traces, layer)
     won = [tr for tr in traces if tr.success]
     if not won:
@@ -39,7 +40,7 @@ def boundary_alignment(traces, layer, tolerance=1):
 
 
 def best_unit_alignment(h_traces, pickup_steps, tolerance=1):
-    """The flat-LSTM baseline: boundary_alignment applied to each hidden unit's activation.
+    """The flat-LSTM baseline beside Fig. 27: boundary_alignment applied to each hidden unit.
 
     h_traces: one (T_i, H) array per successful episode; pickup_steps: its pickup step.
     Returns (best unit index, its score); ties go to the lowest index.
@@ -59,8 +60,8 @@ def best_unit_alignment(h_traces, pickup_steps, tolerance=1):
 
 
 def boundaries(z, threshold=0.5, onsets=False):
-    """Discrete boundaries of one indicator: steps with z > threshold (z == 1 for discrete gates
-    passes any threshold below 1); onsets=True keeps only the first step of each run above it."""
+    """Discrete boundaries of one indicator (Fig. 29): steps with z > threshold (a discrete
+    gate's z == 1 passes any threshold below 1); onsets=True keeps the first step of each run."""
     above = z > threshold
     if onsets:
         above = above & ~np.concatenate([[False], above[:-1]])
@@ -81,7 +82,7 @@ def match_events(predicted, true, tolerance=1):
 
 
 def boundary_prf(traces, layer, threshold=0.5, tolerance=1, onsets=False):
-    """Precision, recall and F1 of `boundaries` of z[:, layer] against each trace's pickup step,
+    """Fig. 29 scored: precision, recall, F1 of `boundaries` of z[:, layer] against the pickup,
     matched one-to-one within `tolerance` steps, pooled over all traces (a trace without a
     pickup contributes only false positives). Returns a dict with tp, fp, fn too."""
     layer = _check_layer(traces, layer)
@@ -101,10 +102,10 @@ def boundary_prf(traces, layer, threshold=0.5, tolerance=1, onsets=False):
 
 
 def firing_rates(traces, layer, threshold=0.5, tolerance=1):
-    """How often z[:, layer] > threshold at each kind of event, pooled over traces (Table 5's
-    claim: no firing at edges or base). For pickups, edge turns and base passes: the fraction of
-    events with a firing step within `tolerance`; elsewhere: the fraction of the steps farther
-    than `tolerance` from every event that fire. None for a kind that never occurs."""
+    """How often z[:, layer] > threshold at each kind of event, pooled over traces (Table 5 and
+    Fig. 31 claim no firing at edges or base). For pickups, edge turns and base passes: the
+    fraction of events with a firing step within `tolerance`; elsewhere: the fraction of the
+    steps farther than `tolerance` from every event that fire. None for a kind never seen."""
     layer = _check_layer(traces, layer)
     kinds = ("pickup", "edge_turn", "base_pass")
     fired = dict.fromkeys(kinds + ("elsewhere",), 0)
@@ -140,8 +141,8 @@ def length_ratio(steps, oracle_steps, clip=2.0):
 
 
 def indicator_stats(traces, layer):
-    """Mean, std, min, max of z[:, layer] over every step of every trace, and the fraction of
-    those steps with z > 0.5."""
+    """Mean, std, min, max of z[:, layer] over every step of every trace (the indicator rows of
+    Tables 3 and 5), and the fraction of those steps with z > 0.5."""
     layer = _check_layer(traces, layer)
     z = np.concatenate([tr.z[:, layer] for tr in traces])
     return {"mean": float(z.mean()), "std": float(z.std()), "min": float(z.min()),

@@ -81,7 +81,7 @@ def test_optional_fields_may_be_none_and_round_trip():
 @pytest.mark.parametrize("name, value, message", [
     ("Q", np.zeros((14, 3)), "Q: expected shape (14, 4)"),
     ("z", np.zeros(14), "z: expected shape (14, any)"),
-    ("V", np.zeros(13), "V: expected shape (14), got (13,)"),
+    ("V", np.zeros(13), "V: expected shape (14,), got (13,)"),
     ("actions", np.full(14, 4), "actions: expected integers in [0, 3]"),
     ("positions", np.full(14, 10), "positions: expected integers in [0, 9]"),
     ("observations", np.full((14, 4), 2), "observations: expected values in {0, 1}"),

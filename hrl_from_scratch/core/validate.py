@@ -43,7 +43,8 @@ def check_array(name, x, ndim=None, shape=None, finite=True, dtype_kind="f"):
 
 
 def _shape_str(shape):
-    return "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
+    parts = ["any" if s is None else str(s) for s in shape]
+    return "(" + ", ".join(parts) + ("," if len(parts) == 1 else "") + ")"
 
 
 def check_int(name, value, low=None, high=None):

@@ -21,7 +21,7 @@ lockstep until `env.done.all()`. Actions for finished tracks are ignored (but mu
 
 auto_reset=True: a track that ends is reset in the same step. obs then holds its new
 episode's first observation; info["final_obs"] (B, 4) and info["final"] (a dict of pos,
-carrying, packet) hold what the step reached before the reset, and info["reset"] marks the
+carrying, packet, base) hold what the step reached before the reset, and info["reset"] marks the
 tracks reset in this step. The other info keys describe the new episode.
 
 Seeding: track i uses its own generator, seeded with `track_seeds(seed, B)[i]`, so track i
@@ -67,8 +67,8 @@ class VectorTaxi:
         self.num_envs = len(lengths)
         self.start = check_choice("start", start, STARTS)
         self.p_no_packet = check_float("p_no_packet", p_no_packet, low=0.0, high=1.0)
-        self._max_steps_arg = None if max_steps is None else check_int("max_steps", max_steps,
-                                                                        low=1)
+        self.fixed_max_steps = None if max_steps is None else check_int("max_steps", max_steps,
+                                                                         low=1)
         self.auto_reset = check_choice("auto_reset", auto_reset, (False, True))
         self.delivery_reward = check_float("delivery_reward", delivery_reward)
         self.step_penalty = check_float("step_penalty", step_penalty)
@@ -94,8 +94,8 @@ class VectorTaxi:
 
     def _set_lengths(self, lengths):
         self.lengths = lengths
-        self.max_steps = (4 * lengths if self._max_steps_arg is None
-                          else np.full(self.num_envs, self._max_steps_arg, dtype=np.int64))
+        self.max_steps = (4 * lengths if self.fixed_max_steps is None
+                          else np.full(self.num_envs, self.fixed_max_steps, dtype=np.int64))
 
     def _seed(self, seed):
         self._rngs = [np.random.default_rng(s) for s in track_seeds(seed, self.num_envs)]
@@ -146,7 +146,7 @@ class VectorTaxi:
         if not self.auto_reset:
             return obs, reward, terminated, truncated, self._info()
         final_obs = obs.copy()
-        final = {k: s[k].copy() for k in ("pos", "carrying", "packet")}
+        final = {k: s[k].copy() for k in ("pos", "carrying", "packet", "base")}
         ended = s["done"].copy()
         for i in np.flatnonzero(ended):
             self._reset_track(i, self._layout(i, None))

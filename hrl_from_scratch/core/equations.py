@@ -36,7 +36,8 @@ EQUATIONS = [
              None),
     Equation(10, "s_rec = U h_{t-1}^l; s_td = z_{t-1}^l U_td h_{t-1}^{l+1}; "
                  "s_bu = z_t^{l-1} W h_t^{l-1}", None),
-    Equation(11, "V(s) = max_a (R(s) + gamma sum_s' P(s'|s,a) V(s')); Q-learning update", None),
+    Equation(11, "V(s) = max_a (R(s) + gamma sum_s' P(s'|s,a) V(s')); Q-learning update",
+             "hrl_from_scratch.agents.tabular:value_iteration"),
     Equation(12, "Q(s, a) = V(s) + A(s, a)  (dueling decomposition)",
              "hrl_from_scratch.core.layers:DuelingHead.forward"),
     Equation(13, "V^s = sum_l V_l^s; V_l^s = sum_options V_{l-1,o}^s + sum_{t in segment} r gamma^t",

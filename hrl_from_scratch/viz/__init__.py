@@ -1,0 +1,1 @@
+"""Plots: one function per dissertation table or figure, returning Figure and Axes."""

@@ -1,6 +1,6 @@
 """The taxi track as Figs. 24 and 30 draw it (oracle view): cells 0 .. L-1 between two edges,
-the base, the packet on the ground, the cart (with the packet on it when carrying), and each
-cell's observation code of Table 2 above it.
+the base, the packet on the ground, the cart (with the packet on it when carrying), and above
+each cell the code of Table 2 and the 4 bits the cart would read standing there.
 
     fig, ax = plot_track(TABLE2_LAYOUT)            # Fig. 24
     fig, ax = plot_track(TABLE4_LAYOUT)            # Fig. 30

@@ -17,6 +17,14 @@ LENGTHS = [4, 6, 6, 10, 15, 7]
 STATE_KEYS = ("pos", "carrying", "packet", "base", "length", "elapsed")
 
 
+def oracle_actions(info):
+    """Shortest-path actions from the oracle's view (random-free; right when there is no packet)."""
+    pos, carrying, packet, base = (info[k] for k in ("pos", "carrying", "packet", "base"))
+    target = np.where(carrying, base, np.where(packet == NO_PACKET, pos + 1, packet))
+    move = np.where(target < pos, 0, 1)
+    return np.where(~carrying & (packet == pos), 2, np.where(carrying & (pos == base), 3, move))
+
+
 @pytest.mark.parametrize("auto_reset", [False, True])
 @pytest.mark.parametrize("start", ["default", "random"])
 def test_vector_equals_single_envs_bit_for_bit(start, auto_reset):
@@ -30,9 +38,10 @@ def test_vector_equals_single_envs_bit_for_bit(start, auto_reset):
         assert o.tobytes() == obs[i].tobytes() and inf["layout"] == vec.layouts[i]
     rng = np.random.default_rng(1)
     ended = {"term": 0, "trunc": 0}
-    # bias towards moving right so that deliveries, truncations and resets all happen
+    # mostly oracle moves, some random ones, so that deliveries, truncations and resets happen
     for t in range(150):
-        actions = np.where(rng.random(len(LENGTHS)) < 0.4, RIGHT, rng.integers(4, size=6))
+        explore = rng.random(len(LENGTHS)) < 0.4
+        actions = np.where(explore, rng.integers(4, size=6), oracle_actions(info))
         obs, reward, term, trunc, info = vec.step(actions)
         for i, env in enumerate(singles):
             if env.finished and not auto_reset:

@@ -98,7 +98,14 @@ class VectorTaxi:
                           else np.full(self.num_envs, self.fixed_max_steps, dtype=np.int64))
 
     def _seed(self, seed):
-        self._rngs = [np.random.default_rng(s) for s in track_seeds(seed, self.num_envs)]
+        # generators are made on first use: replaying fixed layouts on many tracks needs none
+        self._seeds = track_seeds(seed, self.num_envs)
+        self._rngs = [None] * self.num_envs
+
+    def _rng(self, i):
+        if self._rngs[i] is None:
+            self._rngs[i] = np.random.default_rng(self._seeds[i])
+        return self._rngs[i]
 
     # -- Gymnasium-like API ----------------------------------------------------------------
     def reset(self, seed=None, options=None):
@@ -114,7 +121,7 @@ class VectorTaxi:
         if seed is not None:
             self._seed(seed)
         elif self._rngs is None:
-            self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
+            self._seed(int(np.random.SeedSequence().generate_state(1)[0]))   # fresh entropy
         if "lengths" in options:
             self._set_lengths(self._check_lengths(options["lengths"], self.num_envs))
         fixed = options.get("layouts", [None] * self.num_envs)
@@ -168,7 +175,7 @@ class VectorTaxi:
     def _layout(self, i, fixed):
         L = int(self.lengths[i])
         if fixed is None:
-            return sample_layout(self._rngs[i], L, self.start, self.p_no_packet)
+            return sample_layout(self._rng(i), L, self.start, self.p_no_packet)
         return check_layout(f"options['layouts'][{i}]", tuple(fixed), L)
 
     def _initial_state(self, layouts):

@@ -39,7 +39,7 @@ def test_vector_equals_single_envs_bit_for_bit(start, auto_reset):
     rng = np.random.default_rng(1)
     ended = {"term": 0, "trunc": 0}
     # mostly oracle moves, some random ones, so that deliveries, truncations and resets happen
-    for t in range(150):
+    for _ in range(150):
         explore = rng.random(len(LENGTHS)) < 0.4
         actions = np.where(explore, rng.integers(4, size=6), oracle_actions(info))
         obs, reward, term, trunc, info = vec.step(actions)

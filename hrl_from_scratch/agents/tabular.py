@@ -38,10 +38,10 @@ class OracleMDP:
         self.packet = np.where(k < L, k, NO_PACKET)
         self.num_states = len(pos)
         actions = np.arange(4)[None, :]
-        col = (lambda x: x[:, None])
-        p2, c2, k2, delivered = transition(col(pos), col(self.carrying), col(self.packet),
-                                           col(base), L, actions)
-        self.next_state = self.index(p2, c2, k2, col(base))
+        pos_, carrying_, packet_, base_ = (x[:, None] for x in (pos, self.carrying,
+                                                                self.packet, base))
+        p2, c2, k2, delivered = transition(pos_, carrying_, packet_, base_, L, actions)
+        self.next_state = self.index(p2, c2, k2, base_)
         self.delivered = delivered
         self.reward = self.step_penalty + self.delivery_reward * delivered
         self.obs = observe(pos, self.packet, base, L)

@@ -12,6 +12,9 @@ The cart observes only its own cell, as 4 bits (Fig. 25):
     [left edge here, packet on the ground here, base here, right edge here]
 read as the code 1*edge + 2*packet + 4*base + 8*other edge of Table 2 by `observation_code`.
 Actions (Table 3): 0 left, 1 right, 2 pick, 3 drop.
+Departure: some bit strings printed in Tables 2-4 disagree with their own codes (the edge cell
+"1 (0000)", Table 4's base "4 (0100)", Table 3's first observation 0000 with the cart on the
+base); the bits here follow Fig. 25 and Table 5, which agree with the codes.
 """
 
 from typing import NamedTuple
@@ -60,7 +63,8 @@ def check_layout(name, layout, length=None):
     if packet is not None:
         packet = check_int(f"{name}.packet", packet, low=0, high=L - 1)
         if packet == base:
-            raise ValueError(f"{name}.packet: expected a cell other than the base {base}, got {packet}")
+            raise ValueError(f"{name}.packet: expected a cell other than the base {base}, "
+                             f"got {packet}")
     return Layout(L, base, cart, packet)
 
 

@@ -54,7 +54,8 @@ def track_seeds(seed, num_envs):
 def layouts_from_info(info):
     """The current episode's Layout of every track, from a VectorTaxi info dict."""
     return [Layout(int(L), int(b), int(c), None if p == NO_PACKET else int(p))
-            for L, b, c, p in zip(info["length"], info["base"], info["cart0"], info["packet0"])]
+            for L, b, c, p in zip(info["length"], info["base"], info["cart0"], info["packet0"],
+                                   strict=True)]
 
 
 class VectorTaxi:

@@ -53,7 +53,7 @@ def plot_track(source, track=None, ax=None, title=None, show_codes=True):
     if show_codes:
         cells = np.arange(length)
         codes = observation_code(observe(cells, packet, base, length))
-        for cell, code in zip(cells, codes):
+        for cell, code in zip(cells, codes, strict=True):
             bits = "".join(str(int(b)) for b in observe(cell, packet, base, length))
             ax.text(cell + 0.5, 1.2, f"{code}\n{bits}", ha="center", va="bottom", fontsize=7)
     ax.set_xlim(-0.4, length + 0.4)

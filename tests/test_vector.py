@@ -14,7 +14,7 @@ from hrl_from_scratch.envs import (
 )
 
 LENGTHS = [4, 6, 6, 10, 15, 7]
-STATE_KEYS = ("pos", "carrying", "packet", "base", "length", "elapsed")
+STATE_KEYS = ("pos", "carrying", "packet", "base", "length", "elapsed", "cart0", "packet0")
 
 
 def oracle_actions(info):

@@ -11,8 +11,8 @@ every step, the delivering step included (Algorithm 1 line 2); gamma belongs to 
     env.reset(options={"layout": TABLE2_LAYOUT})               # replay Table 2 exactly
 
 `info` is the oracle's view, for analysis only (an agent must not read it): pos, carrying,
-packet (NO_PACKET when carried or absent), base, length, elapsed (steps so far), and the
-episode's `layout`. Use `hrl_from_scratch.envs.register_gymnasium()` to reach it through
+packet (NO_PACKET when carried or absent), base, length, elapsed (steps so far), the
+episode's start cart0 and packet0 (as VectorTaxi names them) and its `layout`. Use `hrl_from_scratch.envs.register_gymnasium()` to reach it through
 `gymnasium.make("hrl_from_scratch/Taxi1D-v0")`.
 """
 
@@ -150,9 +150,10 @@ class Taxi1D:
 
     def _info(self):
         s = self._state
-        return dict(pos=s["pos"], carrying=s["carrying"], packet=s["packet"],
-                    base=self.layout.base, length=self.length, elapsed=s["elapsed"],
-                    layout=self.layout)
+        lay = self.layout
+        return dict(pos=s["pos"], carrying=s["carrying"], packet=s["packet"], base=lay.base,
+                    length=self.length, elapsed=s["elapsed"], cart0=lay.cart,
+                    packet0=NO_PACKET if lay.packet is None else lay.packet, layout=lay)
 
     def __repr__(self):
         return (f"Taxi1D(length={self.length}, start={self.start!r}, "

@@ -59,7 +59,7 @@ def table5_trace():
 
 
 def delivery_trace(k, z, length=12):
-    """Cart and base at 0, packet at k: right x k, pick, left x k, drop (T = 2k + 2, pickup k).
+    """Cart and base at 0, packet at k >= 1: right x k, pick, left x k, drop (T = 2k + 2, pickup k).
 
     z: (T,) or (T, L) indicator values.
     """

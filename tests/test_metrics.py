@@ -45,7 +45,7 @@ def test_alignment_is_a_fraction_over_successful_traces_only():
 
 
 def test_alignment_of_a_flat_indicator_is_zero_and_undefined_without_success():
-    flat = delivery_trace(0, np.full(2, 0.5))  # pickup at step 0: argmax of a flat z is 0 too
+    flat = delivery_trace(1, np.full(4, 0.5))  # pickup at step 1: argmax of a flat z (0) is near
     assert peak_step(flat.z[:, 0]) is None
     assert boundary_alignment([flat], 0) == 0.0
     assert boundary_alignment([truncated(spiked(K))], 0) is None

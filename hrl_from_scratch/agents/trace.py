@@ -10,37 +10,19 @@ prints them in ("edge, packet, base, edge"). Actions: 0 left, 1 right, 2 pick, 3
 """
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
-from hrl_from_scratch.core.validate import check_array, check_int
-
-LEFT, RIGHT, PICK, DROP = 0, 1, 2, 3
-ACTION_NAMES = ("left", "right", "pick", "drop")
-OBS_NAMES = ("left edge", "packet", "base", "right edge")
-NO_PACKET = -1  # how `to_dict` writes layout.packet = None into an integer array
-
-
-class Layout(NamedTuple):
-    """The initial world of Tables 2 and 4: track length and the cells of base, cart and packet."""
-
-    length: int
-    base: int
-    cart: int
-    packet: int | None
-
-
-def make_layout(length, base, cart, packet):
-    """Return a validated Layout (packet may be None, the no-packet world of Table 4)."""
-    packet = None if packet is None or packet == NO_PACKET else packet
-    length = check_int("layout.length", length, low=2)
-    base = check_int("layout.base", base, low=0, high=length - 1)
-    cart = check_int("layout.cart", cart, low=0, high=length - 1)
-    if packet is not None:
-        packet = check_int("layout.packet", packet, low=0, high=length - 1)
-    return Layout(length, base, cart, packet)
-
+from hrl_from_scratch.core.validate import check_array
+from hrl_from_scratch.envs.taxi_rules import (
+    DROP,
+    LEFT,
+    NO_PACKET,
+    PICK,
+    RIGHT,
+    Layout,
+    check_layout,
+)
 
 _OPTIONAL = ("z", "p_next_obs", "p_reward")
 
@@ -175,7 +157,7 @@ class Trace:
                                "Q", "V", "rewards", "terminated", "truncated") if k not in d]
         if missing:
             raise ValueError(f"trace dict: missing keys {missing}, got keys {sorted(d)}")
-        layout = make_layout(*(int(v) for v in np.asarray(d["layout"])))
+        layout = _as_layout([int(v) for v in np.asarray(d["layout"])])
         arrays = {
             "positions": np.asarray(d["positions"], dtype=int),
             "observations": np.asarray(d["observations"]),
@@ -191,10 +173,11 @@ class Trace:
 def _as_layout(layout):
     """Accept a Layout, any object with the four named fields, or a 4-sequence in that order."""
     if all(hasattr(layout, k) for k in Layout._fields):
-        return make_layout(*(getattr(layout, k) for k in Layout._fields))
-    if len(layout) != 4:
-        raise ValueError(f"layout: expected (length, base, cart, packet), got {layout!r}")
-    return make_layout(*layout)
+        layout = tuple(getattr(layout, k) for k in Layout._fields)
+    layout = tuple(layout)
+    if len(layout) == 4 and layout[3] == NO_PACKET:
+        layout = (*layout[:3], None)
+    return check_layout("layout", layout)
 
 
 def _check_values(name, x, low, high, binary=False):

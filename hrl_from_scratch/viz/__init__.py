@@ -1,1 +1,1 @@
-"""Plots and tables: one function per table or figure of the dissertation."""
+"""Plots and tables: one function per dissertation table or figure, each returning a Figure."""

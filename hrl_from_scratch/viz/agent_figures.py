@@ -8,7 +8,7 @@ registered with pyplot, so show one in a notebook by leaving it as a cell's last
 import numpy as np
 from matplotlib.figure import Figure
 
-from hrl_from_scratch.agents.trace import ACTION_NAMES
+from hrl_from_scratch.envs.taxi_rules import ACTION_NAMES
 
 
 def plot_q_values(trace):

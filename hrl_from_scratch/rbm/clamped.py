@@ -1,0 +1,70 @@
+"""Clamped inference in a CRBM: pin any subset of visible units (observed features, a policy
+label, the history u) and infer the rest.
+
+    clamped_gibbs    alternating Gibbs sampling of h and the free visible units, clamped units
+                     held fixed; the chain's equilibrium is p(free | clamped, u). The estimate of
+                     the free units' marginals averages E[v | h] over the post-burn-in steps, and
+                     the last step is mean-field (hidden probabilities, not samples).
+    mean_field       the deterministic version: alternate mu = p(h | v) and v_free = E[v | mu].
+    group_posterior  Eq. (3) exactly: one free softmax group (the action, a policy ID) given all
+                     other visible units, from the free energies of its alternatives.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.rbm.exact import poe_conditional
+
+
+class ClampedResult(NamedTuple):
+    v: np.ndarray        # the final state; free units at their mean-field values
+    marginals: np.ndarray  # the average of E[v | h] over the post-burn-in steps (free units)
+
+
+def _mask(crbm, clamp):
+    clamp = np.asarray(clamp, dtype=bool)
+    if clamp.shape != (crbm.n_visible,):
+        raise ValueError(f"clamp: expected a boolean mask of shape ({crbm.n_visible},), got "
+                         f"{clamp.shape}")
+    return clamp
+
+
+def clamped_gibbs(crbm, v, u, clamp, n_steps, rng, burn_in=0, hidden_field=None):
+    """Gibbs-sample the unclamped units of v (B, D) with u and the clamped units fixed."""
+    v, u = crbm._vu(v, u)
+    clamp = _mask(crbm, clamp)
+    n_steps = check_int("n_steps", n_steps, low=1)
+    burn_in = check_int("burn_in", burn_in, low=0, high=n_steps - 1)
+    check_rng("rng", rng)
+    v = v.copy()
+    total = np.zeros_like(v)
+    for step in range(n_steps):
+        p = crbm.p_h(v, u, hidden_field)
+        h = (rng.random(p.shape) < p).astype(np.float64)
+        if step >= burn_in:
+            total += crbm.p_v_mean(h, u)
+        v = np.where(clamp, v, crbm.reconstruct(h, u, rng))
+    v = np.where(clamp, v, crbm.p_v_mean(crbm.p_h(v, u, hidden_field), u))  # mean-field last step
+    return ClampedResult(v, np.where(clamp, v, total / (n_steps - burn_in)))
+
+
+def mean_field(crbm, v, u, clamp, n_iter=10, hidden_field=None):
+    """Deterministic clamped inference: iterate mu = p(h | v, u), v_free = E[v | mu, u].
+
+    Returns (v, mu)."""
+    v, u = crbm._vu(v, u)
+    clamp = _mask(crbm, clamp)
+    n_iter = check_int("n_iter", n_iter, low=1)
+    v = v.copy()
+    for _ in range(n_iter):
+        mu = crbm.p_h(v, u, hidden_field)
+        v = np.where(clamp, v, crbm.p_v_mean(mu, u))
+    return v, crbm.p_h(v, u, hidden_field)
+
+
+def group_posterior(crbm, v, u, group, hidden_field=None):
+    """p(group = k | all other visible units, u) (Eq. 3), exact: softmax_k of -F(v with e_k | u)."""
+    v, u = crbm._vu(v, u)
+    return poe_conditional(lambda vk: crbm.free_energy(vk, u, hidden_field), v, crbm.layout, group)

@@ -68,3 +68,47 @@ def group_posterior(crbm, v, u, group, hidden_field=None):
     """p(group = k | all other visible units, u) (Eq. 3), exact: softmax_k of -F(v with e_k | u)."""
     v, u = crbm._vu(v, u)
     return poe_conditional(lambda vk: crbm.free_energy(vk, u, hidden_field), v, crbm.layout, group)
+
+
+def free_configurations(layout, clamp):
+    """Every joint value of the unclamped discrete units: (S, D) rows, clamped entries zero.
+
+    A group must be wholly clamped or wholly free; Bernoulli units contribute 2 values each,
+    softmax groups one per unit. Gaussian units cannot be enumerated."""
+    rows = np.zeros((1, layout.size))
+    for grp in layout.groups:
+        s = layout.slices[grp.name]
+        if clamp[s].all():
+            continue
+        if clamp[s].any() or grp.kind == "gaussian":
+            raise ValueError(f"clamp: group {grp.name!r} must be wholly clamped or wholly free "
+                             f"and discrete to enumerate")
+        values = (np.eye(grp.size) if grp.kind == "softmax"
+                  else ((np.arange(2 ** grp.size)[:, None] >> np.arange(grp.size)) & 1))
+        new = np.repeat(rows, len(values), axis=0)
+        new[:, s] = np.tile(values, (len(rows), 1))
+        rows = new
+    if len(rows) > 2 ** 16:
+        raise ValueError(f"clamp: {len(rows)} free configurations are too many to enumerate")
+    return rows
+
+
+def exact_clamped(crbm, v, u, clamp, hidden_field=None):
+    """Exact p(free units | clamped units, u) by enumerating the free configurations.
+
+    Returns (marginals (B, D) with clamped entries copied from v, mu (B, H) = E[p(h | v, u)]
+    under that posterior, posterior (B, S) over the configurations)."""
+    v, u = crbm._vu(v, u)
+    clamp = _mask(crbm, clamp)
+    configs = free_configurations(crbm.layout, clamp)            # (S, D)
+    B, S = v.shape[0], configs.shape[0]
+    full = np.where(clamp, v[:, None, :], configs[None])          # (B, S, D)
+    flat = full.reshape(B * S, -1)
+    rep_u = np.repeat(u, S, axis=0)
+    field = None if hidden_field is None else np.repeat(hidden_field, S, axis=0)
+    neg_F = -crbm.free_energy(flat, rep_u, field).reshape(B, S)
+    post = np.exp(neg_F - neg_F.max(axis=1, keepdims=True))
+    post /= post.sum(axis=1, keepdims=True)
+    marg = np.einsum("bs,bsd->bd", post, full)
+    mu = np.einsum("bs,bsh->bh", post, crbm.p_h(flat, rep_u, field).reshape(B, S, -1))
+    return marg, mu, post

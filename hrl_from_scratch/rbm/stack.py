@@ -1,0 +1,161 @@
+"""Three CRBMs stacked with policy labels (Fig. 2), for the cart-delivery domain of Sec. 3.2.1.
+
+    level 1 visible: [obs (3 Bernoulli), action (4 softmax), level-1 label (4 softmax), reward]
+    level 2 visible: [p(h1 | v1, u1) (H1 Bernoulli), level-2 label (2 softmax)]
+    level 3 visible: [p(h2 | v2, u2) (H2 Bernoulli), level-3 label (2 softmax)]
+Each level has its own history (newest first, zero frames before the episode) and is trained
+greedily with CD-k on the level below's hidden probabilities, as in Taylor's stacking.
+
+Inference at one time step pins what is known (the observation, a label, a past trajectory, the
+histories) and runs up-down passes over the three levels: level 1's free units are summed out
+exactly (enumeration), levels 2 and 3 are mean-field; the hidden units of level l
+receive input from their own visible layer and, as visible units of level l + 1, from above.
+Each softmax group's values are read out and, once decided (argmax), written into the histories.
+Departure: the greedily trained stack is read at inference as one undirected model whose energy
+is the sum of the three CRBM energies (a conditional deep Boltzmann machine), so bottom-up and
+top-down messages are symmetric; `top_down` scales the downward messages (1 = that model).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hrl_from_scratch.core.validate import check_float, check_int, check_rng
+from hrl_from_scratch.rbm.cd import CDConfig
+from hrl_from_scratch.rbm.clamped import exact_clamped
+from hrl_from_scratch.rbm.crbm import CRBM, history_windows
+from hrl_from_scratch.rbm.crbm_cd import train_crbm
+from hrl_from_scratch.rbm.units import Group, Layout
+
+N_OBS, N_ACTIONS = 3, 4          # the cart's observation bits and actions
+LABEL_SIZES = (4, 2, 2)          # policies at levels 1, 2, 3
+
+
+def one_hot(k, n):
+    out = np.zeros((len(k), n))
+    out[np.arange(len(k)), np.asarray(k, dtype=int)] = 1.0
+    return out
+
+
+def level1_frames(trace):
+    """[obs, one-hot action, one-hot level-1 label, reward] of every step, (T, 12)."""
+    return np.concatenate([trace.obs, one_hot(trace.action, N_ACTIONS),
+                           one_hot(trace.label1, LABEL_SIZES[0]), trace.reward[:, None]], axis=1)
+
+
+@dataclass
+class StackConfig:
+    hidden: tuple = (32, 16, 8)
+    order: tuple = (3, 3, 3)
+    cd: CDConfig = field(default_factory=lambda: CDConfig(k=1, lr=0.05, epochs=40,
+                                                          batch_size=100))
+
+
+class CRBMStack:
+    """The three-level hierarchy; `levels[l]` is the CRBM of level l + 1."""
+
+    def __init__(self, rng, config=None):
+        self.config = StackConfig() if config is None else config
+        check_rng("rng", rng)
+        H1, H2, H3 = (check_int("hidden", h, low=1) for h in self.config.hidden)
+        layouts = [
+            Layout([Group("obs", "bernoulli", N_OBS), Group("action", "softmax", N_ACTIONS),
+                    Group("label", "softmax", LABEL_SIZES[0]), Group("reward", "bernoulli", 1)]),
+            Layout([Group("h", "bernoulli", H1), Group("label", "softmax", LABEL_SIZES[1])]),
+            Layout([Group("h", "bernoulli", H2), Group("label", "softmax", LABEL_SIZES[2])]),
+        ]
+        self.levels = [CRBM(lay, H, n, rng, hidden_bias=-1.0)
+                       for lay, H, n in zip(layouts, self.config.hidden, self.config.order)]
+
+    # ---------------------------------------------------------------- training
+    def fit(self, traces, rng, progress=True):
+        """Train level 1 on the traces, then each level on the hidden probabilities below."""
+        frames = [level1_frames(t) for t in traces]
+        labels = [None, [t.label2 for t in traces], [t.label3 for t in traces]]
+        records = []
+        for lvl, crbm in enumerate(self.levels):
+            if lvl > 0:
+                frames = [np.concatenate([mu, one_hot(lab, LABEL_SIZES[lvl])], axis=1)
+                          for mu, lab in zip(hidden, labels[lvl])]
+            windows = [history_windows(f[:, None, :], crbm.order) for f in frames]
+            v = np.concatenate([w[0][:, 0] for w in windows])
+            u = np.concatenate([w[1][:, 0] for w in windows])
+            records.append(train_crbm(crbm, v, u, rng, self.config.cd, progress))
+            hidden = [crbm.p_h(w[0][:, 0], w[1][:, 0]) for w in windows]
+        return records
+
+    # ---------------------------------------------------------------- inference
+    def empty_histories(self, batch):
+        """Zero histories (nothing before the episode), one (B, n D) array per level."""
+        return [np.zeros((batch, c.order * c.n_visible)) for c in self.levels]
+
+    def _slice(self, lvl, name):
+        return self.levels[lvl].layout.slices[name]
+
+    def infer(self, hist, known, n_iter=10, top_down=1.0):
+        """Mean-field up-down inference at one step.
+
+        known: dict with any of "obs" (B, 3), "action" (B, 4), "label1" (B, 4), "reward" (B, 1),
+        "label2" (B, 2), "label3" (B, 2) (one-hot or probabilities). Unknown units start at the
+        uniform distribution. Returns dict of the same names with every value inferred, plus
+        the hidden probabilities "h1", "h2", "h3".
+        """
+        n_iter = check_int("n_iter", n_iter, low=1)
+        top_down = check_float("top_down", top_down, low=0.0)
+        c1, c2, c3 = self.levels
+        B = hist[0].shape[0]
+        x1 = np.zeros((B, c1.n_visible))
+        clamp1 = np.zeros(c1.n_visible, dtype=bool)
+        for name, key in (("obs", "obs"), ("action", "action"), ("label", "label1"),
+                          ("reward", "reward")):
+            s, size = self._slice(0, name), c1.layout.group(name).size
+            if known.get(key) is not None:
+                x1[:, s], clamp1[s] = known[key], True
+            else:
+                x1[:, s] = 0.5 if name in ("obs", "reward") else 1.0 / size
+        lab = [None, known.get("label2"), known.get("label3")]
+        for lvl in (1, 2):
+            if lab[lvl] is None:
+                lab[lvl] = np.full((B, LABEL_SIZES[lvl]), 1.0 / LABEL_SIZES[lvl])
+        a2, _ = c2.dynamic_biases(hist[1])
+        a3, _ = c3.dynamic_biases(hist[2])
+        mu2 = mu3 = None
+        for it in range(n_iter):
+            td1 = None if mu2 is None else top_down * self._down(c2, a2, mu2, 1)
+            # level 1's free units are few (at most 256 joint values): solved exactly
+            x1, mu1, _ = exact_clamped(c1, x1, hist[0], clamp1, td1)
+            x2 = np.concatenate([mu1, lab[1]], axis=1)
+            td2 = None if mu3 is None else top_down * self._down(c3, a3, mu3, 2)
+            mu2 = c2.p_h(x2, hist[1], td2)
+            if known.get("label2") is None:
+                lab[1] = c2.softmax_group("label", c2.visible_input(mu2, hist[1]))
+            x3 = np.concatenate([mu2, lab[2]], axis=1)
+            mu3 = c3.p_h(x3, hist[2])
+            if known.get("label3") is None:
+                lab[2] = c3.softmax_group("label", c3.visible_input(mu3, hist[2]))
+        out = {key: x1[:, self._slice(0, name)] for name, key in
+               (("obs", "obs"), ("action", "action"), ("label", "label1"), ("reward", "reward"))}
+        out.update(label2=lab[1], label3=lab[2], h1=mu1, h2=mu2, h3=mu3)
+        return out
+
+    def _down(self, upper, a_hat, mu_upper, lvl):
+        """The input that level lvl's hidden units receive as visible units of the level above:
+        a_hat (their part) + W mu_upper."""
+        s = upper.layout.slices["h"]
+        return a_hat[:, s] + mu_upper @ upper.params["W"][s].T
+
+    def push(self, hist, decided):
+        """Append one decided step (one-hot action and labels, observed obs and reward) to the
+        histories, newest first; the hidden probabilities are recomputed bottom-up, as in training."""
+        c1, c2, c3 = self.levels
+        x1 = np.concatenate([decided["obs"], decided["action"], decided["label1"],
+                             decided["reward"]], axis=1)
+        x2 = np.concatenate([c1.p_h(x1, hist[0]), decided["label2"]], axis=1)
+        x3 = np.concatenate([c2.p_h(x2, hist[1]), decided["label3"]], axis=1)
+        return [np.concatenate([x, h[:, : h.shape[1] - x.shape[1]]], axis=1)
+                for x, h in zip((x1, x2, x3), hist)]
+
+
+def decide(probs):
+    """One-hot of the most probable unit of every row."""
+    return one_hot(np.argmax(probs, axis=1), probs.shape[1])

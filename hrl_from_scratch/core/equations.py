@@ -22,12 +22,15 @@ class Equation:
 
 EQUATIONS = [
     Equation(1, "P(d | theta) = prod_k p_k(d | theta_k) / sum_d' prod_k p_k(d' | theta_k)  "
-                "(product of experts)", None),
-    Equation(2, "Delta w ~ <v_i h_j>_0 - <v_i h_j>_1  (contrastive divergence)", None),
+                "(product of experts)", "hrl_from_scratch.rbm.exact:poe_probability"),
+    Equation(2, "Delta w ~ <v_i h_j>_0 - <v_i h_j>_1  (contrastive divergence)",
+             "hrl_from_scratch.rbm.cd:cd_gradient"),
     Equation(3, "P(s, a | theta) = prod_k p_k(s, a | theta_k) / sum_a' prod_k p_k(s, a' | theta_k)",
-             None),
-    Equation(4, "P(v) = exp(-F(v)) / sum_v' exp(-F(v'))", None),
-    Equation(5, "F(v) = -log sum_h exp(-E(v, h))  (free energy)", None),
+             "hrl_from_scratch.rbm.exact:poe_conditional"),
+    Equation(4, "P(v) = exp(-F(v)) / sum_v' exp(-F(v'))",
+             "hrl_from_scratch.rbm.exact:log_likelihood"),
+    Equation(5, "F(v) = -log sum_h exp(-E(v, h))  (free energy)",
+             "hrl_from_scratch.rbm.rbm:RBM.free_energy"),
     Equation(6, "h_t^l, m_t^l, z_t^l = F^l(m_{t-1}^l, h_{t-1}^l, h_t^{l-1}, h_{t-1}^{l+1}, "
                 "z_{t-1}^l, z_t^{l-1})", None),
     Equation(7, "m_t = f*m_{t-1} + i*g (update) | m_{t-1} (copy) | i*g (flush)", None),

@@ -32,6 +32,10 @@ LABEL_SIZES = (4, 2, 2)          # policies at levels 1, 2, 3
 
 
 def one_hot(k, n):
+    """Rows e_k of length n; ValueError for a label outside its group."""
+    k = np.asarray(k)
+    if k.size and (k.min() < 0 or k.max() >= n):
+        raise ValueError(f"label: expected values in [0, {n - 1}], got {k.min()}..{k.max()}")
     out = np.zeros((len(k), n))
     out[np.arange(len(k)), np.asarray(k, dtype=int)] = 1.0
     return out
@@ -47,7 +51,7 @@ def level1_frames(trace):
 class StackConfig:
     hidden: tuple = (32, 16, 8)
     order: tuple = (3, 3, 3)
-    cd: CDConfig = field(default_factory=lambda: CDConfig(k=1, lr=0.05, epochs=40,
+    cd: CDConfig = field(default_factory=lambda: CDConfig(k=1, lr=0.05, epochs=100,
                                                           batch_size=100))
 
 

@@ -1,0 +1,57 @@
+"""Gradcheck cases: the RBM's and the CRBM's free energy (Eq. 5), and the exact log-likelihood
+gradient of a tiny RBM (Eq. 4) by enumeration against finite differences."""
+
+import numpy as np
+
+from hrl_from_scratch.core.gradcheck import (TOL_STEP, check_function, check_module,
+                                             randomize_params, register_case)
+from hrl_from_scratch.rbm import exact
+from hrl_from_scratch.rbm.crbm import CRBM
+from hrl_from_scratch.rbm.rbm import RBM
+from hrl_from_scratch.rbm.units import Group, Layout
+
+
+def _free_energy_case(name, visible, seed):
+    rng = np.random.default_rng(seed)
+    rbm = randomize_params(RBM(5, 4, rng, visible=visible), rng)
+    v = rng.normal(size=(3, 5))
+    w = rng.normal(size=3)
+    arrays = dict(rbm.params, v=v)
+
+    def f():
+        return float(w @ rbm.free_energy(v))
+
+    F, cache = rbm.forward(v)
+    (dv,), grads = rbm.backward(w, cache)
+    return check_function(name, f, arrays, dict(grads, v=dv), TOL_STEP)
+
+
+@register_case("rbm_free_energy_bernoulli")
+def rbm_free_energy_bernoulli():
+    return _free_energy_case("rbm_free_energy_bernoulli", "bernoulli", 3)
+
+
+@register_case("rbm_free_energy_gaussian")
+def rbm_free_energy_gaussian():
+    return _free_energy_case("rbm_free_energy_gaussian", "gaussian", 11)
+
+
+@register_case("rbm_exact_log_likelihood")
+def rbm_exact_log_likelihood():
+    rng = np.random.default_rng(12)
+    rbm = randomize_params(RBM(5, 4, rng), rng, scale=1.0)
+    v = (rng.random((6, 5)) < 0.5).astype(np.float64)
+    return check_function("rbm_exact_log_likelihood", lambda: exact.log_likelihood(rbm, v),
+                          rbm.params, exact.log_likelihood_grad(rbm, v), TOL_STEP)
+
+
+@register_case("crbm_free_energy")
+def crbm_free_energy():
+    rng = np.random.default_rng(5)
+    layout = Layout([Group("x", "bernoulli", 2), Group("g", "gaussian", 2),
+                     Group("s", "softmax", 3)])
+    crbm = randomize_params(CRBM(layout, 4, 2, rng), rng)
+    # inputs of unit size keep the quadratic Gaussian term small, so finite-difference rounding
+    # (machine eps * |L| / eps) stays far below the gradient entries
+    v, u = 0.5 * rng.normal(size=(3, 7)), 0.5 * rng.normal(size=(3, 14))
+    return check_module("crbm_free_energy", crbm, (v, u), TOL_STEP, rng)

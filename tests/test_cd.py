@@ -1,0 +1,64 @@
+import numpy as np
+import pytest
+
+from hrl_from_scratch.core.gradcheck import randomize_params
+from hrl_from_scratch.rbm import RBM, exact
+from hrl_from_scratch.rbm.datasets import bars_and_stripes
+from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient, train_rbm
+
+
+def flat(g):
+    return np.concatenate([g[k].ravel() for k in ("W", "a", "b")])
+
+
+def cd_relative_error(k, rng_seed=0):
+    """CD-k averaged over many chains per data vector, against the exact gradient."""
+    rng = np.random.default_rng(11)
+    rbm = randomize_params(RBM(6, 4, rng), rng, scale=1.0)
+    data = (rng.random((8, 6)) < 0.5).astype(float)
+    reps = np.repeat(data, 3000, axis=0)
+    est = cd_gradient(rbm, reps, k, np.random.default_rng(rng_seed)).grads
+    ex = flat(exact.log_likelihood_grad(rbm, data))
+    return np.linalg.norm(flat(est) - ex) / np.linalg.norm(ex)
+
+
+def test_cd_k_approaches_exact_gradient_as_k_grows():
+    err = {k: np.mean([cd_relative_error(k, s) for s in range(2)]) for k in (1, 10, 20)}
+    assert err[10] <= 0.03 and err[20] <= 0.03
+    assert err[1] > 0.1, err
+
+
+def test_training_raises_likelihood_on_bars_and_stripes():
+    data = bars_and_stripes(3)
+    rng = np.random.default_rng(0)
+    rbm = RBM(9, 16, rng).init_visible_bias(data)
+    before = exact.log_likelihood(rbm, data)
+    train_rbm(rbm, data, rng, CDConfig(epochs=1000), progress=False)
+    assert exact.log_likelihood(rbm, data) > max(before + 2.0, -4.0)
+
+
+def test_persistent_chain_is_kept():
+    rng = np.random.default_rng(1)
+    rbm = randomize_params(RBM(4, 3, rng), rng)
+    data = (rng.random((6, 4)) < 0.5).astype(float)
+    hist = train_rbm(rbm, data, rng, CDConfig(epochs=3, persistent=True, batch_size=3), False)
+    assert len(hist) == 3
+
+
+def test_divergence_stops_with_a_clear_error():
+    rng = np.random.default_rng(2)
+    rbm = RBM(4, 3, rng)
+    rbm.params["b"][0] = np.nan   # a corrupted parameter: the first update must stop training
+    data = (rng.random((20, 4)) < 0.5).astype(float)
+    with pytest.raises(FloatingPointError, match="update of 'W'"):
+        train_rbm(rbm, data, rng, CDConfig(epochs=5), progress=False)
+
+
+def test_bad_config_names_the_argument():
+    with pytest.raises(ValueError, match="k"):
+        CDConfig(k=0)
+    with pytest.raises(ValueError, match="lr"):
+        CDConfig(lr=-0.1)
+    rng = np.random.default_rng(3)
+    with pytest.raises(ValueError, match="k"):
+        cd_gradient(RBM(3, 2, rng), np.zeros((2, 3)), 0, rng)

@@ -2,8 +2,15 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.envs import cart_bayes as cb
-from hrl_from_scratch.envs.cart_delivery import (DROP, LEFT, PICK, RIGHT, Trace, expert_trace,
-                                                 expert_traces)
+from hrl_from_scratch.envs.cart_delivery import (
+    DROP,
+    LEFT,
+    PICK,
+    RIGHT,
+    Trace,
+    expert_trace,
+    expert_traces,
+)
 
 
 def tiny_trace():
@@ -47,8 +54,8 @@ def test_belief_filter_is_never_certain_and_wrong():
 
 def test_window_table_counts_and_its_closed_form_ceiling():
     traces = [tiny_trace(), tiny_trace()]
-    table = cb.WindowTable(traces, 0)
-    np.testing.assert_allclose(table.predict(tiny_trace())[0], traces[0].obs.mean(axis=0))
+    table = cb.WindowTable(traces, 0)          # no frames: each bit's frequency
+    np.testing.assert_allclose(table.predict(tiny_trace())[0], [3 / 8, 2 / 8, 3 / 8])
     # with 3 frames of history the expert's traces have exactly 9 unpredictable bits each:
     # the start edge (2 tied bits = 1 expected error), and per delivery the step that finds the
     # packet and the step that reaches the far edge
@@ -66,7 +73,6 @@ def test_scoring_helpers():
     np.testing.assert_array_equal(cb.predictable([[0.0, 0.5, 1.0]]), [[True, False, True]])
     tr = tiny_trace()
     np.testing.assert_array_equal(cb.copy_previous(tr)[1:], tr.obs[:-1])
-    np.testing.assert_array_equal(cb.majority([tr]), [0, 0, 0])
 
 
 def test_bad_inputs():

@@ -1,8 +1,7 @@
 import numpy as np
 import pytest
 
-from hrl_from_scratch.envs.cart_delivery import (DROP, LEFT, PICK, RIGHT, CartDelivery,
-                                                 expert_trace)
+from hrl_from_scratch.envs.cart_delivery import DROP, LEFT, PICK, RIGHT, CartDelivery, expert_trace
 
 
 @pytest.mark.parametrize("length,top", [(4, 0), (7, 1), (12, 0)])

@@ -3,8 +3,8 @@ import pytest
 
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.rbm import RBM, exact
-from hrl_from_scratch.rbm.datasets import bars_and_stripes
 from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient, train_rbm
+from hrl_from_scratch.rbm.datasets import bars_and_stripes
 
 
 def flat(g):

@@ -3,10 +3,10 @@ import pytest
 
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.rbm import Group, Layout
+from hrl_from_scratch.rbm.cd import CDConfig
 from hrl_from_scratch.rbm.clamped import clamped_gibbs, exact_clamped, group_posterior
 from hrl_from_scratch.rbm.crbm import CRBM, history_windows
 from hrl_from_scratch.rbm.crbm_cd import train_crbm
-from hrl_from_scratch.rbm.cd import CDConfig
 
 MIXED = Layout([Group("x", "bernoulli", 2), Group("s", "softmax", 3)])
 

@@ -2,8 +2,7 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.core.gradcheck import randomize_params
-from hrl_from_scratch.rbm import RBM, Group, Layout
-from hrl_from_scratch.rbm import exact
+from hrl_from_scratch.rbm import RBM, Group, Layout, exact
 
 
 @pytest.mark.parametrize("D,H", [(5, 3), (3, 6), (8, 8)])

@@ -38,3 +38,14 @@ def test_label_outside_its_group_is_refused():
 def test_roc_auc():
     assert cart_eval.roc_auc(np.array([0.9, 0.1, 0.8]), np.array([True, False, False])) == 1.0
     assert cart_eval.roc_auc(np.array([0.5, 0.5]), np.array([True, False])) == 0.5
+
+
+def test_obs_scores_beside_baselines_and_ceilings(small_stack):
+    traces = expert_traces([6], 2, np.random.default_rng(3))
+    rep = cart_eval.replay(small_stack, traces)
+    sample = expert_traces([5, 6, 7], 30, np.random.default_rng(4))
+    s = cart_eval.obs_scores(rep, traces, sample, [5, 6, 7], 3)
+    assert s.crbm == pytest.approx(cart_eval.prediction_scores(rep, traces)[0])
+    assert s.window == pytest.approx(1 - 9 / (3 * 4 * 7))   # 9 unpredictable bits per trace
+    assert s.majority < s.window < s.full_past < 1
+    assert 0 < s.window_predictable < s.past_predictable < 1

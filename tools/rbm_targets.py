@@ -1,6 +1,6 @@
 """Measure the targets of issue 3 and print them.
 
-    OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 1.5 minutes on one thread)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 2 minutes on one thread)
 """
 
 import numpy as np
@@ -12,6 +12,7 @@ from hrl_from_scratch.rbm.datasets import bars_and_stripes
 from hrl_from_scratch.rbm.stack import CRBMStack
 
 TRAIN_LENGTHS = range(4, 11)
+HELD_OUT_LENGTHS = (5, 7, 9, 20)
 
 
 def bas_target():
@@ -34,18 +35,38 @@ def cart_targets():
                 for L in lengths for top in (0, 1)]
         print(f"closed loop, top label pinned, {name}: {np.mean(np.concatenate(wins)):.3f} "
               f"of episodes complete 4 alternating deliveries in 4 (L + 4) steps")
-    acc, bits, aucs = [], [], []
-    for L in (5, 7, 9, 20):
+    acc, aucs, scores = [], [], []
+    sample = expert_traces(HELD_OUT_LENGTHS, 100, np.random.default_rng(1))  # for the tables
+    for L in HELD_OUT_LENGTHS:
         traces = expert_traces([L], 10, np.random.default_rng(100 + L))
         rep = cart_eval.replay(stack, traces)
         acc.append(cart_eval.label_accuracy(rep, traces))
-        b, a = cart_eval.prediction_scores(rep, traces)
-        bits.append(b)
-        aucs.append(a)
+        aucs.append(cart_eval.prediction_scores(rep, traces)[1])
+        scores.append(cart_eval.obs_scores(rep, traces, sample, HELD_OUT_LENGTHS,
+                                           stack.levels[0].order))
     acc = np.array(acc)
     print(f"held-out label inference (lengths 5, 7, 9, 20): level 2 {acc[:, 0].mean():.3f}, "
           f"level 3 {acc[:, 1].mean():.3f} (after a 3-step burn-in)")
-    print(f"next-observation bits correct {np.mean(bits):.3f}; reward ROC AUC {np.mean(aucs):.3f}")
+    print(f"reward ROC AUC {np.mean(aucs):.3f}")
+    obs_report(scores, stack.levels[0].order)
+
+
+def obs_report(scores, n):
+    """Next-observation bits (mean over the held-out lengths) beside baselines and ceilings."""
+    mean = {k: np.mean([getattr(s, k) for s in scores]) for k in cart_eval.ObsScores._fields}
+    per_length = ", ".join(f"{L}: {s.crbm:.3f}" for L, s in zip(HELD_OUT_LENGTHS, scores))
+    print(f"next-observation bits correct (p(obs_t | history), all steps): CRBM stack "
+          f"{mean['crbm']:.3f} (per length {per_length}; target >= 0.95)")
+    print(f"  baselines: copy obs_(t-1) {mean['copy_previous']:.3f}, "
+          f"per-bit majority {mean['majority']:.3f}")
+    print(f"  Bayes ceilings: last {n} frames (what level 1 sees) {mean['window']:.3f}, "
+          f"whole past (exact filter, lengths uniform over 5, 7, 9, 20) {mean['full_past']:.3f}")
+    print(f"  CRBM / ceiling: {mean['crbm'] / mean['window']:.3f} of the {n}-frame ceiling, "
+          f"{mean['crbm'] / mean['full_past']:.3f} of the whole-past ceiling")
+    print(f"  on the predictable bits: CRBM {mean['crbm_window_predictable']:.3f} on the "
+          f"{mean['window_predictable']:.3f} of bits the last {n} frames determine, "
+          f"{mean['crbm_past_predictable']:.3f} on the {mean['past_predictable']:.3f} "
+          f"the whole past determines")
 
 
 if __name__ == "__main__":

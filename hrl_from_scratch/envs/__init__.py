@@ -1,6 +1,7 @@
 """Environments: the sparse-observation 1-D taxi of Sec. 3.4.5, one track (Taxi1D) or B tracks
-in lockstep (VectorTaxi), and the cart-delivery domain of Sec. 3.2.1 (cart_delivery.py). Gymnasium is optional: `register_gymnasium()` makes Taxi1D available
-as gymnasium.make("hrl_from_scratch/Taxi1D-v0") and is the only place that imports it."""
+in lockstep (VectorTaxi), the cart-delivery domain of Sec. 3.2.1 (cart_delivery.py) and its
+reference predictors (cart_bayes.py). Gymnasium is optional: `register_gymnasium()` makes Taxi1D
+available as gymnasium.make("hrl_from_scratch/Taxi1D-v0") and is the only place that imports it."""
 
 from hrl_from_scratch.envs.spaces import Discrete, MultiBinary
 from hrl_from_scratch.envs.taxi import Taxi1D

@@ -6,10 +6,10 @@ expert's traces). A bit is scored correct when (p > 1/2) matches it; a tie p = 1
 the expected score of either choice.
 
     copy_previous    baseline: obs_t = obs_{t-1} (zeros at t = 0)
-    majority         baseline: each bit's most frequent value, counted on sample traces
     WindowTable      the Bayes predictor given only the last n frames (obs, action): a lookup
                      table counted over a large sample of expert traces; as n grows it
-                     approaches the filter below
+                     approaches the filter below; with n = 0 it is the per-bit majority
+                     baseline (each bit's most frequent value)
     belief_filter    the exact Bayes predictor given the whole past: a filter over the hidden
                      state (track length, cart cell, packet cell, carried, level-2 policy) that
                      runs the environment's own rules (CartDelivery, expert_action) on every
@@ -76,11 +76,6 @@ class WindowTable:
 def copy_previous(trace):
     """(T, 3): predict obs_t = obs_{t-1}, zeros before the episode."""
     return np.concatenate([np.zeros((1, N_BITS)), trace.obs[:-1]])
-
-
-def majority(traces):
-    """(3,) the most frequent value of each bit over `traces` (as a probability of 0 or 1)."""
-    return (np.concatenate([tr.obs for tr in traces]).mean(axis=0) > 0.5).astype(float)
 
 
 def _env(L, pos, packet, carrying):

@@ -1,4 +1,5 @@
-"""The cart-delivery domain of Sec. 3.2.1, and a scripted hierarchical expert that labels its traces.
+"""The cart-delivery domain of Sec. 3.2.1, and a scripted hierarchical expert that labels its
+traces.
 
 A cart moves on a 1-D track of `length` cells, 0 (left edge) .. length - 1 (right edge). It sees
 only three bits, obs = [at left edge, packet lying here, at right edge]; it does not see whether

@@ -1,7 +1,8 @@
 """Annealed importance sampling of log Z (Salakhutdinov & Murray 2008), Bernoulli visibles.
 
 The base model A has zero weights and visible biases a_A, so at beta = 0 the hidden units are
-independent fair coins, log Z_0 = sum_i softplus(a_A,i) + H log 2, and v can be drawn exactly. The intermediate distributions, for 0 = beta_0 < ... < beta_K = 1,
+independent fair coins, log Z_0 = sum_i softplus(a_A,i) + H log 2, and v can be drawn exactly.
+The intermediate distributions, for 0 = beta_0 < ... < beta_K = 1,
     log p*_beta(v) = (1 - beta) a_A.v + beta a.v + sum_j softplus(beta (b_j + (v W)_j)),
 move from A (beta = 0) to the RBM (beta = 1). Each run draws v from A, then alternates a Gibbs
 step that leaves p_beta_k invariant with the weight update

@@ -3,13 +3,15 @@
     closed_loop          pin the top label, act greedily in the environment, count deliveries
     infer_labels         pin observed trajectories, read the level-2 and level-3 labels per step
     predict              next-observation bits from the history, reward from state + action
-All three run a batch of episodes of one track length in lockstep.
+All three run a batch of episodes of one track length in lockstep. obs_scores puts the
+next-observation bits beside the references of envs/cart_bayes.py (baselines and Bayes ceilings).
 """
 
 from typing import NamedTuple
 
 import numpy as np
 
+from hrl_from_scratch.envs import cart_bayes
 from hrl_from_scratch.envs.cart_delivery import CartDelivery, start_cell
 from hrl_from_scratch.rbm.stack import LABEL_SIZES, N_ACTIONS, decide, one_hot
 
@@ -114,6 +116,44 @@ def prediction_scores(rep, traces):
     reward = np.stack([tr.reward for tr in traces], axis=1)
     bits = float(np.mean((rep.obs_pred > 0.5) == (obs > 0.5)))
     return bits, roc_auc(rep.reward_pred.ravel(), reward.ravel() > 0)
+
+
+class ObsScores(NamedTuple):
+    """Fractions of next-observation bits correct on the same traces (ties score 1/2)."""
+
+    crbm: float                     # the stack's p(obs_t | history) of `replay`
+    copy_previous: float            # baseline: obs_t = obs_{t-1}
+    majority: float                 # baseline: every bit at its most frequent value
+    window: float                   # Bayes ceiling given the last n frames (n = level 1's order)
+    full_past: float                # Bayes ceiling given the whole past (exact filter)
+    crbm_window_predictable: float  # the stack on the bits the window determines for certain
+    window_predictable: float       # the fraction of bits the window determines for certain
+    crbm_past_predictable: float    # the stack on the bits the whole past determines
+    past_predictable: float         # the fraction of bits the whole past determines
+
+
+def obs_scores(rep, traces, sample, lengths, n):
+    """The stack's next-observation bits against the references of envs/cart_bayes.py.
+
+    sample: expert traces (disjoint from `traces`, the track lengths mixed as in the test) that
+    the window tables are counted on; the majority is the table with n = 0 frames. lengths: the
+    track lengths the exact filter's prior is uniform over; n: the window's frames."""
+    _stack_traces(traces)
+    obs = np.stack([tr.obs for tr in traces], axis=1)
+    tables = {"majority": cart_bayes.WindowTable(sample, 0),
+              "window": cart_bayes.WindowTable(sample, n)}
+    refs = {"copy_previous": [cart_bayes.copy_previous(tr) for tr in traces],
+            "majority": [tables["majority"].predict(tr) for tr in traces],
+            "window": [tables["window"].predict(tr) for tr in traces],
+            "full_past": [cart_bayes.belief_filter(tr, lengths) for tr in traces]}
+    refs = {k: np.stack(v, axis=1) for k, v in refs.items()}
+    score = {k: cart_bayes.bits_correct(p, obs) for k, p in refs.items()}
+    crbm = cart_bayes.bits_correct(rep.obs_pred, obs)
+    sure_w = cart_bayes.predictable(refs["window"])
+    sure_p = cart_bayes.predictable(refs["full_past"])
+    return ObsScores(float(crbm.mean()), *(float(score[k].mean()) for k in refs),
+                     float(crbm[sure_w].mean()), float(sure_w.mean()),
+                     float(crbm[sure_p].mean()), float(sure_p.mean()))
 
 
 def roc_auc(score, positive):

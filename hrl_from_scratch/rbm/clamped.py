@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.core.validate import check_int, check_rng
 from hrl_from_scratch.rbm.exact import poe_conditional
 
 

@@ -92,9 +92,11 @@ class CRBM(Module):
                 - np.sum((v @ self.params["W"]) * h, axis=1))
 
     def free_energy(self, v, u, hidden_field=None):
-        """Eq. (5) for the CRBM: F(v | u) = (visible term with a_hat) - sum_j softplus(b_hat_j + (v W)_j).
+        """Eq. (5) for the CRBM:
+        F(v | u) = (visible term with a_hat) - sum_j softplus(b_hat_j + (v W)_j).
 
-        hidden_field: optional extra input (B, H) to the hidden units (top-down from a layer above).
+        hidden_field: optional extra input (B, H) to the hidden units (top-down from a layer
+        above).
         """
         v, u = self._vu(v, u)
         a_hat, b_hat = self.dynamic_biases(u)
@@ -111,7 +113,8 @@ class CRBM(Module):
     def visible_input(self, h, u):
         """a_hat + W h, the total input of every visible unit."""
         a_hat, _ = self.dynamic_biases(u)
-        return a_hat + check_array("h", h, shape=(a_hat.shape[0], self.n_hidden)) @ self.params["W"].T
+        h = check_array("h", h, shape=(a_hat.shape[0], self.n_hidden))
+        return a_hat + h @ self.params["W"].T
 
     def p_v_mean(self, h, u):
         """E[v | h, u], group by group (N(a_hat + W h, 1) for Gaussian units)."""

@@ -17,7 +17,13 @@ import numpy as np
 
 from hrl_from_scratch.core.functional import sigmoid, softplus
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_choice, check_float, check_int, check_rng
+from hrl_from_scratch.core.validate import (
+    check_array,
+    check_choice,
+    check_float,
+    check_int,
+    check_rng,
+)
 from hrl_from_scratch.rbm.units import Group, Layout
 
 
@@ -110,7 +116,8 @@ class RBM(Module):
                 - np.sum((v @ self.params["W"]) * h, axis=1))
 
     def free_energy(self, v):
-        """Eq. (5): F(v) = -log sum_h exp(-E(v, h)) = (visible term) - sum_j softplus(b_j + (v W)_j).
+        """Eq. (5): F(v) = -log sum_h exp(-E(v, h))
+                       = (visible term) - sum_j softplus(b_j + (v W)_j).
 
         The sum over 2^H hidden states factorises because the hidden units are independent given v;
         softplus is logaddexp(0, x), which never overflows.
@@ -125,7 +132,8 @@ class RBM(Module):
         return F, FreeEnergyCache(v, self.p_h_given_v(v))
 
     def backward(self, dF, cache):
-        """dF (B,) -> ((dv,), grads): dF/dW = -v^T p(h|v), dF/db = -p(h|v), dF/da from the layout."""
+        """dF (B,) -> ((dv,), grads): dF/dW = -v^T p(h|v), dF/db = -p(h|v), dF/da from the
+        layout."""
         v, p_h = cache
         dF = check_array("dF", dF, shape=(v.shape[0],))
         da, dv_bias = self.layout.energy_term_grad(v, self.params["a"])

@@ -3,8 +3,13 @@ gradient of a tiny RBM (Eq. 4) by enumeration against finite differences."""
 
 import numpy as np
 
-from hrl_from_scratch.core.gradcheck import (TOL_STEP, check_function, check_module,
-                                             randomize_params, register_case)
+from hrl_from_scratch.core.gradcheck import (
+    TOL_STEP,
+    check_function,
+    check_module,
+    randomize_params,
+    register_case,
+)
 from hrl_from_scratch.rbm import exact
 from hrl_from_scratch.rbm.crbm import CRBM
 from hrl_from_scratch.rbm.rbm import RBM

@@ -76,7 +76,7 @@ class CRBMStack:
         """Train level 1 on the traces, then each level on the hidden probabilities below."""
         frames = [level1_frames(t) for t in traces]
         labels = [None, [t.label2 for t in traces], [t.label3 for t in traces]]
-        records = []
+        records, hidden = [], None
         for lvl, crbm in enumerate(self.levels):
             if lvl > 0:
                 frames = [np.concatenate([mu, one_hot(lab, LABEL_SIZES[lvl])], axis=1)
@@ -124,7 +124,7 @@ class CRBMStack:
         a2, _ = c2.dynamic_biases(hist[1])
         a3, _ = c3.dynamic_biases(hist[2])
         mu2 = mu3 = None
-        for it in range(n_iter):
+        for _ in range(n_iter):
             td1 = None if mu2 is None else top_down * self._down(c2, a2, mu2, 1)
             # level 1's free units are few (at most 256 joint values): solved exactly
             x1, mu1, _ = exact_clamped(c1, x1, hist[0], clamp1, td1)
@@ -150,7 +150,8 @@ class CRBMStack:
 
     def push(self, hist, decided):
         """Append one decided step (one-hot action and labels, observed obs and reward) to the
-        histories, newest first; the hidden probabilities are recomputed bottom-up, as in training."""
+        histories, newest first; the hidden probabilities are recomputed bottom-up, as in
+        training."""
         c1, c2, c3 = self.levels
         x1 = np.concatenate([decided["obs"], decided["action"], decided["label1"],
                              decided["reward"]], axis=1)

@@ -47,7 +47,12 @@ assert np.allclose(exact.poe_probability(tiny, V), np.exp(-tiny.free_energy(V) -
 # %%
 data = (rng.random((8, 5)) < 0.5).astype(float)
 g = exact.log_likelihood_grad(tiny, data)
-flat = lambda d: np.concatenate([d[k].ravel() for k in ("W", "a", "b")])
+
+
+def flat(d):
+    return np.concatenate([d[k].ravel() for k in ("W", "a", "b")])
+
+
 ks = [1, 2, 5, 10, 20]
 errs = []
 for k in ks:

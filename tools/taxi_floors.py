@@ -3,9 +3,9 @@
     python tools/taxi_floors.py [--episodes 1000] [--seed 0] [--lengths 6 10 15] [--start random]
 
 For each length, under the chosen start (default: "default"): the scripted policy's mean steps
-and mean ratio to the oracle, exactly (every layout once; they are equally likely) and by `evaluate` on fresh
-episodes; the random policy's success rate and ratios on the same number of episodes; and
-the optimal start value V* averaged over layouts (gamma 0.95, +1, -0.05).
+and mean ratio to the oracle, exactly (every layout once; they are equally likely) and by
+`evaluate` on fresh episodes; the random policy's success rate and ratios on the same number of
+episodes; and the optimal start value V* averaged over layouts (gamma 0.95, +1, -0.05).
 """
 
 import argparse

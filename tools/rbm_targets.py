@@ -61,8 +61,12 @@ def obs_report(scores, n):
           f"per-bit majority {mean['majority']:.3f}")
     print(f"  Bayes ceilings: last {n} frames (what level 1 sees) {mean['window']:.3f}, "
           f"whole past (exact filter, lengths uniform over 5, 7, 9, 20) {mean['full_past']:.3f}")
-    print(f"  CRBM / ceiling: {mean['crbm'] / mean['window']:.3f} of the {n}-frame ceiling, "
-          f"{mean['crbm'] / mean['full_past']:.3f} of the whole-past ceiling")
+    gain = {k: (mean["crbm"] - mean["majority"]) / (mean[k] - mean["majority"])
+            for k in ("window", "full_past")}
+    print(f"  CRBM / ceiling: {mean['crbm'] / mean['window']:.3f} of the {n}-frame ceiling "
+          f"({gain['window']:.2f} of its gain over the majority), "
+          f"{mean['crbm'] / mean['full_past']:.3f} of the whole-past ceiling "
+          f"({gain['full_past']:.2f} of its gain)")
     print(f"  on the predictable bits: CRBM {mean['crbm_window_predictable']:.3f} on the "
           f"{mean['window_predictable']:.3f} of bits the last {n} frames determine, "
           f"{mean['crbm_past_predictable']:.3f} on the {mean['past_predictable']:.3f} "

@@ -66,6 +66,31 @@ print(f"label accuracy: level 2 {acc2:.3f}, level 3 {acc3:.3f}; bits {bits:.3f};
 assert acc2 >= 0.9 and auc >= 0.9
 
 # %% [markdown]
+# ## How good can next-observation prediction be?
+# The packet reappears at a random cell, and the cart cannot see how long the track is, so some
+# bits cannot be predicted by anything. `envs/cart_bayes.py` puts two baselines (copy the last
+# observation; each bit's majority value) and two Bayes ceilings beside the CRBM, on the same
+# traces: a lookup table keyed by the last n frames (what level 1 of the stack sees), counted
+# over many expert traces, and an exact filter over the hidden state given the whole past (its
+# prior: track lengths uniform over the training range). On the held-out lengths of
+# tools/rbm_targets.py the 3-frame table misses exactly 9 bits of every trace: the start edge
+# (two tied bits, one expected miss), and per delivery the step that finds the packet and the
+# step that reaches the far edge; the whole past removes most of the latter once the cart has
+# crossed the track and knows its length.
+
+# %%
+sample = expert_traces(lengths, 20 if FAST else 100, np.random.default_rng(6))
+s = cart_eval.obs_scores(rep, held_out, sample, list(lengths), stack.levels[0].order)
+print(f"CRBM {s.crbm:.3f} | copy {s.copy_previous:.3f}, majority {s.majority:.3f} | "
+      f"ceilings: last 3 frames {s.window:.3f}, whole past {s.full_past:.3f}")
+print(f"CRBM on the bits the last 3 frames determine ({s.window_predictable:.2f} of all): "
+      f"{s.crbm_window_predictable:.3f}")
+
+# %% [markdown]
+# Measured with `OMP_NUM_THREADS=1 python tools/rbm_targets.py` (held-out lengths 5, 7, 9 and
+# 20, 20 traces each, the stack trained on lengths 4..10; mean over the lengths): RESULTS_HERE
+
+# %% [markdown]
 # ## Results: the figure of Sec. 3.2.1 (action brightness and policy-node activations)
 
 # %%

@@ -37,8 +37,11 @@ def crbm_cd_gradient(crbm, v0, u, k, rng):
     return {name: positive[name] - negative[name] for name in positive}
 
 
-def train_crbm(crbm, v, u, rng, config, progress=True):
-    """Minibatch CD-k on frames v (N, D) with histories u (N, n D); returns per-epoch records."""
+def train_crbm(crbm, v, u, rng, config, progress=True, gradient=None):
+    """Minibatch CD-k on frames v (N, D) with histories u (N, n D); returns per-epoch records.
+
+    gradient: optional replacement for the CD-k estimate, called as gradient(crbm, v, u) on each
+    minibatch (crbm_exact.exact_conditional_gradient: the exact gradient, CD run to equilibrium)."""
     v = check_array("v", v, shape=(None, crbm.n_visible))
     u = check_array("u", u, shape=(v.shape[0], crbm.order * crbm.n_visible))
     check_rng("rng", rng)
@@ -52,7 +55,8 @@ def train_crbm(crbm, v, u, rng, config, progress=True):
         order = rng.permutation(n)
         for start in range(0, n, config.batch_size):
             idx = order[start:start + config.batch_size]
-            grads = crbm_cd_gradient(crbm, v[idx], u[idx], config.k, rng)
+            grads = (crbm_cd_gradient(crbm, v[idx], u[idx], config.k, rng) if gradient is None
+                     else gradient(crbm, v[idx], u[idx]))
             apply_update(crbm.params, velocity, grads, lr, mom, config.weight_decay,
                          where=f"epoch {epoch}, batch starting at row {start}")
         history.append({"epoch": epoch, "free_energy": float(crbm.free_energy(v, u).mean())})

@@ -1,5 +1,6 @@
 """Gradcheck cases: the RBM's and the CRBM's free energy (Eq. 5), and the exact log-likelihood
-gradient of a tiny RBM (Eq. 4) by enumeration against finite differences."""
+gradient of a tiny RBM (Eq. 4) by enumeration against finite differences, and the same for the
+conditional log-likelihood of a small discrete CRBM (crbm_exact.py)."""
 
 import numpy as np
 
@@ -12,6 +13,7 @@ from hrl_from_scratch.core.gradcheck import (
 )
 from hrl_from_scratch.rbm import exact
 from hrl_from_scratch.rbm.crbm import CRBM
+from hrl_from_scratch.rbm.crbm_exact import conditional_log_likelihood, exact_conditional_gradient
 from hrl_from_scratch.rbm.rbm import RBM
 from hrl_from_scratch.rbm.units import Group, Layout
 
@@ -60,3 +62,18 @@ def crbm_free_energy():
     # (machine eps * |L| / eps) stays far below the gradient entries
     v, u = 0.5 * rng.normal(size=(3, 7)), 0.5 * rng.normal(size=(3, 14))
     return check_module("crbm_free_energy", crbm, (v, u), TOL_STEP, rng)
+
+
+@register_case("crbm_exact_conditional_log_likelihood")
+def crbm_exact_conditional_log_likelihood():
+    rng = np.random.default_rng(21)
+    layout = Layout([Group("x", "bernoulli", 2), Group("s", "softmax", 3)])
+    crbm = randomize_params(CRBM(layout, 4, 2, rng), rng, scale=1.0)
+    v = np.concatenate([(rng.random((6, 2)) < 0.5), np.eye(3)[rng.integers(0, 3, 6)]], axis=1)
+    u = rng.normal(size=(6, 10))
+    # eps 1e-5: the loss is O(1) (a log-sum-exp over 32 configurations) and some gradient entries
+    # are ~1e-3, so the rounding of a 1e-6 step (~1e-10 absolute) alone reaches 1e-7 relative
+    return check_function("crbm_exact_conditional_log_likelihood",
+                          lambda: float(conditional_log_likelihood(crbm, v, u).mean()),
+                          crbm.params, exact_conditional_gradient(crbm, v, u), TOL_STEP,
+                          eps=1e-5)

@@ -4,7 +4,11 @@
     level 2 visible: [p(h1 | v1, u1) (H1 Bernoulli), level-2 label (2 softmax)]
     level 3 visible: [p(h2 | v2, u2) (H2 Bernoulli), level-3 label (2 softmax)]
 Each level has its own history (newest first, zero frames before the episode) and is trained
-greedily with CD-k on the level below's hidden probabilities, as in Taylor's stacking.
+greedily on the level below's hidden probabilities, as in Taylor's stacking: levels 2 and 3
+with CD-k, level 1 by default with the exact gradient of log p(v | u) (crbm_exact.py).
+Departure: CD-1 fitted p(obs_t | history) visibly worse than the exact gradient (0.912 vs 0.918
+bits correct on held-out traces, the latter the Bayes ceiling for its 3-frame history; measured
+by tools/rbm_targets.py), and level 1 is small enough to enumerate, so it is trained exactly.
 
 Inference at one time step pins what is known (the observation, a label, a past trajectory, the
 histories) and runs up-down passes over the three levels: level 1's free units are summed out
@@ -25,6 +29,7 @@ from hrl_from_scratch.rbm.cd import CDConfig
 from hrl_from_scratch.rbm.clamped import exact_clamped
 from hrl_from_scratch.rbm.crbm import CRBM, history_windows
 from hrl_from_scratch.rbm.crbm_cd import train_crbm
+from hrl_from_scratch.rbm.crbm_exact import exact_conditional_gradient
 from hrl_from_scratch.rbm.units import Group, Layout
 
 N_OBS, N_ACTIONS = 3, 4          # the cart's observation bits and actions
@@ -53,6 +58,11 @@ class StackConfig:
     order: tuple = (3, 3, 3)
     cd: CDConfig = field(default_factory=lambda: CDConfig(k=1, lr=0.05, epochs=100,
                                                           batch_size=100))
+    # level 1's 256 visible configurations can be enumerated: None trains it with `cd` like the
+    # others; a CDConfig trains it with the exact gradient of log p(v | u) (crbm_exact.py) and
+    # that config's rate, momentum, decay and epochs (its `k` is unused)
+    level1_exact: CDConfig | None = field(default_factory=lambda: CDConfig(
+        k=1, lr=0.05, epochs=20, batch_size=100))
 
 
 class CRBMStack:
@@ -84,7 +94,10 @@ class CRBMStack:
             windows = [history_windows(f[:, None, :], crbm.order) for f in frames]
             v = np.concatenate([w[0][:, 0] for w in windows])
             u = np.concatenate([w[1][:, 0] for w in windows])
-            records.append(train_crbm(crbm, v, u, rng, self.config.cd, progress))
+            exact = lvl == 0 and self.config.level1_exact is not None
+            records.append(train_crbm(crbm, v, u, rng,
+                                      self.config.level1_exact if exact else self.config.cd,
+                                      progress, exact_conditional_gradient if exact else None))
             hidden = [crbm.p_h(w[0][:, 0], w[1][:, 0]) for w in windows]
         return records
 

@@ -1,0 +1,53 @@
+"""Exact conditional log-likelihood of a CRBM with discrete visible units, and its exact gradient,
+by enumerating the visible configurations (level 1 of the cart stack has 2^3 * 4 * 4 * 2 = 256).
+
+    Eq. (4) given the history:  log p(v | u) = -F(v | u) - log sum_v' exp(-F(v' | u))
+    its gradient (Eq. 2 with the chain run to equilibrium, k -> infinity):
+        d mean log p(v | u) / d theta = <stats>_data - <stats>_{p(v' | u)}
+with the statistics of crbm_cd.crbm_statistics (v h^T, u^T v, u^T h, v, h). For discrete units
+the visible term is -a_hat.v, so -F(v' | u) = a_hat.v' + sum_j softplus(b_hat_j + (v' W)_j).
+"""
+
+import numpy as np
+
+from hrl_from_scratch.core.functional import sigmoid, softmax, softplus
+from hrl_from_scratch.rbm.clamped import free_configurations
+from hrl_from_scratch.rbm.crbm_cd import crbm_statistics
+
+
+def _configurations(crbm):
+    if crbm.layout.gaussian.any():
+        raise ValueError("crbm: expected discrete visible units only, got Gaussian units")
+    return free_configurations(crbm.layout, np.zeros(crbm.n_visible, dtype=bool))   # (S, D)
+
+
+def _negative_free_energies(crbm, u, configs):
+    """-F(v' | u) for every history row and configuration, and the hidden inputs: (B, S), (B, S, H)."""
+    a_hat, b_hat = crbm.dynamic_biases(u)
+    x = b_hat[:, None, :] + (configs @ crbm.params["W"])[None]
+    return a_hat @ configs.T + softplus(x).sum(axis=2), x
+
+
+def conditional_log_likelihood(crbm, v, u):
+    """log p(v | u) of every row, exactly (B,)."""
+    v, u = crbm._vu(v, u)
+    neg_F, _ = _negative_free_energies(crbm, u, _configurations(crbm))
+    m = neg_F.max(axis=1)
+    log_z = m + np.log(np.exp(neg_F - m[:, None]).sum(axis=1))
+    return -crbm.free_energy(v, u) - log_z
+
+
+def exact_conditional_gradient(crbm, v, u):
+    """The exact gradient of the mean of log p(v | u) over the rows (the ascent direction that
+    CD-k estimates); a dict keyed like crbm.params."""
+    v, u = crbm._vu(v, u)
+    configs = _configurations(crbm)
+    positive = crbm_statistics(crbm, v, u, crbm.p_h(v, u))
+    neg_F, x = _negative_free_energies(crbm, u, configs)
+    p = softmax(neg_F)                                   # p(v' | u), (B, S)
+    p_h = p[:, :, None] * sigmoid(x)                     # p(v' | u) p(h = 1 | v', u)
+    n = v.shape[0]
+    Ev, Eh = p @ configs, p_h.sum(axis=1)                # E[v' | u], E[h | u], per row
+    negative = {"W": configs.T @ p_h.sum(axis=0) / n, "A": u.T @ Ev / n, "B": u.T @ Eh / n,
+                "a": Ev.mean(axis=0), "b": Eh.mean(axis=0)}
+    return {name: positive[name] - negative[name] for name in positive}

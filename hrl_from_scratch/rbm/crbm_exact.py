@@ -22,7 +22,8 @@ def _configurations(crbm):
 
 
 def _negative_free_energies(crbm, u, configs):
-    """-F(v' | u) for every history row and configuration, and the hidden inputs: (B, S), (B, S, H)."""
+    """-F(v' | u) for every history row and configuration, and the hidden inputs:
+    (B, S) and (B, S, H)."""
     a_hat, b_hat = crbm.dynamic_biases(u)
     x = b_hat[:, None, :] + (configs @ crbm.params["W"])[None]
     return a_hat @ configs.T + softplus(x).sum(axis=2), x

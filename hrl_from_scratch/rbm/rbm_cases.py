@@ -59,9 +59,10 @@ def crbm_free_energy():
                      Group("s", "softmax", 3)])
     crbm = randomize_params(CRBM(layout, 4, 2, rng), rng)
     # inputs of unit size keep the quadratic Gaussian term small, so finite-difference rounding
-    # (machine eps * |L| / eps) stays far below the gradient entries
+    # (machine eps * |L| / eps) stays far below the gradient entries; at eps 1e-6 it still
+    # reached 1.1e-7 relative on a small entry of A, so the step is 1e-5 (the loss is smooth)
     v, u = 0.5 * rng.normal(size=(3, 7)), 0.5 * rng.normal(size=(3, 14))
-    return check_module("crbm_free_energy", crbm, (v, u), TOL_STEP, rng)
+    return check_module("crbm_free_energy", crbm, (v, u), TOL_STEP, rng, eps=1e-5)
 
 
 @register_case("crbm_exact_conditional_log_likelihood")

@@ -1,7 +1,11 @@
 """Measure the targets of issue 3 and print them.
 
     OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 2 minutes on one thread)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-cd   (level 1 trained with CD-1,
+                                                  the recipe before crbm_exact.py, for comparison)
 """
+
+import argparse
 
 import numpy as np
 
@@ -9,7 +13,7 @@ from hrl_from_scratch.envs.cart_delivery import expert_traces
 from hrl_from_scratch.rbm import RBM, cart_eval, exact
 from hrl_from_scratch.rbm.cd import CDConfig, train_rbm
 from hrl_from_scratch.rbm.datasets import bars_and_stripes
-from hrl_from_scratch.rbm.stack import CRBMStack
+from hrl_from_scratch.rbm.stack import CRBMStack, StackConfig
 
 TRAIN_LENGTHS = range(4, 11)
 HELD_OUT_LENGTHS = (5, 7, 9, 20)
@@ -26,9 +30,9 @@ def bas_target():
           f"median {np.median(lls):.3f} nats (target >= -3.0, optimum {-np.log(14):.3f})")
 
 
-def cart_targets():
+def cart_targets(level1_cd=False):
     rng = np.random.default_rng(0)
-    stack = CRBMStack(rng)
+    stack = CRBMStack(rng, StackConfig(level1_exact=None) if level1_cd else None)
     stack.fit(expert_traces(TRAIN_LENGTHS, 20, rng), rng, progress=False)
     for name, lengths in (("training lengths", list(TRAIN_LENGTHS)), ("length 20", [20])):
         wins = [cart_eval.closed_loop(stack, L, top, 20, rng).success
@@ -74,5 +78,9 @@ def obs_report(scores, n):
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--level1-cd", action="store_true",
+                        help="train level 1 of the stack with CD-1 instead of the exact gradient")
+    args = parser.parse_args()
     bas_target()
-    cart_targets()
+    cart_targets(args.level1_cd)

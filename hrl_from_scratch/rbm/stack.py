@@ -6,9 +6,9 @@
 Each level has its own history (newest first, zero frames before the episode) and is trained
 greedily on the level below's hidden probabilities, as in Taylor's stacking: levels 2 and 3
 with CD-k, level 1 by default with the exact gradient of log p(v | u) (crbm_exact.py).
-Departure: CD-1 fitted p(obs_t | history) visibly worse than the exact gradient (0.912 vs 0.918
-bits correct on held-out traces, the latter the Bayes ceiling for its 3-frame history; measured
-by tools/rbm_targets.py), and level 1 is small enough to enumerate, so it is trained exactly.
+Departure: the text trains every level by CD; level 1 is small enough to enumerate, and CD-1
+left its p(obs_t | history) below the Bayes ceiling of a 3-frame history where the exact gradient
+reaches it (tools/rbm_targets.py, with and without --level1-cd, measures both).
 
 Inference at one time step pins what is known (the observation, a label, a past trajectory, the
 histories) and runs up-down passes over the three levels: level 1's free units are summed out

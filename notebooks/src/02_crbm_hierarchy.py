@@ -36,6 +36,9 @@ print("level 2 ", trace.label2.tolist())
 
 # %% [markdown]
 # ## Training the three-level stack (greedy, level by level)
+# Levels 2 and 3 learn by CD-1. Level 1 has only 256 visible configurations, so it learns by the
+# exact gradient of log p(v | u) (`rbm/crbm_exact.py`, CD with the chain run to equilibrium);
+# `StackConfig(level1_exact=None)` trains it by CD-1 as well, for comparison.
 
 # %%
 lengths = range(4, 8) if FAST else range(4, 11)
@@ -88,7 +91,15 @@ print(f"CRBM on the bits the last 3 frames determine ({s.window_predictable:.2f}
 
 # %% [markdown]
 # Measured with `OMP_NUM_THREADS=1 python tools/rbm_targets.py` (held-out lengths 5, 7, 9 and
-# 20, 20 traces each, the stack trained on lengths 4..10; mean over the lengths): RESULTS_HERE
+# 20, 20 traces each, the stack trained on lengths 4..10, mean over the lengths; the filter's
+# prior is uniform over 5, 7, 9 and 20): the stack gets 0.918 of the bits right (per length
+# 0.875, 0.906, 0.925, 0.964), exactly the Bayes ceiling of its 3-frame history (0.918), against
+# 0.844 for copying the last observation and 0.885 for the per-bit majority; it is right on all
+# the bits the 3 frames determine (0.614 of the bits). The whole past would allow 0.952, so the
+# issue's target of 0.95 is out of reach for any predictor that sees 3 frames; the stack reaches
+# 0.964 of the whole-past ceiling (0.961 on the 0.823 of bits the whole past determines).
+# With level 1 trained by CD-1 (`python tools/rbm_targets.py --level1-cd`) the stack got 0.912:
+# after a pick and one step left it predicted the left edge with p = 0.59 where the data say 0.21.
 
 # %% [markdown]
 # ## Results: the figure of Sec. 3.2.1 (action brightness and policy-node activations)

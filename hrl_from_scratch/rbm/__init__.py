@@ -8,8 +8,10 @@
     ais.py      annealed importance sampling of log Z
     crbm.py     conditional RBM (Taylor, Hinton & Roweis 2006): history, dynamic biases A, B
     crbm_cd.py  CD-k training of a CRBM on sequences
+    crbm_exact.py  exact log p(v | u) and its gradient for small discrete CRBMs (enumeration)
     clamped.py  clamped inference: pin any units, Gibbs-sample or solve exactly for the rest
     stack.py    three CRBMs stacked with policy labels (Fig. 2) for the cart-delivery domain
+    cart_eval.py  the measurements of Sec. 3.2.1 on a trained stack, beside envs/cart_bayes.py
 """
 
 from hrl_from_scratch.rbm.rbm import RBM

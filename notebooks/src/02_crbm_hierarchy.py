@@ -99,7 +99,7 @@ print(f"CRBM on the bits the last 3 frames determine ({s.window_predictable:.2f}
 # issue's target of 0.95 is out of reach for any predictor that sees 3 frames; the stack reaches
 # 0.964 of the whole-past ceiling (0.961 on the 0.823 of bits the whole past determines).
 # With level 1 trained by CD-1 (`python tools/rbm_targets.py --level1-cd`) the stack got 0.912:
-# after a pick and one step left it predicted the left edge with p = 0.59 where the data say 0.21.
+# after a pick and one step left it gave the left edge p = 0.59, where the 3-frame table has 0.21.
 
 # %% [markdown]
 # ## Results: the figure of Sec. 3.2.1 (action brightness and policy-node activations)

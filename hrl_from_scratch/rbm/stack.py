@@ -62,7 +62,7 @@ class StackConfig:
     # others; a CDConfig trains it with the exact gradient of log p(v | u) (crbm_exact.py) and
     # that config's rate, momentum, decay and epochs (its `k` is unused)
     level1_exact: CDConfig | None = field(default_factory=lambda: CDConfig(
-        k=1, lr=0.05, epochs=20, batch_size=100))
+        k=1, lr=0.05, epochs=60, batch_size=100))
 
 
 class CRBMStack:

@@ -1,6 +1,6 @@
 """Measure the targets of issue 3 and print them.
 
-    OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 2 minutes on one thread)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 5 CPU minutes on one thread)
     OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-cd   (level 1 trained with CD-1,
                                                   the recipe before crbm_exact.py, for comparison)
 """

@@ -1,0 +1,12 @@
+"""Recurrent networks by hand: the tanh RNN, the LSTM (Sec. 3.3.1), stacked and bidirectional
+layers, the multidimensional multidirectional LSTM (Sec. 3.3.2) and a small supervised trainer."""
+
+from hrl_from_scratch.rnn.lstm import GATES, LSTM, LSTMCell, LSTMState, gate_slice
+
+from hrl_from_scratch.rnn.rnn_cell import RNN, RNNCell, RNNState
+from hrl_from_scratch.rnn.stacked import BidirectionalLSTM, StackedLSTM
+
+__all__ = [
+    "GATES", "LSTM", "LSTMCell", "LSTMState", "gate_slice", "RNN", "RNNCell", "RNNState",
+    "StackedLSTM", "BidirectionalLSTM",
+]

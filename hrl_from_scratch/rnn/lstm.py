@@ -1,0 +1,143 @@
+"""The LSTM cell of Fig. 5 and its sequence layer (Fig. 6), with hand-written backward steps.
+
+Gate order f, i, o, g, as in Eq. (9). With s = x W + h_{t-1} U + b split into four H-wide slices:
+    f = sigm(s_f + p_f * m_{t-1})        forget gate
+    i = sigm(s_i + p_i * m_{t-1})        input gate
+    g = tanh(s_g)                        cell proposal
+    m_t = f * m_{t-1} + i * g            the cell (the UPDATE operation of Eq. (7))
+    o = sigm(s_o + p_o * m_t)            output gate
+    h_t = o * tanh(m_t)                  (Eq. (8) outside COPY)
+The peepholes p_f, p_i, p_o are diagonal (one weight per unit) and optional.
+Rows are batch entries: the text's `U h` for one column vector is `h @ U` here.
+Shapes: W (D, 4H), U (H, 4H), b (4H,); the forget slice of b starts at 1.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from hrl_from_scratch.core import init
+from hrl_from_scratch.core.functional import sigmoid
+from hrl_from_scratch.core.module import Module
+from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.rnn.sequence import SequenceLayer
+
+GATES = ("f", "i", "o", "g")
+
+
+def gate_slice(name, H):
+    """The columns of gate `name` ("f", "i", "o" or "g") in a (.., 4H) pre-activation."""
+    k = GATES.index(name)
+    return slice(k * H, (k + 1) * H)
+
+
+class LSTMState(NamedTuple):
+    h: np.ndarray  # (B, H) hidden output
+    m: np.ndarray  # (B, H) cell ("memory"), the dissertation's m
+
+
+def init_lstm_params(rng, D, H, peepholes, forget_bias=1.0):
+    """W: Xavier per gate; U: orthogonal per gate; b: zeros except forget_bias on the f slice."""
+    W = np.concatenate([init.xavier_uniform(rng, D, H) for _ in GATES], axis=1)
+    U = np.concatenate([init.orthogonal(rng, (H, H)) for _ in GATES], axis=1)
+    b = np.zeros(4 * H)
+    b[gate_slice("f", H)] = forget_bias
+    params = {"W": W, "U": U, "b": b}
+    if peepholes:
+        params.update(p_f=np.zeros(H), p_i=np.zeros(H), p_o=np.zeros(H))
+    return params
+
+
+class LSTMCell(Module):
+    """One LSTM step. forward(x (B, D), state) -> (state_new, cache), state = LSTMState(h, m)."""
+
+    def __init__(self, input_size, hidden_size, rng, peepholes=False, forget_bias=1.0,
+                 dtype=np.float64):
+        super().__init__()
+        self.input_size = check_int("input_size", input_size, low=1)
+        self.hidden_size = check_int("hidden_size", hidden_size, low=1)
+        check_rng("rng", rng)
+        self.peepholes = bool(peepholes)
+        params = init_lstm_params(rng, self.input_size, self.hidden_size, self.peepholes,
+                                  forget_bias)
+        self.params = {k: v.astype(dtype) for k, v in params.items()}
+
+    def zero_state(self, B, dtype=np.float64):
+        z = np.zeros((B, self.hidden_size), dtype=dtype)
+        return LSTMState(z, z.copy())
+
+    def step_forward(self, x, state):
+        """f, i, o, g from s = x W + h_prev U + b (+ peepholes); m = f m_prev + i g; h = o tanh m."""
+        p, H = self.params, self.hidden_size
+        h_prev, m_prev = state
+        s = x @ p["W"] + h_prev @ p["U"] + p["b"]
+        s_f, s_i = s[:, gate_slice("f", H)], s[:, gate_slice("i", H)]
+        s_o, s_g = s[:, gate_slice("o", H)], s[:, gate_slice("g", H)]
+        if self.peepholes:
+            s_f = s_f + p["p_f"] * m_prev
+            s_i = s_i + p["p_i"] * m_prev
+        f, i, g = sigmoid(s_f), sigmoid(s_i), np.tanh(s_g)
+        m = f * m_prev + i * g
+        if self.peepholes:
+            s_o = s_o + p["p_o"] * m
+        o = sigmoid(s_o)
+        tanh_m = np.tanh(m)
+        h = o * tanh_m
+        cache = (x, h_prev, m_prev, f, i, o, g, m, tanh_m)
+        return LSTMState(h, m), cache
+
+    def step_backward(self, dstate, cache):
+        """(dstate_new, cache) -> (dx, dstate_prev, grads).
+
+        dm = dm_next + dh o (1 - tanh^2 m) [+ ds_o p_o]; ds_o = dh tanh(m) o (1 - o);
+        ds_f = dm m_prev f (1 - f); ds_i = dm g i (1 - i); ds_g = dm i (1 - g^2);
+        dm_prev = dm f [+ ds_f p_f + ds_i p_i]; dh_prev = ds U^T; dx = ds W^T.
+        """
+        p, H = self.params, self.hidden_size
+        x, h_prev, m_prev, f, i, o, g, m, tanh_m = cache
+        dh, dm_next = dstate
+        ds_o = dh * tanh_m * o * (1.0 - o)
+        dm = dm_next + dh * o * (1.0 - tanh_m * tanh_m)
+        if self.peepholes:
+            dm = dm + ds_o * p["p_o"]
+        ds_f = dm * m_prev * f * (1.0 - f)
+        ds_i = dm * g * i * (1.0 - i)
+        ds_g = dm * i * (1.0 - g * g)
+        dm_prev = dm * f
+        ds = np.empty((x.shape[0], 4 * H), dtype=np.result_type(x, dh))
+        ds[:, gate_slice("f", H)], ds[:, gate_slice("i", H)] = ds_f, ds_i
+        ds[:, gate_slice("o", H)], ds[:, gate_slice("g", H)] = ds_o, ds_g
+        grads = {"W": x.T @ ds, "U": h_prev.T @ ds, "b": ds.sum(axis=0)}
+        if self.peepholes:
+            dm_prev = dm_prev + ds_f * p["p_f"] + ds_i * p["p_i"]
+            grads.update(p_f=(ds_f * m_prev).sum(axis=0), p_i=(ds_i * m_prev).sum(axis=0),
+                         p_o=(ds_o * m).sum(axis=0))
+        return ds @ p["W"].T, LSTMState(ds @ p["U"].T, dm_prev), grads
+
+    def forward(self, x, state):
+        """Module form of one step: (x (B, D), state) -> (state_new, cache)."""
+        check_array("x", x, shape=(None, self.input_size))
+        B = x.shape[0]
+        if not isinstance(state, LSTMState):
+            raise ValueError(f"state: expected an LSTMState(h, m), got {type(state).__name__}")
+        check_array("state.h", state.h, shape=(B, self.hidden_size))
+        check_array("state.m", state.m, shape=(B, self.hidden_size))
+        return self.step_forward(x, state)
+
+    def backward(self, dstate, cache):
+        """(dstate_new, cache) -> ((dx, dstate_prev), grads)."""
+        dx, dstate_prev, grads = self.step_backward(dstate, cache)
+        return (dx, dstate_prev), grads
+
+
+class LSTM(SequenceLayer):
+    """An LSTM over x (T, B, D).
+
+    forward(x, state0=None, truncate=None) -> ((hs (T, B, H), final LSTMState), cache)
+    backward((dhs, dfinal), cache) -> ((dx, dstate0), grads)    (dstate0 is None if state0 was)
+    """
+
+    def __init__(self, input_size, hidden_size, rng, peepholes=False, forget_bias=1.0,
+                 dtype=np.float64):
+        super().__init__(LSTMCell(input_size, hidden_size, rng, peepholes, forget_bias, dtype))
+        self.peepholes = self.cell.peepholes

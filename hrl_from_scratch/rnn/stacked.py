@@ -1,41 +1,16 @@
 """Layers built from LSTM sequence layers: the stacked LSTM (Sec. 3.3.1, stacked description) and
 the bidirectional LSTM of Fig. 8.
-
-Each composite owns one flat params dict whose keys are prefixed by the sublayer ("l0.W",
-"fw.U", ...). Before every pass the sublayers are pointed at those arrays, so an optimiser or a
-gradient check that replaces an entry of the composite's dict is seen by the sublayers.
+Both are Composites: one flat params dict with keys prefixed by the sublayer ("l0.W", "fw.U").
 """
 
 import numpy as np
 
-from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.rnn.composite import Composite
 from hrl_from_scratch.rnn.lstm import LSTM
 
 
-class _Composite(Module):
-    def __init__(self, layers):
-        super().__init__()
-        self.layers = layers
-        self.params = {f"{name}.{k}": v for name, layer in layers.items()
-                       for k, v in layer.params.items()}
-
-    def _sync(self):
-        for name, layer in self.layers.items():
-            layer.params = {k: self.params[f"{name}.{k}"] for k in layer.params}
-
-    def _merge(self, name, grads, into):
-        for k, g in grads.items():
-            into[f"{name}.{k}"] = g
-
-    def _check_states(self, states0, n):
-        if states0 is not None and not (isinstance(states0, tuple) and len(states0) == n):
-            raise ValueError(f"states0: expected None or a tuple of {n} LSTMStates, "
-                             f"got {type(states0).__name__}")
-        return (None,) * n if states0 is None else states0
-
-
-class StackedLSTM(_Composite):
+class StackedLSTM(Composite):
     """LSTM layers on top of each other: layer l reads layer l-1's hidden sequence.
 
     forward(x (T, B, D), states0=None) -> ((hs of the top layer, tuple of final states), cache)
@@ -77,7 +52,7 @@ class StackedLSTM(_Composite):
         return (dhs, tuple(dstates0)), grads
 
 
-class BidirectionalLSTM(_Composite):
+class BidirectionalLSTM(Composite):
     """Fig. 8: a forward layer reads x_1..x_T, a backward layer reads x_T..x_1; their hidden
     sequences, aligned in time, are concatenated into (T, B, 2H). They meet only at the output.
 

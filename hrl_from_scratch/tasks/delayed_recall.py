@@ -1,0 +1,37 @@
+"""Delayed recall: show one of n symbols, then `delay` distractor steps, then on a cue name the
+symbol.
+
+    t = 0:               x = one-hot(symbol)                 (channels 0 .. n-1)
+    t = 1 .. delay:      x = one-hot(random distractor)      (channels n .. n + n_distractors - 1)
+    t = delay + 1:       x = cue                             (the last channel); target = symbol
+Only the cue step is scored, so chance is 1/n. The distractors matter: with blank steps an RNN
+whose U starts orthogonal just rotates the first input along and recalls it easily; a stream of
+inputs it must learn to ignore is what separates it from the LSTM. The gradient reaching t = 0 from the cue passes
+through `delay + 1` recurrent Jacobians: the plain RNN's product of diag(1 - h^2) U^T shrinks
+geometrically, while the LSTM's cell path multiplies only by forget gates near 1.
+"""
+
+import numpy as np
+
+from hrl_from_scratch.core.validate import check_int, check_rng
+
+
+def delayed_recall_batch(rng, batch_size, delay, n_symbols=4, n_distractors=4):
+    """(x (delay + 2, B, n_symbols + n_distractors + 1), targets (T, B) int, mask (T, B) bool)."""
+    check_rng("rng", rng)
+    B = check_int("batch_size", batch_size, low=1)
+    delay = check_int("delay", delay, low=0)
+    n = check_int("n_symbols", n_symbols, low=2)
+    n_d = check_int("n_distractors", n_distractors, low=1)
+    T = delay + 2
+    symbols = rng.integers(0, n, size=B)
+    x = np.zeros((T, B, n + n_d + 1))
+    x[0, np.arange(B), symbols] = 1.0
+    distractors = n + rng.integers(0, n_d, size=(delay, B))
+    x[1:T - 1][np.arange(delay)[:, None], np.arange(B)[None, :], distractors] = 1.0
+    x[-1, :, -1] = 1.0
+    targets = np.zeros((T, B), dtype=np.int64)
+    targets[-1] = symbols
+    mask = np.zeros((T, B), dtype=bool)
+    mask[-1] = True
+    return x, targets, mask

@@ -2,11 +2,13 @@
 layers, the multidimensional multidirectional LSTM (Sec. 3.3.2) and a small supervised trainer."""
 
 from hrl_from_scratch.rnn.lstm import GATES, LSTM, LSTMCell, LSTMState, gate_slice
-
+from hrl_from_scratch.rnn.mdlstm import MDLSTM2D, MDLSTMSequence, sweep_reference
+from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
 from hrl_from_scratch.rnn.rnn_cell import RNN, RNNCell, RNNState
 from hrl_from_scratch.rnn.stacked import BidirectionalLSTM, StackedLSTM
 
 __all__ = [
     "GATES", "LSTM", "LSTMCell", "LSTMState", "gate_slice", "RNN", "RNNCell", "RNNState",
-    "StackedLSTM", "BidirectionalLSTM",
+    "StackedLSTM", "BidirectionalLSTM", "MDLSTMCell", "MDLSTM2D", "MDLSTMSequence",
+    "sweep_reference",
 ]

@@ -29,7 +29,8 @@ class SequenceClassifier(Composite):
     """
 
     def __init__(self, recurrent, n_classes, rng, n_features=None):
-        n_features = recurrent.hidden_size if n_features is None else n_features
+        if n_features is None:
+            n_features = getattr(recurrent, "output_size", recurrent.hidden_size)
         super().__init__({"rnn": recurrent, "out": Linear(n_features, n_classes, rng)})
         self.n_classes = n_classes
 

@@ -1,0 +1,144 @@
+"""The cell of the multidimensional multidirectional LSTM (Sec. 3.3.2, Figs. 7, 9, 10).
+
+Cell variant: the *averaged-forget* MDLSTM cell. Graves, Fernandez & Schmidhuber (2007) give a
+cell at grid position (r, c) one forget gate per incoming dimension k and the cell update
+    m = i * g + sum_k f_k * m_k,
+where m_k is the cell of the predecessor along dimension k (the neighbour above, the neighbour
+to the left, and, when the grid is also recurrent in time, the same cell at the previous step).
+With two or three forget gates near 1, sum_k f_k approaches 2 or 3 and m grows geometrically
+along the diagonals of the sweep. Here the forget-weighted predecessors are averaged over the
+N(r, c) predecessors that exist (off-grid neighbours do not count):
+    m = i * g + (1 / N) * sum_k f_k * m_k
+so the total weight on the past is at most 1, |m| can grow at most by 1 per step along any path,
+and each f_k can start at the usual forget bias of 1. A cell with one predecessor (a 1-D chain)
+is exactly the ordinary LSTM; a corner cell with none is m = i * g.
+Departure: the text gives no cell equations; this is Graves' cell with the forget sum averaged,
+for the stability reason above.
+
+Gates, in order f_<dim> for each incoming dimension, then i, o, g (Eq. (9)'s order, with one f per
+dimension). With s = x W + sum_k h_k U_k + b:
+    f_k = sigm(s_fk), i = sigm(s_i), o = sigm(s_o), g = tanh(s_g), h = o * tanh(m).
+Rows are batch entries (`h @ U` for the text's `U h`). Every parameter carries a leading
+direction axis, so the four directional sublayers (their own weights each) run in one batched
+matmul: x (n_dir, M, D) @ W (n_dir, D, G) -> (n_dir, M, G), M = batch x cells.
+"""
+
+import numpy as np
+
+from hrl_from_scratch.core import init
+from hrl_from_scratch.core.functional import sigmoid
+from hrl_from_scratch.core.module import Module
+from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.rnn.lstm import LSTMState
+
+
+def _T(A):
+    """Transpose the last two axes of a stack of matrices."""
+    return np.swapaxes(A, -1, -2)
+
+
+class MDLSTMCell(Module):
+    """One averaged-forget MDLSTM step for a stack of directions.
+
+    dims: the names of the incoming dimensions, ("up", "left") for a 2-D sweep, plus "time" when
+    the grid is recurrent in time. Params: W (n_dir, D, G), U_<dim> (n_dir, H, G), b (n_dir, G),
+    G = (len(dims) + 3) H.
+    """
+
+    def __init__(self, input_size, hidden_size, rng, dims=("up", "left"), n_directions=4,
+                 forget_bias=1.0, dtype=np.float64):
+        super().__init__()
+        self.input_size = D = check_int("input_size", input_size, low=1)
+        self.hidden_size = H = check_int("hidden_size", hidden_size, low=1)
+        self.n_directions = nd = check_int("n_directions", n_directions, low=1, high=4)
+        check_rng("rng", rng)
+        if not dims or len(set(dims)) != len(dims):
+            raise ValueError(f"dims: expected distinct dimension names, got {dims!r}")
+        self.dims = tuple(dims)
+        self.gates = tuple(f"f_{k}" for k in self.dims) + ("i", "o", "g")
+        G = len(self.gates) * H
+        b = np.zeros((nd, G))
+        for k in self.dims:
+            b[:, self.gate_slice(f"f_{k}")] = forget_bias
+        params = {"W": np.stack([init.xavier_uniform(rng, D, G) for _ in range(nd)])}
+        for k in self.dims:
+            params[f"U_{k}"] = np.stack([np.concatenate(
+                [init.orthogonal(rng, (H, H)) for _ in self.gates], axis=1) for _ in range(nd)])
+        params["b"] = b
+        self.params = {k: v.astype(dtype) for k, v in params.items()}
+
+    def gate_slice(self, name):
+        """Columns of gate `name` (f_up, f_left, f_time, i, o, g) in the G-wide pre-activation."""
+        k, H = self.gates.index(name), self.hidden_size
+        return slice(k * H, (k + 1) * H)
+
+    def direction(self, d):
+        """A one-direction cell whose params are views of direction d's slices of this one."""
+        view = MDLSTMCell.__new__(MDLSTMCell)
+        view.__dict__.update(self.__dict__)
+        view.n_directions = 1
+        view.params = {k: v[d:d + 1] for k, v in self.params.items()}
+        return view
+
+    def step_forward(self, x, preds, inv_n):
+        """x (n_dir, M, D); preds: {dim: LSTMState(h, m) each (n_dir, M, H)}; inv_n (M, 1) = 1/N.
+
+        s = x W + sum_k h_k U_k + b; m = i g + inv_n sum_k f_k m_k; h = o tanh(m).
+        """
+        p = self.params
+        s = x @ p["W"] + p["b"][:, None, :]
+        for k in self.dims:
+            s = s + preds[k].h @ p[f"U_{k}"]
+        f = {k: sigmoid(s[..., self.gate_slice(f"f_{k}")]) for k in self.dims}
+        i = sigmoid(s[..., self.gate_slice("i")])
+        o = sigmoid(s[..., self.gate_slice("o")])
+        g = np.tanh(s[..., self.gate_slice("g")])
+        carry = sum(f[k] * preds[k].m for k in self.dims)
+        m = i * g + inv_n * carry
+        tanh_m = np.tanh(m)
+        h = o * tanh_m
+        return LSTMState(h, m), (x, preds, inv_n, f, i, o, g, tanh_m)
+
+    def step_backward(self, dstate, cache):
+        """(dstate, cache) -> (dx, {dim: dLSTMState}, grads).
+
+        dm = dm_in + dh o (1 - tanh^2 m); ds_o = dh tanh(m) o (1 - o); ds_i = dm g i (1 - i);
+        ds_g = dm i (1 - g^2); ds_fk = dm inv_n m_k f_k (1 - f_k); dm_k = dm inv_n f_k;
+        dh_k = ds U_k^T; dx = ds W^T.
+        """
+        p = self.params
+        x, preds, inv_n, f, i, o, g, tanh_m = cache
+        dh, dm_in = dstate
+        dm = dm_in + dh * o * (1.0 - tanh_m * tanh_m)
+        ds = np.empty(x.shape[:2] + (len(self.gates) * self.hidden_size,))
+        ds[..., self.gate_slice("o")] = dh * tanh_m * o * (1.0 - o)
+        ds[..., self.gate_slice("i")] = dm * g * i * (1.0 - i)
+        ds[..., self.gate_slice("g")] = dm * i * (1.0 - g * g)
+        dm_scaled = dm * inv_n
+        for k in self.dims:
+            ds[..., self.gate_slice(f"f_{k}")] = dm_scaled * preds[k].m * f[k] * (1.0 - f[k])
+        grads = {"W": _T(x) @ ds, "b": ds.sum(axis=1)}
+        dpreds = {}
+        for k in self.dims:
+            U = p[f"U_{k}"]
+            grads[f"U_{k}"] = _T(preds[k].h) @ ds
+            dpreds[k] = LSTMState(ds @ _T(U), dm_scaled * f[k])
+        return ds @ _T(p["W"]), dpreds, grads
+
+    def forward(self, x, preds, inv_n):
+        """Module form: preds is a tuple of LSTMStates in the order of self.dims."""
+        nd, H = self.n_directions, self.hidden_size
+        check_array("x", x, shape=(nd, None, self.input_size))
+        M = x.shape[1]
+        if not (isinstance(preds, tuple) and len(preds) == len(self.dims)):
+            raise ValueError(f"preds: expected a tuple of {len(self.dims)} LSTMStates "
+                             f"({self.dims}), got {type(preds).__name__}")
+        for k, st in zip(self.dims, preds):
+            check_array(f"preds.{k}.h", st.h, shape=(nd, M, H))
+            check_array(f"preds.{k}.m", st.m, shape=(nd, M, H))
+        check_array("inv_n", inv_n, shape=(M, 1))
+        return self.step_forward(x, dict(zip(self.dims, preds)), inv_n)
+
+    def backward(self, dstate, cache):
+        dx, dpreds, grads = self.step_backward(dstate, cache)
+        return (dx, tuple(dpreds[k] for k in self.dims), None), grads

@@ -8,10 +8,16 @@ come before it in its sublayer's sweep; optionally (temporal=True) also its own 
 previous input step. The sublayers' hidden outputs are summed into the layer's output.
 
 Vectorisation: a sublayer's cells on one anti-diagonal of its sweep are independent, so a sweep
-is R + C - 1 steps. Each sublayer's grid is flipped so that its sweep starts at (0, 0); then the
-k-th anti-diagonal holds the same positions for all four sublayers, and the cell runs them all
-in one batched call. sweep_reference() below is the plain double loop over rows and columns, in
-original coordinates, one sublayer at a time; the tests check that both agree exactly.
+is R + C - 1 steps. Each sublayer's grid is reflected so that its sweep starts at (0, 0); then
+the k-th anti-diagonal holds the same positions for all four sublayers, and the cell runs them
+all in one batched call. Inside the sweep the grid is stored *skewed*: cell (r, c) of the
+reflected grid sits at [k, r] with k = r + c, so anti-diagonal k is the contiguous block
+[k, r0:r1], its up-neighbours are [k - 1, r0 - 1:r1 - 1] and its left-neighbours
+[k - 1, r0:r1] (one row of zero padding in front of each axis makes off-grid neighbours zero).
+Every read and write of the sweep is then a slice; the only gathers are the conversions between
+grid and skewed layout, once per call. sweep_reference() below is the plain double loop over
+rows and columns, in original coordinates, one sublayer at a time; the tests check that both
+agree exactly.
 """
 
 import numpy as np
@@ -47,6 +53,28 @@ def predecessor_counts(R, C, temporal):
     return np.maximum((r > 0).astype(int) + (c > 0) + int(temporal), 1)
 
 
+def skew_index(R, C, directions):
+    """Where each cell lives in the skewed layout: arrays (d, k, j) over sublayers d and, for
+    each d in the same row-major order, every original cell (r, c); (r', c') is (r, c) reflected
+    for sublayer d, k = r' + c' its anti-diagonal and j = r' its row."""
+    r, c = (a.ravel() for a in np.meshgrid(np.arange(R), np.arange(C), indexing="ij"))
+    d, k, j = [], [], []
+    for n, name in enumerate(directions):
+        flip_r, flip_c = DIRECTIONS[name]
+        r2 = R - 1 - r if flip_r else r
+        c2 = C - 1 - c if flip_c else c
+        d.append(np.full(r.size, n))
+        k.append(r2 + c2)
+        j.append(r2)
+    return np.concatenate(d), np.concatenate(k), np.concatenate(j)
+
+
+def _block(A, k, r0, r1):
+    """Rows r0:r1 of skewed diagonal k, as (n_dir, n * B, F) (a view: cells major, batch minor)."""
+    a = A[:, k, r0:r1]
+    return a.reshape(a.shape[0], -1, a.shape[-1])
+
+
 class MDLSTM2D(Module):
     """forward(x (B, R, C, D), state_prev=None) -> ((y (B, R, C, H), state), cache).
 
@@ -68,7 +96,10 @@ class MDLSTM2D(Module):
         dims = ("up", "left", "time") if temporal else ("up", "left")
         self.cell = MDLSTMCell(input_size, hidden_size, rng, dims, len(directions), forget_bias)
         self.input_size, self.hidden_size = self.cell.input_size, self.cell.hidden_size
-        self._inv_n = 1.0 / predecessor_counts(*self.grid, self.temporal)
+        R, C = self.grid
+        inv_n = 1.0 / predecessor_counts(R, C, self.temporal)
+        self._diagonals = [(rs[0], rs[-1] + 1, inv_n[rs, cs]) for rs, cs in anti_diagonals(R, C)]
+        self._skew = skew_index(R, C, self.directions)
 
     @property
     def params(self):
@@ -77,11 +108,6 @@ class MDLSTM2D(Module):
     @params.setter
     def params(self, value):
         self.cell.params = value
-
-    def _flip_all(self, a, row_axis):
-        """Stack of per-sublayer flips: a (n_dir, ...) with grid axes row_axis, row_axis + 1."""
-        return np.stack([flip(a[d], name, row_axis - 1, row_axis)
-                         for d, name in enumerate(self.directions)])
 
     def _check(self, x, state_prev):
         R, C = self.grid
@@ -94,33 +120,43 @@ class MDLSTM2D(Module):
             check_array("state_prev.h", state_prev.h, shape=want)
             check_array("state_prev.m", state_prev.m, shape=want)
 
+    def _to_skew(self, g, pad):
+        """(n_dir, B, R, C, F) grid -> skewed (n_dir, K + pad, R + pad, B, F), K = R + C - 1."""
+        nd, B, R, C, F = g.shape
+        d, k, j = self._skew
+        S = np.zeros((nd, R + C - 1 + pad, R + pad, B, F))
+        S[d, k + pad, j + pad] = g.transpose(0, 2, 3, 1, 4).reshape(nd * R * C, B, F)
+        return S
+
+    def _from_skew(self, S, pad):
+        """Inverse of _to_skew: skewed -> (n_dir, B, R, C, F) grid."""
+        (R, C), (nd, B, F) = self.grid, (S.shape[0],) + S.shape[3:]
+        d, k, j = self._skew
+        return S[d, k + pad, j + pad].reshape(nd, R, C, B, F).transpose(0, 3, 1, 2, 4)
+
     def forward(self, x, state_prev=None):
         self._check(x, state_prev)
         nd, (R, C), H, B = len(self.directions), self.grid, self.hidden_size, x.shape[0]
-        xf = self._flip_all(np.broadcast_to(x, (nd,) + x.shape), 2)
-        if self.temporal:
-            if state_prev is None:
-                state_prev = LSTMState(*(np.zeros((nd, B, R, C, H)) for _ in range(2)))
-            prev = LSTMState(*(self._flip_all(a, 2) for a in state_prev))
-        # padded grids: cell (r, c) lives at (r + 1, c + 1); row 0 and column 0 stay zero
-        Hp, Mp = np.zeros((nd, B, R + 1, C + 1, H)), np.zeros((nd, B, R + 1, C + 1, H))
+        X = self._to_skew(np.broadcast_to(x, (nd,) + x.shape), 0)
+        if self.temporal and state_prev is None:
+            P = LSTMState(np.zeros((nd, R + C - 1, R, B, H)), np.zeros((nd, R + C - 1, R, B, H)))
+        elif self.temporal:
+            P = LSTMState(self._to_skew(state_prev.h, 0), self._to_skew(state_prev.m, 0))
+        # skewed grids padded by one: diagonal k, row r lives at [k + 1, r + 1]
+        Hs, Ms = np.zeros((nd, R + C, R + 1, B, H)), np.zeros((nd, R + C, R + 1, B, H))
         caches = []
-        for rs, cs in anti_diagonals(R, C):
-            n = len(rs)
-
-            def take(A, r, c):
-                return A[:, :, r, c].reshape(nd, B * n, -1)
-
-            preds = {"up": LSTMState(take(Hp, rs, cs + 1), take(Mp, rs, cs + 1)),
-                     "left": LSTMState(take(Hp, rs + 1, cs), take(Mp, rs + 1, cs))}
+        for k, (r0, r1, inv_n) in enumerate(self._diagonals):
+            preds = {"up": LSTMState(_block(Hs, k, r0, r1), _block(Ms, k, r0, r1)),
+                     "left": LSTMState(_block(Hs, k, r0 + 1, r1 + 1),
+                                       _block(Ms, k, r0 + 1, r1 + 1))}
             if self.temporal:
-                preds["time"] = LSTMState(take(prev.h, rs, cs), take(prev.m, rs, cs))
-            inv_n = np.tile(self._inv_n[rs, cs], B)[:, None]
-            state, c = self.cell.step_forward(take(xf, rs, cs), preds, inv_n)
-            Hp[:, :, rs + 1, cs + 1] = state.h.reshape(nd, B, n, H)
-            Mp[:, :, rs + 1, cs + 1] = state.m.reshape(nd, B, n, H)
+                preds["time"] = LSTMState(_block(P.h, k, r0, r1), _block(P.m, k, r0, r1))
+            state, c = self.cell.step_forward(_block(X, k, r0, r1), preds,
+                                              np.repeat(inv_n, B)[:, None])
+            Hs[:, k + 1, r0 + 1:r1 + 1] = state.h.reshape(nd, r1 - r0, B, H)
+            Ms[:, k + 1, r0 + 1:r1 + 1] = state.m.reshape(nd, r1 - r0, B, H)
             caches.append(c)
-        state = LSTMState(self._flip_all(Hp[:, :, 1:, 1:], 2), self._flip_all(Mp[:, :, 1:, 1:], 2))
+        state = LSTMState(self._from_skew(Hs, 1), self._from_skew(Ms, 1))
         return (state.h.sum(axis=0), state), (caches, B, state_prev is not None)
 
     def backward(self, dout, cache):
@@ -128,37 +164,34 @@ class MDLSTM2D(Module):
         dy, dstate = dout
         caches, B, given = cache
         nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size
-        dHp, dMp = np.zeros((nd, B, R + 1, C + 1, H)), np.zeros((nd, B, R + 1, C + 1, H))
+        dh_grid = np.zeros((nd, B, R, C, H))
         if dy is not None:
-            dHp[:, :, 1:, 1:] += self._flip_all(np.broadcast_to(dy, (nd,) + dy.shape), 2)
+            dh_grid = dh_grid + dy
+        dm_grid = np.zeros((nd, B, R, C, H))
         if dstate is not None:
-            dHp[:, :, 1:, 1:] += self._flip_all(dstate.h, 2)
-            dMp[:, :, 1:, 1:] += self._flip_all(dstate.m, 2)
-        dxf = np.zeros((nd, B, R, C, D))
-        dprev = LSTMState(np.zeros((nd, B, R, C, H)), np.zeros((nd, B, R, C, H)))
+            dh_grid, dm_grid = dh_grid + dstate.h, dm_grid + dstate.m
+        dHs, dMs = self._to_skew(dh_grid, 1), self._to_skew(dm_grid, 1)
+        dX = np.zeros((nd, R + C - 1, R, B, D))
+        dP = LSTMState(np.zeros((nd, R + C - 1, R, B, H)), np.zeros((nd, R + C - 1, R, B, H)))
         grads = self.cell.zero_grads()
-        for (rs, cs), c in reversed(list(zip(anti_diagonals(R, C), caches))):
-            n = len(rs)
-
-            def take(A):
-                return A[:, :, rs + 1, cs + 1].reshape(nd, B * n, H)
-
-            def put(A, r, c, v):
-                A[:, :, r, c] += v.reshape(nd, B, n, -1)
-
-            dx, dpreds, g = self.cell.step_backward(LSTMState(take(dHp), take(dMp)), c)
-            for k in grads:
-                grads[k] += g[k]
-            put(dxf, rs, cs, dx)
-            put(dHp, rs, cs + 1, dpreds["up"].h)
-            put(dMp, rs, cs + 1, dpreds["up"].m)
-            put(dHp, rs + 1, cs, dpreds["left"].h)
-            put(dMp, rs + 1, cs, dpreds["left"].m)
+        for k in reversed(range(len(caches))):
+            r0, r1, _ = self._diagonals[k]
+            n = r1 - r0
+            dstate_k = LSTMState(_block(dHs, k + 1, r0 + 1, r1 + 1),
+                                 _block(dMs, k + 1, r0 + 1, r1 + 1))
+            dx, dpreds, g = self.cell.step_backward(dstate_k, caches[k])
+            for name in grads:
+                grads[name] += g[name]
+            dX[:, k, r0:r1] = dx.reshape(nd, n, B, D)
+            for A, a in ((dHs, dpreds["up"].h), (dMs, dpreds["up"].m)):
+                A[:, k, r0:r1] += a.reshape(nd, n, B, H)
+            for A, a in ((dHs, dpreds["left"].h), (dMs, dpreds["left"].m)):
+                A[:, k, r0 + 1:r1 + 1] += a.reshape(nd, n, B, H)
             if self.temporal:
-                put(dprev.h, rs, cs, dpreds["time"].h)
-                put(dprev.m, rs, cs, dpreds["time"].m)
-        dx = self._flip_all(dxf, 2).sum(axis=0)
-        dprev = LSTMState(self._flip_all(dprev.h, 2), self._flip_all(dprev.m, 2))
+                dP.h[:, k, r0:r1] = dpreds["time"].h.reshape(nd, n, B, H)
+                dP.m[:, k, r0:r1] = dpreds["time"].m.reshape(nd, n, B, H)
+        dx = self._from_skew(dX, 0).sum(axis=0)
+        dprev = LSTMState(self._from_skew(dP.h, 0), self._from_skew(dP.m, 0))
         return (dx, dprev if given else None), grads
 
 

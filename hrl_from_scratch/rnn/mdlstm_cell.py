@@ -57,6 +57,7 @@ class MDLSTMCell(Module):
         self.dims = tuple(dims)
         self.gates = tuple(f"f_{k}" for k in self.dims) + ("i", "o", "g")
         G = len(self.gates) * H
+        self._slices = {name: slice(n * H, (n + 1) * H) for n, name in enumerate(self.gates)}
         b = np.zeros((nd, G))
         for k in self.dims:
             b[:, self.gate_slice(f"f_{k}")] = forget_bias
@@ -69,8 +70,7 @@ class MDLSTMCell(Module):
 
     def gate_slice(self, name):
         """Columns of gate `name` (f_up, f_left, f_time, i, o, g) in the G-wide pre-activation."""
-        k, H = self.gates.index(name), self.hidden_size
-        return slice(k * H, (k + 1) * H)
+        return self._slices[name]
 
     def direction(self, d):
         """A one-direction cell whose params are views of direction d's slices of this one."""
@@ -89,9 +89,10 @@ class MDLSTMCell(Module):
         s = x @ p["W"] + p["b"][:, None, :]
         for k in self.dims:
             s = s + preds[k].h @ p[f"U_{k}"]
-        f = {k: sigmoid(s[..., self.gate_slice(f"f_{k}")]) for k in self.dims}
-        i = sigmoid(s[..., self.gate_slice("i")])
-        o = sigmoid(s[..., self.gate_slice("o")])
+        # the sigmoid gates f_<dim>..., i, o come first, g last: one sigmoid call for all of them
+        sig = sigmoid(s[..., :self.gate_slice("g").start])
+        f = {k: sig[..., self.gate_slice(f"f_{k}")] for k in self.dims}
+        i, o = sig[..., self.gate_slice("i")], sig[..., self.gate_slice("o")]
         g = np.tanh(s[..., self.gate_slice("g")])
         carry = sum(f[k] * preds[k].m for k in self.dims)
         m = i * g + inv_n * carry

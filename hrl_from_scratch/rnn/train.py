@@ -79,19 +79,22 @@ def accuracy(model, x, targets, mask):
 
 
 def fit(model, sample_batch, steps, rng, optimizer="adam", lr=1e-2, max_norm=1.0,
-        eval_every=0, evaluate=None, stop_at=None, progress=True):
+        eval_every=0, evaluate=None, stop_at=None, progress=True, opt=None):
     """Train `model` for up to `steps` updates; return a history dict of lists.
 
     Each update: a batch from sample_batch(rng), forward, cross-entropy, backward, clip by global
     norm, optimiser step. Every `eval_every` updates `evaluate(model)` is recorded (an accuracy,
     say); training stops early once it reaches `stop_at`. A non-finite loss or gradient raises
-    FloatingPointError naming the update.
+    FloatingPointError naming the update. opt: an optimiser from core.optim over model.params to
+    continue with (its moments carry over, e.g. between the stages of a curriculum); if None a
+    new one of kind `optimizer` with rate `lr` is made.
     """
     check_int("steps", steps, low=1)
     check_rng("rng", rng)
     check_choice("optimizer", optimizer, set(OPTIMIZERS))
     check_float("lr", lr, low=0.0, low_open=True)
-    opt = OPTIMIZERS[optimizer](model.params, lr=lr)
+    if opt is None:
+        opt = OPTIMIZERS[optimizer](model.params, lr=lr)
     history = {"step": [], "loss": [], "grad_norm": [], "eval_step": [], "eval": []}
     bar = tqdm(range(steps), disable=not progress, desc="fit")
     for step in bar:

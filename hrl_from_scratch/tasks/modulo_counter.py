@@ -1,0 +1,131 @@
+"""The modulo counter of Sec. 3.3.2, learned by a 4 x 4 multidimensional multidirectional LSTM
+with four directional sublayers, recurrent in time.
+
+Two variants, K = 8 by default, sequences of length 4K:
+  "literal" (as in the dissertation): the input at step t is the one-hot current number n_t of a
+      counting sequence n_t = (n_0 + t) mod K with a random start n_0; the target is the next
+      number (n_t + 1) mod K, including the rollover K - 1 -> 0.
+  "memory": the input is only a tick bit b_t (1 with probability p_tick); the target is the
+      running count (b_0 + ... + b_t) mod K, so the network has to keep the count itself.
+Departure: the text does not say how the ticks of the memory variant arrive; random ticks make
+the count depend on the whole history rather than on t alone.
+
+The targets (100% per-step accuracy on 1,000 held-out sequences of length 4K, and the training
+times) are measured by tools/lstm_targets.py.
+"""
+
+import time
+
+import numpy as np
+
+from hrl_from_scratch.core.optim import Adam
+from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
+from hrl_from_scratch.rnn.mdlstm import MDLSTMSequence
+from hrl_from_scratch.rnn.train import SequenceClassifier, fit
+
+VARIANTS = ("literal", "memory")
+
+
+def counter_batch(rng, batch_size, K=8, length=None, variant="literal", p_tick=0.5):
+    """(x (T, B, D), targets (T, B), mask (T, B) all True, rollover (T, B) bool); T = 4K default.
+
+    literal: D = K, x_t = one-hot(n_t), target (n_t + 1) mod K. memory: D = 1, x_t = b_t, target
+    (b_0 + ... + b_t) mod K. rollover marks the steps whose target wraps round to 0.
+    """
+    check_rng("rng", rng)
+    B = check_int("batch_size", batch_size, low=1)
+    K = check_int("K", K, low=2)
+    T = 4 * K if length is None else check_int("length", length, low=1)
+    check_choice("variant", variant, set(VARIANTS))
+    check_float("p_tick", p_tick, low=0.0, high=1.0, low_open=True)
+    if variant == "literal":
+        n = (rng.integers(0, K, size=B)[None, :] + np.arange(T)[:, None]) % K
+        x = np.eye(K)[n]
+        targets = (n + 1) % K
+        rollover = n == K - 1
+    else:
+        ticks = (rng.random((T, B)) < p_tick).astype(np.int64)
+        x = ticks[..., None].astype(np.float64)
+        targets = np.cumsum(ticks, axis=0) % K
+        rollover = (ticks == 1) & (targets == 0)
+    return x, targets, np.ones((T, B), dtype=bool), rollover
+
+
+def counter_model(K=8, variant="literal", rng=None, hidden_size=2, grid=(4, 4)):
+    """SequenceClassifier(MDLSTMSequence on a 4 x 4 grid, four sublayers) -> K logits per step.
+
+    The readout is linear in the flattened summed grid (R * C * hidden_size features).
+    """
+    check_rng("rng", rng)
+    check_choice("variant", variant, set(VARIANTS))
+    D = check_int("K", K, low=2) if variant == "literal" else 1
+    return SequenceClassifier(MDLSTMSequence(D, hidden_size, grid, rng), K, rng)
+
+
+def evaluate(model, x, targets, rollover, chunk=250):
+    """Per-step accuracy over every step, and over the rollover steps alone (argmax = target).
+
+    The batch is run `chunk` sequences at a time to bound the memory the caches take.
+    """
+    hits = []
+    for a in range(0, x.shape[1], chunk):
+        logits, _ = model.forward(x[:, a:a + chunk])
+        hits.append(logits.argmax(axis=-1) == targets[:, a:a + chunk])
+    hit = np.concatenate(hits, axis=1)
+    return {"accuracy": float(hit.mean()),
+            "rollover_accuracy": float(hit[rollover].mean()) if rollover.any() else float("nan"),
+            "n_rollovers": int(rollover.sum()), "n_steps": int(hit.size)}
+
+
+def _sampler(batch_size, K, length, variant):
+    def sample(rng):
+        return counter_batch(rng, batch_size, K, length, variant)[:3]
+    return sample
+
+
+def _scorer(val):
+    def score(model):
+        return evaluate(model, val[0], val[1], val[3])["accuracy"]
+    return score
+
+
+def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=1e-2,
+                  hidden_size=2, lengths=None, eval_every=25, n_val=200, progress=True):
+    """Adam with global-norm clipping at 1 on batches of fresh sequences, until a held-out
+    validation set of n_val sequences is counted perfectly, or `steps` updates in all.
+
+    lengths: a curriculum over sequence length, e.g. (K, 2K, 4K): train on sequences of length
+    lengths[0] until its own validation set is perfect, then go on to the next length with the
+    same optimiser (default: (4K,), no curriculum). Returns (model, history, timing): history has
+    per-update "step", "loss", the validation curve "eval_step", "eval", and "stage_start", the
+    update at which each length began; timing has "wall" and "cpu" seconds of the training.
+    """
+    check_choice("variant", variant, set(VARIANTS))
+    K = check_int("K", K, low=2)
+    steps = check_int("steps", steps, low=1)
+    lengths = (4 * K,) if lengths is None else tuple(check_int("lengths", L, low=1)
+                                                     for L in lengths)
+    if not lengths:
+        raise ValueError("lengths: expected None or a non-empty sequence of ints, got ()")
+    rng = np.random.default_rng(seed)
+    model = counter_model(K, variant, rng, hidden_size)
+    opt = Adam(model.params, lr=lr)
+    history = {"step": [], "loss": [], "eval_step": [], "eval": [], "stage_start": [],
+               "lengths": lengths}
+    wall, cpu = time.perf_counter(), time.process_time()
+    done = 0
+    for n, L in enumerate(lengths):
+        if done >= steps:
+            break
+        val = counter_batch(np.random.default_rng(seed + 10_000 + n), n_val, K, L, variant)
+        h = fit(model, _sampler(batch_size, K, L, variant), steps - done, rng, lr=lr,
+                max_norm=1.0, eval_every=eval_every, evaluate=_scorer(val), stop_at=1.0,
+                progress=progress, opt=opt)
+        history["stage_start"].append(done)
+        history["step"] += [done + s for s in h["step"]]
+        history["loss"] += h["loss"]
+        history["eval_step"] += [done + s for s in h["eval_step"]]
+        history["eval"] += h["eval"]
+        done += len(h["step"])
+    timing = {"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu}
+    return model, history, timing

@@ -6,14 +6,20 @@ symbol.
     t = delay + 1:       x = cue                             (the last channel); target = symbol
 Only the cue step is scored, so chance is 1/n. The distractors matter: with blank steps an RNN
 whose U starts orthogonal just rotates the first input along and recalls it easily; a stream of
-inputs it must learn to ignore is what separates it from the LSTM. The gradient reaching t = 0 from the cue passes
-through `delay + 1` recurrent Jacobians: the plain RNN's product of diag(1 - h^2) U^T shrinks
-geometrically, while the LSTM's cell path multiplies only by forget gates near 1.
+inputs it must learn to ignore is what separates it from the LSTM. The gradient reaching t = 0
+from the cue passes through `delay + 1` recurrent Jacobians: the plain RNN's product of
+diag(1 - h^2) U^T shrinks geometrically, while the LSTM's cell path multiplies only by forget
+gates near 1.
 """
+
+import time
 
 import numpy as np
 
-from hrl_from_scratch.core.validate import check_int, check_rng
+from hrl_from_scratch.core.validate import check_choice, check_int, check_rng
+from hrl_from_scratch.rnn.lstm import LSTM
+from hrl_from_scratch.rnn.rnn_cell import RNN
+from hrl_from_scratch.rnn.train import SequenceClassifier, accuracy, fit
 
 
 def delayed_recall_batch(rng, batch_size, delay, n_symbols=4, n_distractors=4):
@@ -35,3 +41,34 @@ def delayed_recall_batch(rng, batch_size, delay, n_symbols=4, n_distractors=4):
     mask = np.zeros((T, B), dtype=bool)
     mask[-1] = True
     return x, targets, mask
+
+
+def _recall_sampler(batch_size, delay, n_symbols):
+    def sample(rng):
+        return delayed_recall_batch(rng, batch_size, delay, n_symbols)
+    return sample
+
+
+def _recall_scorer(val):
+    def score(model):
+        return accuracy(model, *val)
+    return score
+
+
+def train_recall(cell="lstm", delay=50, hidden_size=32, seed=0, steps=1500, batch_size=32,
+                 lr=3e-3, n_symbols=4, eval_every=25, n_val=200, progress=True):
+    """Train a SequenceClassifier over an LSTM or a tanh RNN (`cell` "lstm" or "rnn") on delayed
+    recall with Adam and global-norm clipping at 1, until n_val held-out validation sequences are
+    all recalled or `steps` updates. Returns (model, history, timing) as train_counter does."""
+    check_choice("cell", cell, {"lstm", "rnn"})
+    delay = check_int("delay", delay, low=0)
+    rng = np.random.default_rng(seed)
+    val = delayed_recall_batch(np.random.default_rng(seed + 10_000), n_val, delay, n_symbols)
+    layer = (LSTM if cell == "lstm" else RNN)(val[0].shape[2], hidden_size, rng)
+    model = SequenceClassifier(layer, n_symbols, rng)
+    wall, cpu = time.perf_counter(), time.process_time()
+    history = fit(model, _recall_sampler(batch_size, delay, n_symbols), steps, rng, lr=lr,
+                  max_norm=1.0, eval_every=eval_every, evaluate=_recall_scorer(val), stop_at=1.0,
+                  progress=progress)
+    timing = {"wall": time.perf_counter() - wall, "cpu": time.process_time() - cpu}
+    return model, history, timing

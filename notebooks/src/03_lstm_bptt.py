@@ -1,0 +1,158 @@
+# %% [markdown]
+# # 03 LSTM and backpropagation through time
+#
+# **Background.** A recurrent network reuses one set of weights at every step of a sequence.
+# Training it by gradient descent means backpropagating through the unrolled computation
+# (BPTT). For the plain tanh RNN the gradient that reaches step $t - k$ from step $t$ is a
+# product of $k$ Jacobians $\mathrm{diag}(1 - h^2)\, U^\top$, which shrinks (or explodes)
+# geometrically in $k$: the network cannot learn dependencies that span many steps. The LSTM
+# (Hochreiter & Schmidhuber 1997; Sec. 3.3.1, Fig. 5 of the dissertation) adds a cell $m$ whose
+# update is additive and gated, so the gradient along the cell path is multiplied only by forget
+# gates, which can stay near 1.
+#
+# **Key equations** (gate order f, i, o, g as in Eq. (9); rows are batch entries, so the text's
+# $U h$ is `h @ U`):
+#
+# $s = x_t W + h_{t-1} U + b$, split into $s_f, s_i, s_o, s_g$;
+# $f = \sigma(s_f + p_f m_{t-1})$, $i = \sigma(s_i + p_i m_{t-1})$, $g = \tanh(s_g)$,
+# $m_t = f m_{t-1} + i g$, $o = \sigma(s_o + p_o m_t)$, $h_t = o \tanh(m_t)$
+# (the peepholes $p$ are optional and diagonal; the forget bias starts at 1).
+#
+# Backward step, given $\partial L/\partial h_t$ (from the output and from step $t+1$) and the
+# carried $\partial L/\partial m_t$ from step $t+1$:
+# $\delta m = \delta m_{next} + \delta h\, o (1 - \tanh^2 m_t)$,
+# $\delta s_o = \delta h \tanh(m_t)\, o (1 - o)$,
+# $\delta s_f = \delta m\, m_{t-1} f (1 - f)$, $\delta s_i = \delta m\, g\, i (1 - i)$,
+# $\delta s_g = \delta m\, i (1 - g^2)$, $\delta m_{t-1} = \delta m\, f$,
+# $\delta h_{t-1} = \delta s\, U^\top$, $\delta x_t = \delta s\, W^\top$, and
+# $\partial L / \partial W = \sum_t x_t^\top \delta s_t$ (likewise $U$ and $b$).
+
+# %%
+import os
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from hrl_from_scratch.core.gradcheck import TOL_BPTT, TOL_STEP, check_module, randomize_params
+from hrl_from_scratch.rnn import LSTM, RNN, LSTMCell, LSTMState, gate_slice
+from hrl_from_scratch.rnn.train import accuracy
+from hrl_from_scratch.tasks.delayed_recall import delayed_recall_batch, train_recall
+
+FAST = bool(os.environ.get("HRL_FAST"))
+print("fast mode" if FAST else "full run")
+
+# %% [markdown]
+# ## One step forward and back
+# `LSTMCell.step_forward(x, state)` returns the new `LSTMState(h, m)` and a cache of everything
+# the backward step needs; `step_backward(dstate, cache)` returns `dx`, the gradient of the
+# previous state and the parameter gradients. The cell holds no activations.
+
+# %%
+rng = np.random.default_rng(0)
+B, D, H = 3, 4, 5
+cell = LSTMCell(D, H, rng, peepholes=True)
+print({k: v.shape for k, v in cell.params.items()})
+print("forget-gate bias:", cell.params["b"][gate_slice("f", H)])
+x = rng.normal(size=(B, D))
+state0 = LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H)))
+state1, cache = cell.step_forward(x, state0)
+dx, dstate0, grads = cell.step_backward(LSTMState(np.ones((B, H)), np.zeros((B, H))), cache)
+print("h1", state1.h.shape, "dx", dx.shape, "dm0", dstate0.m.shape, sorted(grads))
+
+# %% [markdown]
+# ## Checks: the backward step against central differences
+# Every parameter is randomised first (biases and peepholes included), so no term hides
+# behind a zero. One step must agree to $10^{-7}$, a sequence of $T \ge 5$ steps to $10^{-5}$.
+
+# %%
+randomize_params(cell, rng)
+step_rows = check_module("cell", cell, (x, state0), TOL_STEP, rng, eps=1e-5)
+layer = randomize_params(LSTM(D, H, rng, peepholes=True), rng)
+seq_rows = check_module("sequence", layer, (rng.normal(size=(6, B, D)), state0), TOL_BPTT, rng,
+                        eps=1e-5)
+for r in step_rows + seq_rows:
+    print(f"{r.case:9s} {r.name:12s} {r.max_rel_error:.1e}")
+assert all(r.passed for r in step_rows + seq_rows)
+
+# %% [markdown]
+# ## Why the RNN forgets: the gradient that reaches the first step
+# At initialisation, feed random inputs for T steps and backpropagate a unit gradient from
+# $h_T$ only. The norm of $\partial L / \partial x_1$ shows how much of the first input can
+# still be credited after T steps.
+
+# %%
+def first_step_gradient(layer, T, rng):
+    x = rng.normal(size=(T, 16, 8))
+    (hs, _), cache = layer.forward(x)
+    dhs = np.zeros_like(hs)
+    dhs[-1] = 1.0
+    (dx, _), _ = layer.backward((dhs, None), cache)
+    return np.linalg.norm(dx[0]) / np.linalg.norm(dx[-1])
+
+
+delays = [1, 2, 5, 10, 20, 50, 100]
+ratio = {name: [first_step_gradient(cls(8, 32, np.random.default_rng(1)), T + 1,
+                                    np.random.default_rng(2)) for T in delays]
+         for name, cls in (("RNN", RNN), ("LSTM", LSTM))}
+plt.semilogy(delays, ratio["RNN"], "o-", label="tanh RNN")
+plt.semilogy(delays, ratio["LSTM"], "s-", label="LSTM (forget bias 1)")
+plt.xlabel("steps between input and loss"); plt.ylabel("|dL/dx_1| / |dL/dx_T|")
+plt.legend(); plt.title("gradient reaching the first input, at initialisation"); plt.show()
+
+# %% [markdown]
+# ## Delayed recall at a delay of 50 steps
+# Step 0 shows one of 4 symbols; 50 steps of random distractor symbols follow; then a cue asks
+# for the first symbol. Only the cue step is scored: chance is 25%. Both networks get 32 hidden
+# units, Adam (lr 3e-3), batches of 32, and clipping of the gradient's global norm at 1
+# (`tasks.delayed_recall.train_recall`). Training stops once 200 validation sequences are all
+# recalled; the score is the accuracy on 1,000 other held-out sequences. With HRL_FAST=1 the
+# RNN gets a budget of 100 updates instead of 1,500 (the LSTM stops by itself long before its
+# budget).
+#
+# Measured with `OMP_NUM_THREADS=1 python tools/lstm_targets.py --only recall` (seed 0, on the
+# shared 2-core machine): the LSTM reached 100% validation accuracy after 175 updates and
+# scored RESULT_LSTM on the 1,000 held-out sequences; the RNN, after all 1,500 updates, scored
+# RESULT_RNN (chance 25%).
+
+# %%
+DELAY = 50
+test = delayed_recall_batch(np.random.default_rng(20_000), 1000, DELAY)
+budget = {"lstm": 1500, "rnn": 100 if FAST else 1500}
+results, held_out = {}, {}
+for cell_kind in ("lstm", "rnn"):
+    model, hist, timing = train_recall(cell_kind, DELAY, seed=0, steps=budget[cell_kind],
+                                       progress=False)
+    results[cell_kind], held_out[cell_kind] = hist, accuracy(model, *test)
+    print(f"{cell_kind}: {len(hist['step'])} updates in {timing['wall']:.1f} s, "
+          f"held-out accuracy {held_out[cell_kind]:.3f}")
+
+# %% [markdown]
+# ## Checks
+# The LSTM bridges the 50-step delay (at least 99% held out); the RNN stays near chance.
+
+# %%
+assert held_out["lstm"] >= 0.99
+assert held_out["rnn"] < 0.40
+
+# %% [markdown]
+# ## Results
+
+# %%
+fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
+for name, hist in results.items():
+    ax[0].plot(hist["step"], hist["loss"], label=name.upper(), alpha=0.8)
+    ax[1].plot(hist["eval_step"], hist["eval"], "o-", label=name.upper())
+ax[0].set_xlabel("update"); ax[0].set_ylabel("training loss"); ax[0].legend()
+ax[1].axhline(0.25, color="gray", ls=":", label="chance")
+ax[1].set_xlabel("update"); ax[1].set_ylabel("validation accuracy"); ax[1].legend()
+fig.suptitle(f"delayed recall, delay {DELAY}"); plt.show()
+
+# %% [markdown]
+# ## Exercises
+# 1. Set the forget bias to 0 (`LSTM(..., forget_bias=0.0)`) and redo the gradient plot and the
+#    training. How much longer does the LSTM take at delay 50?
+# 2. Train the RNN at delays 2, 5, 10, 20. Where does it stop learning?
+# 3. Use truncated BPTT, `layer.forward(x, truncate=k)`, with k = 10 and k = 60. Explain the
+#    result from the definition of truncation in `rnn/sequence.py`.
+# 4. `tests/test_lstm_torch.py` maps our gate order f, i, o, g onto torch's i, f, g, o. Break
+#    the mapping on purpose and see which assertion fails first.

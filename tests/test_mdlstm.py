@@ -136,7 +136,12 @@ def test_bad_input_names_the_argument(call, arg):
         call(layer)
 
 
-def test_sequence_rejects_wrong_rank():
+def test_sequence_rejects_wrong_rank_and_state_shape():
     seq = MDLSTMSequence(D, H, (2, 2), np.random.default_rng(0))
     with pytest.raises(ValueError, match="x"):
         seq.forward(np.zeros((4, D)))
+    good = np.zeros((4, B, 2, 2, H))
+    with pytest.raises(ValueError, match="state0.m"):
+        seq.forward(np.zeros((3, B, D)), LSTMState(good, np.zeros((4, B, 2, 3, H))))
+    with pytest.raises(ValueError, match="state0"):
+        seq.forward(np.zeros((3, B, D)), (good, good, good))

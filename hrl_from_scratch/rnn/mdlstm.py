@@ -264,6 +264,13 @@ class MDLSTMSequence(Module):
         """return_states=True also returns the per-step grid states (for Fig. 14) in the cache."""
         xg = self._grid_input(x)
         T, B = xg.shape[:2]
+        if state0 is not None:
+            want = (len(self.layer.directions), B) + self.grid + (self.hidden_size,)
+            if not isinstance(state0, LSTMState):
+                raise ValueError(f"state0: expected an LSTMState of two {want} arrays, "
+                                 f"got {type(state0).__name__}")
+            check_array("state0.h", state0.h, shape=want)
+            check_array("state0.m", state0.m, shape=want)
         ys = np.empty((T, B, self.output_size))
         state, caches, states = state0, [], []
         for t in range(T):

@@ -90,19 +90,22 @@ def _scorer(val):
 
 
 def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=1e-2,
-                  hidden_size=2, lengths=None, eval_every=25, n_val=200, progress=True):
+                  hidden_size=2, lengths=None, lr_decay=1.0, eval_every=25, n_val=200,
+                  progress=True):
     """Adam with global-norm clipping at 1 on batches of fresh sequences, until a held-out
     validation set of n_val sequences is counted perfectly, or `steps` updates in all.
 
     lengths: a curriculum over sequence length, e.g. (K, 2K, 4K): train on sequences of length
     lengths[0] until its own validation set is perfect, then go on to the next length with the
-    same optimiser (default: (4K,), no curriculum). Returns (model, history, timing): history has
+    same optimiser, its learning rate multiplied by lr_decay at each new length (default:
+    (4K,), no curriculum). Returns (model, history, timing): history has
     per-update "step", "loss", the validation curve "eval_step", "eval", and "stage_start", the
     update at which each length began; timing has "wall" and "cpu" seconds of the training.
     """
     check_choice("variant", variant, set(VARIANTS))
     K = check_int("K", K, low=2)
     steps = check_int("steps", steps, low=1)
+    lr_decay = check_float("lr_decay", lr_decay, low=0.0, high=1.0, low_open=True)
     lengths = (4 * K,) if lengths is None else tuple(check_int("lengths", L, low=1)
                                                      for L in lengths)
     if not lengths:
@@ -118,6 +121,7 @@ def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=
         if done >= steps:
             break
         val = counter_batch(np.random.default_rng(seed + 10_000 + n), n_val, K, L, variant)
+        opt.lr = lr * lr_decay**n
         h = fit(model, _sampler(batch_size, K, L, variant), steps - done, rng, lr=lr,
                 max_norm=1.0, eval_every=eval_every, evaluate=_scorer(val), stop_at=1.0,
                 progress=progress, opt=opt)

@@ -2,8 +2,16 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.core.gradcheck import randomize_params
-from hrl_from_scratch.rnn import (GATES, LSTM, RNN, BidirectionalLSTM, LSTMCell, LSTMState,
-                                  StackedLSTM, gate_slice)
+from hrl_from_scratch.rnn import (
+    GATES,
+    LSTM,
+    RNN,
+    BidirectionalLSTM,
+    LSTMCell,
+    LSTMState,
+    StackedLSTM,
+    gate_slice,
+)
 
 B, D, H, T = 3, 4, 5, 7
 
@@ -82,8 +90,9 @@ def test_truncated_bptt_equals_detached_chunks():
 def test_backward_does_not_write_into_its_arguments():
     layer, rng = _lstm(4, peepholes=True)
     x = rng.normal(size=(T, B, D))
-    (hs, final), cache = layer.forward(x)
-    dhs, dfin = rng.normal(size=hs.shape), LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H)))
+    (hs, _), cache = layer.forward(x)
+    dhs = rng.normal(size=hs.shape)
+    dfin = LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H)))
     copies = (dhs.copy(), dfin.h.copy(), dfin.m.copy())
     a = layer.backward((dhs, dfin), cache)
     b = layer.backward((dhs, dfin), cache)

@@ -2,8 +2,15 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.core.gradcheck import randomize_params
-from hrl_from_scratch.rnn import (LSTM, MDLSTM2D, LSTMState, MDLSTMCell, MDLSTMSequence,
-                                  gate_slice, sweep_reference)
+from hrl_from_scratch.rnn import (
+    LSTM,
+    MDLSTM2D,
+    LSTMState,
+    MDLSTMCell,
+    MDLSTMSequence,
+    gate_slice,
+    sweep_reference,
+)
 from hrl_from_scratch.rnn.mdlstm import anti_diagonals, predecessor_counts
 
 B, D, H = 2, 3, 2

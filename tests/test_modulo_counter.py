@@ -2,8 +2,12 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.rnn import MDLSTMSequence
-from hrl_from_scratch.tasks.modulo_counter import (counter_batch, counter_model, evaluate,
-                                                   train_counter)
+from hrl_from_scratch.tasks.modulo_counter import (
+    counter_batch,
+    counter_model,
+    evaluate,
+    train_counter,
+)
 
 
 def test_literal_batch_counts_with_rollover():

@@ -67,7 +67,8 @@ class LSTMCell(Module):
         return LSTMState(z, z.copy())
 
     def step_forward(self, x, state):
-        """f, i, o, g from s = x W + h_prev U + b (+ peepholes); m = f m_prev + i g; h = o tanh m."""
+        """f, i, o, g from s = x W + h_prev U + b (+ peepholes); m = f m_prev + i g; h = o tanh m.
+        """
         p, H = self.params, self.hidden_size
         h_prev, m_prev = state
         s = x @ p["W"] + h_prev @ p["U"] + p["b"]

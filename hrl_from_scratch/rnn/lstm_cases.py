@@ -3,8 +3,13 @@ with initial-state gradients, the stacked and the bidirectional LSTM."""
 
 import numpy as np
 
-from hrl_from_scratch.core.gradcheck import (TOL_BPTT, TOL_STEP, check_module, randomize_params,
-                                             register_case)
+from hrl_from_scratch.core.gradcheck import (
+    TOL_BPTT,
+    TOL_STEP,
+    check_module,
+    randomize_params,
+    register_case,
+)
 from hrl_from_scratch.rnn.lstm import LSTM, LSTMCell, LSTMState
 from hrl_from_scratch.rnn.rnn_cell import RNN, RNNCell, RNNState
 from hrl_from_scratch.rnn.stacked import BidirectionalLSTM, StackedLSTM
@@ -49,7 +54,8 @@ def rnn_sequence_case():
     rng = np.random.default_rng(13)
     layer = randomize_params(RNN(D, H, rng), rng)
     return check_module("rnn_sequence", layer,
-                        (rng.normal(size=(T, B, D)), _state(rng, RNNState, 1)), TOL_BPTT, rng, eps=EPS)
+                        (rng.normal(size=(T, B, D)), _state(rng, RNNState, 1)), TOL_BPTT, rng,
+                        eps=EPS)
 
 
 @register_case("lstm_sequence")
@@ -57,7 +63,8 @@ def lstm_sequence_case():
     rng = np.random.default_rng(14)
     layer = randomize_params(LSTM(D, H, rng), rng)
     return check_module("lstm_sequence", layer,
-                        (rng.normal(size=(T, B, D)), _state(rng, LSTMState)), TOL_BPTT, rng, eps=EPS)
+                        (rng.normal(size=(T, B, D)), _state(rng, LSTMState)), TOL_BPTT, rng,
+                        eps=EPS)
 
 
 @register_case("lstm_sequence_peepholes")
@@ -65,7 +72,8 @@ def lstm_sequence_peephole_case():
     rng = np.random.default_rng(15)
     layer = randomize_params(LSTM(D, H, rng, peepholes=True), rng)
     return check_module("lstm_sequence_peepholes", layer,
-                        (rng.normal(size=(T, B, D)), _state(rng, LSTMState)), TOL_BPTT, rng, eps=EPS)
+                        (rng.normal(size=(T, B, D)), _state(rng, LSTMState)), TOL_BPTT, rng,
+                        eps=EPS)
 
 
 @register_case("stacked_lstm")
@@ -73,7 +81,8 @@ def stacked_lstm_case():
     rng = np.random.default_rng(16)
     layer = randomize_params(StackedLSTM(D, (H, 3), rng, peepholes=True), rng)
     states0 = (_state(rng, LSTMState), LSTMState(rng.normal(size=(B, 3)), rng.normal(size=(B, 3))))
-    return check_module("stacked_lstm", layer, (rng.normal(size=(T, B, D)), states0), TOL_BPTT, rng, eps=EPS)
+    return check_module("stacked_lstm", layer, (rng.normal(size=(T, B, D)), states0),
+                        TOL_BPTT, rng, eps=EPS)
 
 
 @register_case("bidirectional_lstm")

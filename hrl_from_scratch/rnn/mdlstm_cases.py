@@ -3,8 +3,13 @@ on a non-square 3 x 4 grid with one sublayer and with all four, and the grid rec
 
 import numpy as np
 
-from hrl_from_scratch.core.gradcheck import (TOL_BPTT, TOL_STEP, check_module, randomize_params,
-                                             register_case)
+from hrl_from_scratch.core.gradcheck import (
+    TOL_BPTT,
+    TOL_STEP,
+    check_module,
+    randomize_params,
+    register_case,
+)
 from hrl_from_scratch.rnn.lstm import LSTMState
 from hrl_from_scratch.rnn.mdlstm import MDLSTM2D, MDLSTMSequence
 from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell

@@ -14,8 +14,13 @@ from tqdm.auto import tqdm
 from hrl_from_scratch.core.functional import log_softmax, softmax
 from hrl_from_scratch.core.layers import Linear
 from hrl_from_scratch.core.optim import SGD, Adam, RMSprop, clip_by_global_norm
-from hrl_from_scratch.core.validate import (check_array, check_choice, check_float, check_int,
-                                            check_rng)
+from hrl_from_scratch.core.validate import (
+    check_array,
+    check_choice,
+    check_float,
+    check_int,
+    check_rng,
+)
 from hrl_from_scratch.rnn.composite import Composite
 
 OPTIMIZERS = {"adam": Adam, "rmsprop": RMSprop, "sgd": SGD}

@@ -6,6 +6,7 @@ from hrl_from_scratch.tasks.modulo_counter import (
     counter_batch,
     counter_model,
     evaluate,
+    target_settings,
     train_counter,
 )
 
@@ -63,12 +64,15 @@ def test_literal_counter_learns_exactly():
     assert hist["eval"][-1] == 1.0 and len(hist["step"]) < 400
 
 
-def test_curriculum_runs_its_stages_in_order():
-    _, hist, timing = train_counter("memory", K=3, seed=0, steps=6, lengths=(3, 6), eval_every=2,
-                                    n_val=8, progress=False)
-    assert hist["step"] == list(range(len(hist["step"]))) and len(hist["step"]) <= 6
-    assert hist["stage_start"][0] == 0 and hist["stage_start"] == sorted(hist["stage_start"])
-    assert timing["wall"] > 0 and timing["cpu"] > 0
+def test_curriculum_runs_its_stages_in_order_within_their_budgets():
+    _, hist, timing = train_counter("memory", K=3, seed=0, steps=9, lengths=(3, 6, 6),
+                                    lr=(1e-2, 1e-2, 1e-3), stage_steps=2, eval_every=1, n_val=8,
+                                    progress=False)
+    n = len(hist["step"])
+    assert hist["step"] == list(range(n)) and n <= 9
+    starts = hist["stage_start"] + [n]
+    assert starts[0] == 0 and all(b - a <= 2 for a, b in zip(starts[:-2], starts[1:-1]))
+    assert hist["lengths"] == (3, 6, 6) and timing["wall"] > 0 and timing["cpu"] > 0
 
 
 @pytest.mark.parametrize("kwargs, arg", [
@@ -82,7 +86,18 @@ def test_bad_batch_arguments_name_the_argument(kwargs, arg):
 
 @pytest.mark.parametrize("kwargs, arg", [({"variant": "x"}, "variant"), ({"steps": 0}, "steps"),
                                          ({"lengths": ()}, "lengths"),
-                                         ({"lengths": (8, 0)}, "lengths")])
+                                         ({"lengths": (8, 0)}, "lengths"),
+                                         ({"lengths": (8, 16), "lr": (1e-2,)}, "lr"),
+                                         ({"stage_steps": 0}, "stage_steps")])
 def test_bad_training_arguments_name_the_argument(kwargs, arg):
     with pytest.raises(ValueError, match=arg):
         train_counter(progress=False, **kwargs)
+
+
+@pytest.mark.parametrize("variant", ["literal", "memory"])
+def test_target_settings_are_train_counter_arguments(variant):
+    cfg = target_settings(variant, K=3) | {"steps": 2, "n_val": 4}
+    _, hist, _ = train_counter(variant, 3, progress=False, **cfg)
+    assert len(hist["step"]) == 2
+    if variant == "memory":
+        assert cfg["lengths"] == (3, 6, 12, 12, 12)

@@ -21,13 +21,12 @@ import numpy as np
 
 from hrl_from_scratch.rnn.train import accuracy
 from hrl_from_scratch.tasks.delayed_recall import delayed_recall_batch, train_recall
-from hrl_from_scratch.tasks.modulo_counter import counter_batch, evaluate, train_counter
-
-# the counter's training settings; the memory variant learns short sequences first
-COUNTER = {
-    "literal": {"steps": 2000, "lr": 1e-2, "hidden_size": 2, "lengths": None},
-    "memory": {"steps": 6000, "lr": 1e-2, "hidden_size": 4, "lengths": (8, 16, 32)},
-}
+from hrl_from_scratch.tasks.modulo_counter import (
+    counter_batch,
+    evaluate,
+    target_settings,
+    train_counter,
+)
 
 
 def load():
@@ -45,7 +44,7 @@ def recall(delay=50, seed=0):
 
 
 def counter(variant, K=8, seed=0):
-    cfg = COUNTER[variant]
+    cfg = target_settings(variant, K)
     model, hist, t = train_counter(variant, K, seed, progress=False, **cfg)
     test = counter_batch(np.random.default_rng(30_000), 1000, K, variant=variant)
     res = evaluate(model, test[0], test[1], test[3])

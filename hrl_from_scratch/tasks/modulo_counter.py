@@ -77,6 +77,23 @@ def evaluate(model, x, targets, rollover, chunk=250):
             "n_rollovers": int(rollover.sum()), "n_steps": int(hit.size)}
 
 
+def target_settings(variant, K=8):
+    """The train_counter settings with which tools/lstm_targets.py measures the targets.
+
+    literal: sequences of length 4K from the start, lr 2e-2 (at 1e-2 it needed 75 updates instead
+    of 40). memory: 4 units per cell and a curriculum over the length (K, 2K, 4K, each stage at
+    most 400 updates), then two annealing stages at 4K with lr 3e-3 and 1e-3; 500 validation
+    sequences (with 200, one run stopped on a perfect validation set and then missed 11 of
+    the 32,000 held-out steps).
+    """
+    check_choice("variant", variant, set(VARIANTS))
+    if variant == "literal":
+        return {"steps": 2000, "lr": 2e-2, "hidden_size": 2, "lengths": None, "eval_every": 10}
+    return {"steps": 6000, "lr": (1e-2, 1e-2, 1e-2, 3e-3, 1e-3), "hidden_size": 4,
+            "lengths": (K, 2 * K, 4 * K, 4 * K, 4 * K), "stage_steps": 400, "eval_every": 25,
+            "n_val": 500}
+
+
 def _sampler(batch_size, K, length, variant):
     def sample(rng):
         return counter_batch(rng, batch_size, K, length, variant)[:3]
@@ -89,30 +106,43 @@ def _scorer(val):
     return score
 
 
+def _per_stage(name, value, n):
+    """A number for every stage: one given for all, or a sequence of exactly n."""
+    values = tuple(value) if isinstance(value, (tuple, list)) else (value,) * n
+    if len(values) != n:
+        raise ValueError(f"{name}: expected a number or {n} numbers (one per entry of "
+                         f"lengths), got {value!r}")
+    return values
+
+
 def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=1e-2,
-                  hidden_size=2, lengths=None, lr_decay=1.0, eval_every=25, n_val=200,
+                  hidden_size=2, lengths=None, stage_steps=None, eval_every=25, n_val=200,
                   progress=True):
     """Adam with global-norm clipping at 1 on batches of fresh sequences, until a held-out
     validation set of n_val sequences is counted perfectly, or `steps` updates in all.
 
     lengths: a curriculum over sequence length, e.g. (K, 2K, 4K): train on sequences of length
-    lengths[0] until its own validation set is perfect, then go on to the next length with the
-    same optimiser, its learning rate multiplied by lr_decay at each new length (default:
-    (4K,), no curriculum). Returns (model, history, timing): history has
-    per-update "step", "loss", the validation curve "eval_step", "eval", and "stage_start", the
-    update at which each length began; timing has "wall" and "cpu" seconds of the training.
+    lengths[0] until a validation set of that length is perfect (or stage_steps updates), then
+    go on to the next length with the same optimiser (default: (4K,), no curriculum). lr: one
+    rate, or one per stage; repeating the last length with smaller rates anneals the final
+    stage (each repeat again runs until its validation set is perfect). Returns (model,
+    history, timing): history has per-update "step", "loss", the validation curve "eval_step",
+    "eval", "stage_start", the update at which each stage began, and "lengths"; timing has
+    "wall" and "cpu" seconds of the training.
     """
     check_choice("variant", variant, set(VARIANTS))
     K = check_int("K", K, low=2)
     steps = check_int("steps", steps, low=1)
-    lr_decay = check_float("lr_decay", lr_decay, low=0.0, high=1.0, low_open=True)
     lengths = (4 * K,) if lengths is None else tuple(check_int("lengths", L, low=1)
                                                      for L in lengths)
     if not lengths:
         raise ValueError("lengths: expected None or a non-empty sequence of ints, got ()")
+    lrs = tuple(check_float("lr", r, low=0.0, low_open=True)
+                for r in _per_stage("lr", lr, len(lengths)))
+    cap = steps if stage_steps is None else check_int("stage_steps", stage_steps, low=1)
     rng = np.random.default_rng(seed)
     model = counter_model(K, variant, rng, hidden_size)
-    opt = Adam(model.params, lr=lr)
+    opt = Adam(model.params, lr=lrs[0])
     history = {"step": [], "loss": [], "eval_step": [], "eval": [], "stage_start": [],
                "lengths": lengths}
     wall, cpu = time.perf_counter(), time.process_time()
@@ -120,9 +150,10 @@ def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=
     for n, L in enumerate(lengths):
         if done >= steps:
             break
-        val = counter_batch(np.random.default_rng(seed + 10_000 + n), n_val, K, L, variant)
-        opt.lr = lr * lr_decay**n
-        h = fit(model, _sampler(batch_size, K, L, variant), steps - done, rng, lr=lr,
+        val = counter_batch(np.random.default_rng(seed + 10_000 + L), n_val, K, L, variant)
+        opt.lr = lrs[n]
+        budget = steps - done if n == len(lengths) - 1 else min(cap, steps - done)
+        h = fit(model, _sampler(batch_size, K, L, variant), budget, rng, lr=lrs[n],
                 max_norm=1.0, eval_every=eval_every, evaluate=_scorer(val), stop_at=1.0,
                 progress=progress, opt=opt)
         history["stage_start"].append(done)

@@ -35,7 +35,12 @@ from hrl_from_scratch.core.functional import softmax
 from hrl_from_scratch.core.gradcheck import TOL_BPTT, check_module, randomize_params
 from hrl_from_scratch.rnn import MDLSTM2D, sweep_reference
 from hrl_from_scratch.rnn.mdlstm import DIRECTIONS, anti_diagonals, flip
-from hrl_from_scratch.tasks.modulo_counter import counter_batch, evaluate, train_counter
+from hrl_from_scratch.tasks.modulo_counter import (
+    counter_batch,
+    evaluate,
+    target_settings,
+    train_counter,
+)
 
 FAST = bool(os.environ.get("HRL_FAST"))
 print("fast mode" if FAST else "full run")
@@ -87,29 +92,30 @@ assert all(r.passed for r in rows)
 # %% [markdown]
 # ## Training both counters
 # A 4 x 4 grid, four sublayers, and a linear readout of the summed grid gives K logits per step
-# (`tasks.modulo_counter`). Adam with clipping at global norm 1; training stops once 200
-# validation sequences are counted perfectly. The score is on 1,000 fresh sequences of length
-# 4K: every literal sequence holds four rollovers, and the memory sequences hold rollovers
-# wherever the count wraps.
+# (`tasks.modulo_counter`). Adam with clipping at global norm 1; each stage of training runs
+# until its validation sequences are counted perfectly. The score is on 1,000 fresh sequences
+# of length 4K: every literal sequence holds four rollovers, and the memory sequences hold a
+# rollover wherever the count wraps.
 #
 # * literal variant: input the one-hot current number, target the next number; 2 units per
 #   cell, sequences of length 4K from the start;
 # * memory variant: input only a random tick bit, target the running count mod K; 4 units per
-#   cell, and a curriculum over the sequence length: lengths K, 2K, then 4K, each until its
-#   validation set is perfect.
+#   cell, and a curriculum over the sequence length: K, 2K, then 4K (at most 400 updates each),
+#   then two annealing stages at 4K with smaller learning rates.
 #
-# With HRL_FAST=1 the counters count to K = 4 and the memory variant gets only 60 updates.
+# `target_settings(variant, K)` holds these settings. With HRL_FAST=1 the counters count to
+# K = 4 and the memory variant gets only 60 updates.
 #
 # Measured for K = 8 with `OMP_NUM_THREADS=1 python tools/lstm_targets.py` (seed 0, on the
 # shared 2-core machine): RESULT_COUNTER
 
 # %%
 K = 4 if FAST else 8
-SETTINGS = {"literal": {"steps": 2000, "lr": 1e-2, "hidden_size": 2, "lengths": None},
-            "memory": {"steps": 60 if FAST else 6000, "lr": 1e-2, "hidden_size": 4,
-                       "lengths": (K, 2 * K, 4 * K)}}
 runs = {}
-for variant, cfg in SETTINGS.items():
+for variant in ("literal", "memory"):
+    cfg = target_settings(variant, K)
+    if FAST and variant == "memory":
+        cfg.update(steps=60, n_val=100)
     model, hist, timing = train_counter(variant, K, seed=0, progress=False, **cfg)
     test = counter_batch(np.random.default_rng(30_000), 1000, K, variant=variant)
     res = evaluate(model, test[0], test[1], test[3])

@@ -90,8 +90,8 @@ def target_settings(variant, K=8):
     if variant == "literal":
         return {"steps": 2000, "lr": 2e-2, "hidden_size": 2, "lengths": None, "eval_every": 10}
     return {"steps": 6000, "lr": (1e-2, 1e-2, 1e-2, 3e-3, 1e-3), "hidden_size": 4,
-            "lengths": (K, 2 * K, 4 * K, 4 * K, 4 * K), "stage_steps": 400, "eval_every": 25,
-            "n_val": 500}
+            "lengths": (K, 2 * K, 4 * K, 4 * K, 4 * K), "stage_steps": 600, "eval_every": 50,
+            "n_val": 1000}
 
 
 def _sampler(batch_size, K, length, variant):

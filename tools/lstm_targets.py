@@ -48,11 +48,12 @@ def counter(variant, K=8, seed=0):
     model, hist, t = train_counter(variant, K, seed, progress=False, **cfg)
     test = counter_batch(np.random.default_rng(30_000), 1000, K, variant=variant)
     res = evaluate(model, test[0], test[1], test[3])
+    wrong = round((1.0 - res["accuracy"]) * res["n_steps"])
     print(f"modulo counter {variant}, K={K}, {cfg}: {len(hist['step'])} updates, "
           f"wall {t['wall']:.1f} s, cpu {t['cpu']:.1f} s; held-out per-step accuracy "
-          f"{res['accuracy']:.4f} over {res['n_steps']} steps of 1000 sequences of length "
-          f"{4 * K}, at the {res['n_rollovers']} rollovers {res['rollover_accuracy']:.4f} "
-          f"({load()})", flush=True)
+          f"{res['accuracy']:.6f} ({wrong} wrong of {res['n_steps']} steps of 1000 sequences of "
+          f"length {4 * K}), at the {res['n_rollovers']} rollovers "
+          f"{res['rollover_accuracy']:.6f} ({load()})", flush=True)
 
 
 def main(argv=None):

@@ -82,9 +82,9 @@ def target_settings(variant, K=8):
 
     literal: sequences of length 4K from the start, lr 2e-2 (at 1e-2 it needed 75 updates instead
     of 40). memory: 4 units per cell and a curriculum over the length (K, 2K, 4K, each stage at
-    most 400 updates), then two annealing stages at 4K with lr 3e-3 and 1e-3; 500 validation
-    sequences (with 200, one run stopped on a perfect validation set and then missed 11 of
-    the 32,000 held-out steps).
+    most 600 updates), then two annealing stages at 4K with lr 3e-3 and 1e-3; 1,000 validation
+    sequences, checked every 50 updates. (With stages of at most 400 updates and 500
+    validation sequences, seed 0 missed 2 to 4 of the 32,000 held-out steps.)
     """
     check_choice("variant", variant, set(VARIANTS))
     if variant == "literal":

@@ -109,11 +109,11 @@ plt.legend(); plt.title("gradient reaching the first input, at initialisation");
 # RNN gets a budget of 100 updates instead of 1,500 (the LSTM stops by itself long before its
 # budget).
 #
-# Measured with `OMP_NUM_THREADS=1 python tools/lstm_targets.py --only recall` (seed 0): the
-# LSTM reached 100% validation accuracy after 175 updates and scored 100.0% on the 1,000
-# held-out sequences; the RNN, after all 1,500 updates, scored 26.2% (best validation 28.0%;
-# chance 25%). Training took 4.4 s (LSTM) and 12.2 s (RNN) of CPU time, 44.5 s and 117.5 s of
-# wall time on the shared 2-core machine at a load average of about 10.
+# Measured with `OMP_NUM_THREADS=1 python tools/lstm_targets.py` (seed 0; `--only recall`
+# runs this part alone): the LSTM reached 100% validation accuracy after 175 updates and
+# scored 100.0% on the 1,000 held-out sequences; the RNN, after all 1,500 updates, scored 26.2% (best validation 28.0%;
+# chance 25%). Training took 4.0 s (LSTM) and 11.2 s (RNN) with the machine nearly idle, and
+# 44.5 s and 117.5 s of wall time (4.4 s and 12.2 s of CPU time) at a load average of 10.
 
 # %%
 DELAY = 50

@@ -107,7 +107,14 @@ assert all(r.passed for r in rows)
 # K = 4 and the memory variant gets only 60 updates.
 #
 # Measured for K = 8 with `OMP_NUM_THREADS=1 python tools/lstm_targets.py` (seed 0, on the
-# shared 2-core machine): RESULT_COUNTER
+# shared 2-core machine while it was nearly idle, load average 1 to 2): the literal counter
+# needed 40 updates, 6.8 s, and counted all 32,000 held-out steps right, its 4,000 rollovers
+# included; the memory counter needed 1,700 updates, 233 s, and also counted all 32,000
+# held-out steps right, its 1,569 rollovers included. Earlier runs (`--only literal`,
+# `--only memory`) at a load average of 7 to 10 took 38 s and 576 s of wall time (7.6 s and
+# 252 s of CPU time), with the same updates and results.
+# With smaller validation sets (200 or 500 sequences) the memory counter stopped a little
+# early and missed between 1 and 11 of the 32,000 held-out steps.
 
 # %%
 K = 4 if FAST else 8

@@ -1,0 +1,1 @@
+"""Recurrent cells with hand-written BPTT: LSTM, MDLSTM and the gated multiscale M3LSTM."""

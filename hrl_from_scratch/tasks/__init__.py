@@ -1,0 +1,1 @@
+"""Supervised demonstration tasks for the recurrent cells."""

@@ -38,7 +38,12 @@ import numpy as np
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import (
-    check_array, check_choice, check_float, check_int, check_rng)
+    check_array,
+    check_choice,
+    check_float,
+    check_int,
+    check_rng,
+)
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices, layer_step_backward, layer_step_forward
 from hrl_from_scratch.rnn.slope import GATINGS
 

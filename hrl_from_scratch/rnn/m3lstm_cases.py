@@ -14,8 +14,15 @@ import numpy as np
 
 from hrl_from_scratch.core.functional import hard_sigmoid
 from hrl_from_scratch.core.gradcheck import (
-    TOL_BPTT, TOL_STEP, check_function, check_module, flatten, randomize_params, register_case,
-    unflatten_like)
+    TOL_BPTT,
+    TOL_STEP,
+    check_function,
+    check_module,
+    flatten,
+    randomize_params,
+    register_case,
+    unflatten_like,
+)
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3State
 from hrl_from_scratch.rnn.slope import straight_through_backward
@@ -123,6 +130,7 @@ def straight_through_case():
         s_z = np.where(np.abs(np.abs(a * s_z) - 1.0) < 0.05, 0.0, s_z)
         dz = rng.normal(size=s_z.shape)
         results += check_function(
-            f"m3lstm_straight_through_a{a}", lambda: float(np.sum(dz * hard_sigmoid(s_z, a))),
+            f"m3lstm_straight_through_a{a}",
+            lambda dz=dz, s_z=s_z, a=a: float(np.sum(dz * hard_sigmoid(s_z, a))),
             {"s_z": s_z}, {"s_z": straight_through_backward(dz, s_z, a)}, TOL_STEP)
     return results

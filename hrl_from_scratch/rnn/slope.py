@@ -11,7 +11,6 @@ The slope a is annealed upward during training, a = min(a_max, 1 + rate * epoch)
 z~ steeper and the estimator's bias smaller (HM-LSTM: a_max 5, rate 0.04 on Penn Treebank).
 """
 
-import numpy as np
 
 from hrl_from_scratch.core.functional import hard_sigmoid, hard_sigmoid_deriv
 from hrl_from_scratch.core.validate import check_float

@@ -38,16 +38,25 @@ class Batch(NamedTuple):
     ends: np.ndarray     # (T, B) True where x_t is the last symbol of a word
 
 
-def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB):
-    """`batch` streams of T + 1 symbols from words drawn uniformly at random, as a Batch."""
+def next_word(rng, history, n_words, rule, p_rule):
+    """The next word's index: uniform ("iid"), or with probability p_rule the successor of the
+    word two back ("skip": w_n = w_{n-2} + 1 mod K), which needs a memory spanning a whole word."""
+    if rule == "skip" and len(history) >= 2 and rng.random() < p_rule:
+        return (history[-2] + 1) % n_words
+    return int(rng.integers(n_words))
+
+
+def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="iid", p_rule=0.8):
+    """`batch` streams of T + 1 symbols from words chosen by next_word, as a Batch."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
     sym = np.empty((T + 1, batch), dtype=np.int64)
     ends = np.zeros((T + 1, batch), dtype=bool)
     for b in range(batch):
-        t = 0
+        t, history = 0, []
         while t < T + 1:
-            w = words[rng.integers(len(words))]
+            history.append(next_word(rng, history, len(words), rule, p_rule))
+            w = words[history[-1]]
             n = min(len(w), T + 1 - t)
             sym[t:t + n, b] = w[:n]
             if n == len(w):
@@ -90,20 +99,20 @@ def boundary_f1(z, ends):
 
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(8, 8), gating="discrete",
           lr=1e-2, schedule=SlopeSchedule(a_max=5.0, rate=0.04), updates_per_epoch=10,
-          clip=1.0, z_penalty=0.0, progress=True):
+          clip=1.0, z_penalty=0.0, rule="iid", z_bias=0.0, progress=True):
     """Train an M3LSTM + readout on the toy. Slope a = schedule(update / updates_per_epoch).
 
     Returns (model, readout, history) with history["loss"] per update and the final slope.
     """
     rng = np.random.default_rng(seed)
-    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating)
+    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias)
     readout = Readout(sum(hidden_sizes), VOCAB, rng)
     params = {**model.params, **readout.params}
     opt = Adam(params, lr=lr)
     history = {"loss": []}
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / updates_per_epoch)
-        data = make_batch(rng, batch, T)
+        data = make_batch(rng, batch, T, rule=rule)
         out, cache = model.forward(data.x, slope=slope)
         loss, dfeat, g_ro = readout.loss_and_grad(model.concat_h(out.h), data.target)
         if not np.isfinite(loss):
@@ -120,9 +129,9 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(8, 8), gating="dis
     return model, readout, history
 
 
-def evaluate(model, slope, seed=123, batch=64, T=60, burn_in=5):
+def evaluate(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="iid"):
     """(precision, recall, F1) of z^1 on fresh sequences, skipping the first burn_in steps."""
-    data = make_batch(np.random.default_rng(seed), batch, T)
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule)
     out, _ = model.forward(data.x, slope=slope)
     return boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:])
 

@@ -1,0 +1,212 @@
+# %% [markdown]
+# # 05 The M3LSTM: boundary indicators that gate UPDATE, COPY and FLUSH
+#
+# **Background.** Sec. 3.4.1.1 of the dissertation stacks LSTM layers and gives each layer one
+# scalar *indicator* $z$ per step. The indicator of the layer below decides whether a layer hears
+# from below at all, and a layer's own previous indicator decides whether it starts afresh.
+# Higher layers then tick at an irregular, learned, slower pace (Fig. 18): "event-driven rather
+# than time-driven". The same cell is the HM-LSTM of Chung, Ahn and Bengio (ICLR 2017).
+#
+# **Key equations** (layer $l$, step $t$; $h^0_t = x_t$, $z^0_t = 1$):
+#
+# - Eq. (10): $s = U^l h^l_{t-1} + z^l_{t-1} U^l_{td} h^{l+1}_{t-1} + z^{l-1}_t W^l h^{l-1}_t + b^l$
+#   (recurrent ungated; top-down gated by the layer's own previous indicator; bottom-up gated by
+#   the indicator of the layer below).
+# - Eq. (9): $(f, i, o, g, \tilde z) = (\mathrm{sigm}, \mathrm{sigm}, \mathrm{sigm}, \tanh,
+#   \mathrm{hard\_sigm}_a)(s)$ with $\mathrm{hard\_sigm}_a(x) = \max(0, \min(1, (a x + 1)/2))$.
+# - Eq. (7)-(8): UPDATE ($z^l_{t-1}=0, z^{l-1}_t=1$): $m = f m_{t-1} + i g$;
+#   COPY ($z^l_{t-1}=0, z^{l-1}_t=0$): $m = m_{t-1}, h = h_{t-1}$;
+#   FLUSH ($z^l_{t-1}=1$): $m = i g$. Except in COPY, $h = o \tanh m$.
+# - Product form (one set of lines for both gating modes):
+#   $m_t = z_{t-1}(i g) + (1 - z_{t-1}) z^{l-1}_t (f m_{t-1} + i g) + (1 - z_{t-1})(1 - z^{l-1}_t) m_{t-1}$.
+# - Straight-through: forward $z = 1[\tilde z > 0.5]$; backward $\partial L/\partial s_z =
+#   \partial L/\partial z \cdot a/2$ inside $|s_z| < 1/a$, else 0.
+
+# %%
+import os
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from hrl_from_scratch.core.functional import hard_sigmoid
+from hrl_from_scratch.core.gradcheck import run_case
+from hrl_from_scratch.rnn import m3lstm_cases  # noqa: F401  (registers the cases)
+from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3State
+from hrl_from_scratch.rnn.m3lstm_step import cell_update, selectors
+from hrl_from_scratch.rnn.slope import SlopeSchedule, binarize, straight_through_backward
+from hrl_from_scratch.tasks import boundary_toy
+
+FAST = bool(os.environ.get("HRL_FAST"))
+
+# %% [markdown]
+# ## The cell and its parameters
+# Two layers of five units, as in Fig. 23. Each layer's matrices have $4H + 1$ columns:
+# f | i | o | g | z. The top layer has no top-down matrix; with the default `top_indicator=True`
+# it keeps an indicator (the dissertation's two indicators), which can only make it FLUSH.
+
+# %%
+model = M3LSTM(4, (5, 5), np.random.default_rng(0), gating="discrete")
+print(model)
+
+# %% [markdown]
+# ## The three operations, drawn as in Figs. 17-19
+# Run the discrete cell on random input and draw which operation every layer performed at every
+# step. Black arrows: the recurrent path (always on, Fig. 17). Red arrows: the gated connections
+# of Fig. 18, bottom-up when the layer below fired this step, top-down into a layer that flushes.
+
+# %%
+rng = np.random.default_rng(3)
+T = 14
+out, cache = model.forward(rng.normal(size=(T, 1, 4)))
+ops = np.array([[("FLUSH" if c.zF[0, 0] else "UPDATE" if c.zU[0, 0] else "COPY")
+                 for c in step] for step in cache["steps"]])           # (T, L)
+colour = {"UPDATE": "tab:blue", "COPY": "lightgrey", "FLUSH": "tab:orange"}
+fig, ax = plt.subplots(figsize=(11, 3))
+for t in range(T):
+    for k in range(model.L):
+        ax.scatter(t, k + 1, s=300, c=colour[ops[t, k]], edgecolors="k", zorder=3)
+        if t > 0:
+            ax.annotate("", (t - 0.2, k + 1), (t - 0.8, k + 1), arrowprops=dict(arrowstyle="->"))
+        z_below = 1.0 if k == 0 else out.z[k - 1][t, 0, 0]
+        if k > 0 and z_below:
+            ax.annotate("", (t, k + 0.8), (t, k + 0.2), arrowprops=dict(arrowstyle="->", color="r"))
+        if k + 1 < model.L and ops[t, k] == "FLUSH" and t > 0:
+            ax.annotate("", (t - 0.1, k + 1.1), (t - 0.9, k + 1.9),
+                        arrowprops=dict(arrowstyle="->", color="r", ls="--"))
+for name, c in colour.items():
+    ax.scatter([], [], c=c, edgecolors="k", label=name)
+ax.set_yticks([1, 2], ["layer 1", "layer 2"]); ax.set_xlabel("t"); ax.set_ylim(0.5, 2.6)
+ax.legend(ncol=3, loc="upper right"); ax.set_title("operations of a random discrete M3LSTM")
+plt.show()
+
+# %% [markdown]
+# ## Checks: the operations' invariants
+# Layer 1 never copies ($z^0 = 1$). Across a COPY step a layer's h and m are bit-identical.
+
+# %%
+assert not np.any(ops[:, 0] == "COPY")
+state = M3State(tuple(rng.normal(size=(2, 5)) for _ in range(2)),
+                tuple(rng.normal(size=(2, 5)) for _ in range(2)),
+                (np.zeros((2, 1)), np.zeros((2, 1))))
+frozen = (np.zeros((1, 2, 1)), np.zeros((1, 2, 1)))             # layer 1 does not fire
+out1, _ = model.forward(rng.normal(size=(1, 2, 4)), state, z_given=frozen)
+assert np.array_equal(out1.final.h[1], state.h[1]) and np.array_equal(out1.final.m[1], state.m[1])
+print("COPY is exact; layer 1 never copies")
+
+# %% [markdown]
+# ## The product form and why soft gating is differentiable
+# Written as a product, $m_t$ is a polynomial in $z_{t-1}$ and $z^{l-1}_t$: at the corners of the
+# unit square it is exactly one of the three cases of Eq. (7), in between it blends them
+# smoothly. With soft indicators ($z = \tilde z \in [0, 1]$, the "gradual" indicators of the
+# dissertation's taxi experiment) the whole cell has an exact gradient.
+
+# %%
+f, i, g, m_prev = np.array([[0.9]]), np.array([[0.6]]), np.array([[0.8]]), np.array([[-0.7]])
+grid = np.linspace(0, 1, 41)
+M = np.array([[cell_update(f, i, g, m_prev, *selectors(np.array([[zp]]), np.array([[zb]])))[0, 0]
+               for zb in grid] for zp in grid])
+plt.imshow(M, origin="lower", extent=(0, 1, 0, 1), cmap="coolwarm")
+plt.colorbar(label="m_t")
+for (zb, zp, name) in ((1, 0, "UPDATE"), (0, 0, "COPY"), (0.5, 1, "FLUSH")):
+    plt.annotate(name, (zb, zp), ha="center", va="center", fontsize=12)
+plt.xlabel("z_t^{l-1} (below, now)"); plt.ylabel("z_{t-1}^l (own, previous)")
+plt.title("m_t over soft indicators"); plt.show()
+assert np.isclose(M[0, -1], 0.9 * -0.7 + 0.6 * 0.8) and np.isclose(M[0, 0], -0.7)
+assert np.allclose(M[-1], 0.6 * 0.8)
+
+# %% [markdown]
+# Gradient checks of the soft cell over BPTT (T = 5, all parameters, biases and the initial
+# state randomised), of the discrete cell with z frozen (its gradient into z included), and of
+# the straight-through rule against its definition. The full set (L = 2 and 3, with and without
+# peepholes and top indicator) runs in `hrl-from-scratch gradcheck`.
+
+# %%
+names = ["m3lstm_soft_L2", "m3lstm_discrete_frozen_L2", "m3lstm_straight_through"]
+if not FAST:
+    names += ["m3lstm_soft_L3_peep", "m3lstm_soft_L3_notop", "m3lstm_discrete_frozen_L3_peep_notop"]
+for name in names:
+    rows = run_case(name)
+    print(f"{name:40s} worst rel. error {max(r.max_rel_error for r in rows):.1e}")
+    assert all(r.passed for r in rows)
+
+# %% [markdown]
+# ## The straight-through estimator
+# The discrete indicator is a step of the hard sigmoid: its true derivative is zero almost
+# everywhere. Straight-through passes the gradient through the step unchanged and then
+# multiplies by the hard sigmoid's slope a/2 inside |s_z| < 1/a. Annealing a upward
+# (HM-LSTM: $a = \min(5, 1 + 0.04\,\mathrm{epoch})$) makes the hard sigmoid closer to the step,
+# so the estimator's bias shrinks while the window that passes gradient narrows.
+
+# %%
+s = np.linspace(-2, 2, 401)
+fig, axes = plt.subplots(1, 2, figsize=(10, 3))
+for a in (1.0, 2.5, 5.0):
+    axes[0].plot(s, hard_sigmoid(s, a), label=f"hard_sigm, a={a}")
+    axes[1].plot(s, straight_through_backward(np.ones_like(s), s, a), label=f"a={a}")
+axes[0].plot(s, binarize(hard_sigmoid(s, 1.0)), "k--", label="step (forward)")
+axes[0].legend(); axes[0].set_xlabel("s_z"); axes[0].set_title("forward")
+axes[1].legend(); axes[1].set_xlabel("s_z"); axes[1].set_title("straight-through dL/ds_z for dL/dz = 1")
+plt.show()
+sched = SlopeSchedule(a_max=5.0, rate=0.04)
+assert sched(0) == 1.0 and sched(100) == 5.0 and np.isclose(sched(50), 3.0)
+
+# %% [markdown]
+# ## The boundary toy
+# Four fixed words over five symbols, (0 1 2), (1 0), (2 2 1 0), (3 4 3 0), concatenated without
+# separators; the model predicts the next symbol. With probability 0.8 the next word is the
+# successor of the word two back, so predicting a word's first symbol needs a memory of the last
+# two words. Layer 1 is small (3 units): it can follow a word, not hold the two before it.
+# Layer 2 (6 units) can, because between two firings of $z^1$ it copies its state exactly. The
+# split pays off only if $z^1$ fires at word ends. Nothing in the loss names the boundaries.
+#
+# Full run (discrete gating, slope annealed $a = \min(5, 1 + 0.04 \cdot u/10)$ over update u):
+# `python -m hrl_from_scratch.tasks.boundary_toy --seeds 3`; its numbers are quoted below the
+# plot. Here one seed, shortened under HRL_FAST.
+
+# %%
+updates = 100 if FAST else 1500
+start = time.perf_counter()
+runs = {}
+for gating in ("discrete", "soft"):
+    m, _, hist = boundary_toy.train(seed=0, updates=updates, gating=gating, progress=False)
+    runs[gating] = (m, hist)
+print(f"trained 2 models x {updates} updates in {time.perf_counter() - start:.1f} s")
+m_d, hist_d = runs["discrete"]
+p, r, f1 = boundary_toy.evaluate(m_d, hist_d["slope"])
+print(f"discrete z^1: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}")
+assert hist_d["loss"][-1] < hist_d["loss"][0]
+
+# %% [markdown]
+# ## Results: the indicator against the true word ends, soft vs discrete
+# The contrast of Figs. 27 and 29: soft indicators move gradually and spike at transitions;
+# discrete ones are clean on/off events.
+
+# %%
+data = boundary_toy.make_batch(np.random.default_rng(7), 1, 40, rule="skip")
+fig, axes = plt.subplots(2, 1, figsize=(11, 5), sharex=True)
+for ax, gating in zip(axes, ("discrete", "soft")):
+    m, hist = runs[gating]
+    o, _ = m.forward(data.x, slope=hist["slope"])
+    ax.step(range(40), o.z[0][:, 0, 0], where="mid", label="z^1")
+    ax.step(range(40), o.z[1][:, 0, 0] * 0.5, where="mid", label="z^2 (x0.5)", alpha=0.6)
+    for t in np.flatnonzero(data.ends[:, 0]):
+        ax.axvline(t, color="k", ls=":", lw=1)
+    ax.set_title(f"{gating} gating (dotted: true word ends)"); ax.legend(loc="upper right")
+axes[1].set_xticks(range(40), data.x[:, 0].argmax(-1))
+axes[1].set_xlabel("input symbol")
+plt.show()
+
+# %% [markdown]
+# **Measured** (full run, one thread): see the closing note of issue 5 and the README for the
+# median F1 over 3 seeds and its wall time, produced by
+# `OMP_NUM_THREADS=1 python -m hrl_from_scratch.tasks.boundary_toy --seeds 3`.
+#
+# ## Exercises
+# 1. Set `top_indicator=False` and check with a trace that layer 2 never flushes.
+# 2. Train the toy with the rule "iid" (words independent). Does z^1 still find the ends? Why
+#    would a model that fires always, or never, do just as well there?
+# 3. Make layer 1 as large as layer 2, (6, 6). What happens to the boundaries, and why?
+# 4. Replace straight-through by the plain identity (no a/2 factor, no window) and compare.
+# 5. Derive $\partial m_t / \partial z_{t-1}$ from the product form and find it in
+#    `layer_step_backward`.

@@ -98,7 +98,11 @@ def selectors(z_prev, z_below):
 
 def cell_update(f, i, g, m_prev, zF, zU, zC):
     """Eq. (7): m_t = f*m_{t-1} + i*g (update) | m_{t-1} (copy) | i*g (flush), as one product:
-    m_t = zF (i g) + zU (f m_{t-1} + i g) + zC m_{t-1}."""
+    m_t = zF (i g) + zU (f m_{t-1} + i g) + zC m_{t-1}.
+
+    Departure: the text states only the binary cases; for the soft ("gradual") indicators of its
+    taxi experiment the product form is the natural reading, and it blends the three cases.
+    """
     ig = i * g
     return zF * ig + zU * (f * m_prev + ig) + zC * m_prev
 
@@ -145,6 +149,9 @@ def layer_step_backward(p, dh, dm_next, dz, cache):
     the top layer), and grads keyed like p. The indicator's gradient goes through
     straight_through_backward (exact in soft mode, the straight-through estimator in discrete
     mode); a given (frozen) z receives dz but passes nothing to s_z.
+    Departure: the text names the straight-through estimator "as suggested by Hinton" (identity);
+    this uses the HM-LSTM's variant, identity through the step and then the hard sigmoid's
+    derivative a/2 inside |s_z| < 1/a, so annealing the slope a also sharpens the gradient.
     """
     c = cache
     ds_o_tanh = dh * (1.0 - c.zC)

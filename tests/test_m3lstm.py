@@ -23,7 +23,8 @@ def make(L=2, H=4, D=3, gating="soft", top_indicator=True, peepholes=False, seed
 
 def test_cases_registered():
     names = registered_cases()
-    for kind in ("soft_L2", "soft_L3_peep_notop", "discrete_frozen_L2", "straight_through"):
+    for kind in ("soft_L2", "soft_L3_peep_notop", "discrete_frozen_L2", "straight_through",
+                 "straight_through_L2"):
         assert f"m3lstm_{kind}" in names
     assert m3lstm_cases.EPS == 1e-4
 
@@ -46,7 +47,7 @@ def test_copy_step_is_bit_identical(gating):
     state = M3State(tuple(rng.normal(size=(3, 4)) for _ in range(2)),
                     tuple(rng.normal(size=(3, 4)) for _ in range(2)),
                     (np.ones((3, 1)), np.zeros((3, 1))))
-    h, z, new = model.step(rng.normal(size=(3, 3)), state)
+    _h, z, new = model.step(rng.normal(size=(3, 3)), state)
     assert np.all(z[0] == 0.0)
     assert np.array_equal(new.h[1], state.h[1]) and np.array_equal(new.m[1], state.m[1])
     assert not np.allclose(new.h[0], state.h[0])  # layer 1 (z_prev = 1) flushed instead
@@ -106,7 +107,7 @@ def test_straight_through_reaches_the_z_bias():
     """One step, one layer, a loss on z only: d b_z = sum dz * a/2 over rows inside |s_z| < 1/a."""
     model, rng = make(L=1, gating="discrete", seed=5)
     x = rng.normal(size=(1, 6, 3))
-    out, cache = model.forward(x, slope=1.5)
+    _out, cache = model.forward(x, slope=1.5)
     dz = rng.normal(size=(1, 6, 1))
     dout = M3Output(h=None, z=(dz,), final=None)
     _, grads = model.backward(dout, cache)
@@ -114,6 +115,25 @@ def test_straight_through_reaches_the_z_bias():
     expect = np.sum(straight_through_backward(dz[0], s_z, 1.5))
     assert np.isclose(grads["b1"][gate_slices(4)["z"]][0], expect, rtol=1e-12, atol=0)
     assert 0 < np.sum(np.abs(1.5 * s_z) < 1) < 6  # both sides of the kink are exercised
+
+
+def test_straight_through_check_catches_a_wrong_estimator(monkeypatch):
+    """The model-level check fails when backward drops the hard sigmoid's factor (plain identity):
+    so it really tests the definition, not just that the code runs."""
+    from hrl_from_scratch.rnn import m3lstm_step
+    monkeypatch.setattr(m3lstm_step, "straight_through_backward", lambda dz, s_z, a: dz)
+    rows = m3lstm_cases.straight_through_model_case("st_identity", 2, False, True)
+    assert not all(r.passed for r in rows)
+
+
+def test_surrogate_forward_equals_the_discrete_forward():
+    model, rng = make(L=2, gating="discrete", seed=3)
+    x = rng.normal(size=(5, 2, 3))
+    sur = m3lstm_cases.Surrogate(model)
+    out0, _ = sur.forward(x, model.initial_state(2))      # records the offsets
+    out1, _ = sur.forward(x, model.initial_state(2))      # replays them
+    assert all(np.allclose(a, b, rtol=0, atol=1e-15) for a, b in zip(flatten(out0), flatten(out1)))
+    assert set(np.unique(out0.z[0])) <= {0.0, 1.0}
 
 
 def test_step_matches_forward_exactly():
@@ -144,8 +164,8 @@ def test_none_gradients_mean_zero_and_inputs_untouched():
     full = M3Output(dh, tuple(np.zeros_like(z) for z in out.z),
                     M3State(*(tuple(np.zeros_like(a) for a in part) for part in out.final)))
     before = copy.deepcopy(full)
-    (dx1, ds1), g1 = model.backward(full, cache)
-    (dx2, ds2), g2 = model.backward(M3Output(dh, None, None), cache)
+    (dx1, _ds1), g1 = model.backward(full, cache)
+    (dx2, _ds2), g2 = model.backward(M3Output(dh, None, None), cache)
     assert np.array_equal(dx1, dx2) and all(np.array_equal(g1[k], g2[k]) for k in g1)
     assert all(np.array_equal(a, b) for a, b in zip(flatten(full), flatten(before)))
 
@@ -164,12 +184,12 @@ def test_slope_schedule():
 
 
 @pytest.mark.parametrize("kwargs, arg", [
-    (dict(hidden_sizes=()), "hidden_sizes"), (dict(hidden_sizes=(4, 0)), "hidden_sizes"),
-    (dict(slope=0.0), "slope"), (dict(slope=-1.0), "slope"), (dict(gating="hard"), "gating"),
-    (dict(input_size=0), "input_size"), (dict(rng=3), "rng"),
+    ({"hidden_sizes": ()}, "hidden_sizes"), ({"hidden_sizes": (4, 0)}, "hidden_sizes"),
+    ({"slope": 0.0}, "slope"), ({"slope": -1.0}, "slope"), ({"gating": "hard"}, "gating"),
+    ({"input_size": 0}, "input_size"), ({"rng": 3}, "rng"),
 ])
 def test_bad_constructor_arguments(kwargs, arg):
-    args = dict(input_size=3, hidden_sizes=(4, 4), rng=np.random.default_rng(0))
+    args = {"input_size": 3, "hidden_sizes": (4, 4), "rng": np.random.default_rng(0)}
     args.update(kwargs)
     with pytest.raises(ValueError, match=arg):
         M3LSTM(**args)

@@ -123,7 +123,8 @@ class M3LSTM(Module):
 
     def _check_state(self, name, state, B):
         if not isinstance(state, M3State):
-            raise ValueError(f"{name}: expected an M3State(h, m, z), got {type(state).__name__}")
+            raise ValueError(  # noqa: TRY004 (house rule: bad input raises ValueError)
+                f"{name}: expected an M3State(h, m, z), got {type(state).__name__}")
         for field, width in (("h", None), ("m", None), ("z", 1)):
             part = getattr(state, field)
             if not isinstance(part, (tuple, list)) or len(part) != self.L:

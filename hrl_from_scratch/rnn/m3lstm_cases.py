@@ -9,6 +9,7 @@ KINK_MARGIN away, asserted), so the O(eps^2) truncation error stays near 1e-8.
 """
 
 import copy
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -24,8 +25,9 @@ from hrl_from_scratch.core.gradcheck import (
     unflatten_like,
 )
 from hrl_from_scratch.core.module import Module
+from hrl_from_scratch.rnn import m3lstm_step
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3State
-from hrl_from_scratch.rnn.slope import straight_through_backward
+from hrl_from_scratch.rnn.slope import binarize, straight_through_backward
 
 EPS = 1e-4
 KINK_MARGIN = 0.05
@@ -134,3 +136,64 @@ def straight_through_case():
             lambda dz=dz, s_z=s_z, a=a: float(np.sum(dz * hard_sigmoid(s_z, a))),
             {"s_z": s_z}, {"s_z": straight_through_backward(dz, s_z, a)}, TOL_STEP)
     return results
+
+
+@contextmanager
+def _indicator_replaced(fn):
+    """Temporarily replace the indicator that m3lstm_step calls (restored even on error)."""
+    original = m3lstm_step.indicator
+    m3lstm_step.indicator = fn
+    try:
+        yield
+    finally:
+        m3lstm_step.indicator = original
+
+
+class Surrogate(Module):
+    """The function whose exact gradient the straight-through estimator is, by definition:
+        z = z~ + c,   c = step(z~_0) - z~_0 held constant,
+    with z~_0 the hard-sigmoid values at the checked point (parameters and inputs as given).
+    At that point its forward values are the discrete cell's; d z / d s_z = d hard_sigm / d s_z.
+    The first forward is the real discrete cell (its cache feeds the backward under test); later
+    forwards, at perturbed points, replay the frozen offsets c in the order the cell asks for z."""
+
+    def __init__(self, model):
+        super().__init__()
+        self.model, self.params, self.offsets = model, model.params, None
+
+    def forward(self, x, state0):
+        if self.offsets is None:
+            out, cache = self.model.forward(x, state0)
+            self.offsets = []
+            for caches in cache["steps"]:
+                for c in caches:
+                    if c.s_z is not None:
+                        z_tilde = hard_sigmoid(c.s_z, c.slope)
+                        self.offsets.append(binarize(z_tilde) - z_tilde)
+            return out, cache
+        replay = iter(self.offsets)
+
+        def surrogate_indicator(s_z, slope, gating):
+            z_tilde = hard_sigmoid(s_z, slope)
+            return z_tilde, z_tilde + next(replay)
+
+        with _indicator_replaced(surrogate_indicator):
+            return self.model.forward(x, state0)
+
+    def backward(self, dout, cache):
+        return self.model.backward(dout, cache)
+
+
+def straight_through_model_case(name, L, peepholes, top_indicator):
+    """The discrete cell's whole backward (straight-through at every step and layer) against
+    central differences of Surrogate, over BPTT, every parameter and the initial state."""
+    for seed in range(1, 50):
+        model, rng, x, s0 = make(L, peepholes, top_indicator, "discrete", seed)
+        if (kink_distance(model, model.forward(x, s0)[1]) >= KINK_MARGIN
+                and smallest_gradient(Surrogate(model), (x, s0), rng) >= MIN_GRAD):
+            return check_module(name, Surrogate(model), (x, s0), TOL_BPTT, rng, eps=EPS)
+    raise AssertionError(f"{name}: no seed in 1..49 gives a well-conditioned point")
+
+
+register_case("m3lstm_straight_through_L2")(
+    lambda: straight_through_model_case("m3lstm_straight_through_L2", 2, False, True))

@@ -67,13 +67,13 @@ for t in range(T):
     for k in range(model.L):
         ax.scatter(t, k + 1, s=300, c=colour[ops[t, k]], edgecolors="k", zorder=3)
         if t > 0:
-            ax.annotate("", (t - 0.2, k + 1), (t - 0.8, k + 1), arrowprops=dict(arrowstyle="->"))
+            ax.annotate("", (t - 0.2, k + 1), (t - 0.8, k + 1), arrowprops={"arrowstyle": "->"})
         z_below = 1.0 if k == 0 else out.z[k - 1][t, 0, 0]
         if k > 0 and z_below:
-            ax.annotate("", (t, k + 0.8), (t, k + 0.2), arrowprops=dict(arrowstyle="->", color="r"))
+            ax.annotate("", (t, k + 0.8), (t, k + 0.2), arrowprops={"arrowstyle": "->", "color": "r"})
         if k + 1 < model.L and ops[t, k] == "FLUSH" and t > 0:
             ax.annotate("", (t - 0.1, k + 1.1), (t - 0.9, k + 1.9),
-                        arrowprops=dict(arrowstyle="->", color="r", ls="--"))
+                        arrowprops={"arrowstyle": "->", "color": "r", "ls": "--"})
 for name, c in colour.items():
     ax.scatter([], [], c=c, edgecolors="k", label=name)
 ax.set_yticks([1, 2], ["layer 1", "layer 2"]); ax.set_xlabel("t"); ax.set_ylim(0.5, 2.6)

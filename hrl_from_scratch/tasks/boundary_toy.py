@@ -1,17 +1,29 @@
 """Boundary toy for the M3LSTM: do the first layer's indicators find the ends of hidden "words"?
 
-Sequences are fixed words (short symbol strings that share symbols) concatenated in random order,
-with no separator. The model reads one-hot symbols and predicts the next one (cross-entropy);
-nothing tells it where words end. Within a word the next symbol is determined by the word's
-prefix; after a word's last symbol it is a random word start. The segmentation is unique (each
-word starts with its own symbol), but ends are only visible with memory: symbol 0 ends some
-words and starts another.
+Data. Four fixed words over five symbols, WORDS = (0 1 2), (0 2 1 3), (3 1 0), (3 2 4 1), are
+concatenated without separators. With probability p_rule = 0.8 the next word is the successor
+of the word two back (w_n = w_{n-2} + 1 mod 4, rule "skip"), else a uniformly random word. The
+model reads one-hot symbols and predicts the next one (cross-entropy); nothing names the ends.
 
-The metric is boundary F1 of z^1 (the first layer's indicator, 1 = fires) against the true word
-ends, exact to the step: z_t^1 = 1 at the last symbol of a word, so that layer 1 flushes on the
-first symbol of the next word.
+Why the ends are learnable. Without the word-level rule the next symbol is uncertain exactly
+right after an end (which word starts, then which of its two variants), and certain everywhere
+else; the rule makes those two predictions certain too, but only for a memory that holds the last
+two words. Layer 1 follows a word; an end is visible only in context (every last symbol also
+occurs inside or at the start of another word). The readout reads h^1 only, so layer 2 (which
+copies its state exactly between two firings of z^1) can reach the prediction only through the
+top-down term of Eq. (10), z_{t-1}^1 h_{t-1}^2 U_td^1, which is open on the step after z^1 fires.
+Firing at the last symbol of a word is therefore what (a) hands layer 2 the completed word and
+(b) brings the word-level prediction back into layer 1 on the first symbol of the next word,
+when the two uncertain predictions are made. A small cost on firing, z_penalty * mean(z^1),
+removes the alternative of firing everywhere (then layer 2 is an ordinary LSTM layer).
+Departure: neither the dissertation nor the HM-LSTM puts a cost on z; without it the trained
+indicators fire on about two thirds of all steps (recall 1.0, precision about 0.45).
 
-    python -m hrl_from_scratch.tasks.boundary_toy --seeds 3
+Metric: precision, recall and F1 of z^1 (discrete: fired = z > 0.5) against the true word ends,
+exact to the step (z_t^1 = 1 at the last symbol of a word). No tolerance: words are 3-4 symbols
+long, so a +-1 window would count nearly every step as "near an end".
+
+    OMP_NUM_THREADS=1 python -m hrl_from_scratch.tasks.boundary_toy --seeds 3
 """
 
 import argparse
@@ -24,12 +36,13 @@ from tqdm.auto import tqdm
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import log_softmax, softmax
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
-from hrl_from_scratch.core.validate import check_int, check_rng
+from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rnn.m3lstm import M3LSTM
 from hrl_from_scratch.rnn.slope import SlopeSchedule
 
-WORDS = ((0, 1, 2), (1, 0), (2, 2, 1, 0), (3, 4, 3, 0))
+WORDS = ((0, 1, 2), (0, 2, 1, 3), (3, 1, 0), (3, 2, 4, 1))
 VOCAB = 5
+RULES = ("iid", "skip")
 
 
 class Batch(NamedTuple):
@@ -46,10 +59,12 @@ def next_word(rng, history, n_words, rule, p_rule):
     return int(rng.integers(n_words))
 
 
-def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="iid", p_rule=0.8):
+def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="skip", p_rule=0.8):
     """`batch` streams of T + 1 symbols from words chosen by next_word, as a Batch."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
+    rule = check_choice("rule", rule, RULES)
+    p_rule = check_float("p_rule", p_rule, low=0.0, high=1.0)
     sym = np.empty((T + 1, batch), dtype=np.int64)
     ends = np.zeros((T + 1, batch), dtype=bool)
     for b in range(batch):
@@ -67,7 +82,7 @@ def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="iid", p_rule=0.8):
 
 
 class Readout:
-    """Next-symbol logits from every layer's h: y = [h^1; ...; h^L] W_y + b_y."""
+    """Next-symbol logits y = h^1 W_y + b_y, and the mean cross-entropy with its gradient."""
 
     def __init__(self, n_in, vocab, rng):
         self.params = {"W_y": init.xavier_uniform(rng, n_in, vocab), "b_y": np.zeros(vocab)}
@@ -89,7 +104,9 @@ class Readout:
 
 def boundary_f1(z, ends):
     """Precision, recall and F1 of fired indicators (z > 0.5) against true ends, exact match."""
-    fired = np.asarray(z) > 0.5
+    fired, ends = np.asarray(z) > 0.5, np.asarray(ends, dtype=bool)
+    if fired.shape != ends.shape:
+        raise ValueError(f"z: expected the shape of ends {ends.shape}, got {fired.shape}")
     tp = float(np.sum(fired & ends))
     precision = tp / max(1.0, float(fired.sum()))
     recall = tp / max(1.0, float(ends.sum()))
@@ -98,38 +115,42 @@ def boundary_f1(z, ends):
 
 
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(8, 8), gating="discrete",
-          lr=1e-2, schedule=SlopeSchedule(a_max=5.0, rate=0.04), updates_per_epoch=10,
-          clip=1.0, z_penalty=0.0, rule="iid", z_bias=0.0, progress=True):
-    """Train an M3LSTM + readout on the toy. Slope a = schedule(update / updates_per_epoch).
+          lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.02,
+          rule="skip", progress=True):
+    """Train an M3LSTM and a readout of h^1 on the toy; returns (model, readout, history).
 
-    Returns (model, readout, history) with history["loss"] per update and the final slope.
+    Loss: next-symbol cross-entropy + z_penalty * mean(z^1). Slope annealing (on by default):
+    a = schedule(update / updates_per_epoch), schedule = SlopeSchedule(a_max=5, rate=0.04) (the
+    HM-LSTM's). history: "loss" (cross-entropy) and "rate" (mean z^1) per update, final "slope".
     """
+    schedule = SlopeSchedule(a_max=5.0, rate=0.04) if schedule is None else schedule
+    updates = check_int("updates", updates, low=1)
+    upe = check_float("updates_per_epoch", updates_per_epoch, low=0.0, low_open=True)
+    z_penalty = check_float("z_penalty", z_penalty, low=0.0)
     rng = np.random.default_rng(seed)
-    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias)
-    readout = Readout(sum(hidden_sizes), VOCAB, rng)
-    params = {**model.params, **readout.params}
-    opt = Adam(params, lr=lr)
-    history = {"loss": []}
+    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating)
+    readout = Readout(model.hidden_sizes[0], VOCAB, rng)
+    opt = Adam({**model.params, **readout.params}, lr=lr)
+    history = {"loss": [], "rate": []}
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
-        slope = schedule(u / updates_per_epoch)
+        slope = schedule(u / upe)
         data = make_batch(rng, batch, T, rule=rule)
         out, cache = model.forward(data.x, slope=slope)
-        loss, dfeat, g_ro = readout.loss_and_grad(model.concat_h(out.h), data.target)
+        loss, dh1, g_ro = readout.loss_and_grad(out.h[0], data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
-        dz1 = np.full_like(out.z[0], z_penalty / (T * batch))  # d(z_penalty * mean z^1)
-        dout = out._replace(h=model.split_h(dfeat), z=(dz1,) + (None,) * (model.L - 1),
-                            final=None)
-        _, g_m = model.backward(dout, cache)
+        dz1 = np.full_like(out.z[0], z_penalty / (T * batch))  # d(z_penalty * mean z^1) / dz^1
+        none = (None,) * (model.L - 1)
+        _, g_m = model.backward(out._replace(h=(dh1,) + none, z=(dz1,) + none, final=None), cache)
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
         opt.step(grads)
         history["loss"].append(loss)
-        history.setdefault("rate", []).append(float(out.z[0].mean()))
+        history["rate"].append(float(out.z[0].mean()))
     history["slope"] = slope
     return model, readout, history
 
 
-def evaluate(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="iid"):
+def evaluate(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="skip"):
     """(precision, recall, F1) of z^1 on fresh sequences, skipping the first burn_in steps."""
     data = make_batch(np.random.default_rng(seed), batch, T, rule=rule)
     out, _ = model.forward(data.x, slope=slope)
@@ -144,11 +165,12 @@ def main(argv=None):
     args = parser.parse_args(argv)
     f1s, start = [], time.perf_counter()
     for seed in range(args.seeds):
+        t0 = time.perf_counter()
         model, _, hist = train(seed, args.updates, gating=args.gating, progress=False)
         p, r, f1 = evaluate(model, hist["slope"])
         f1s.append(f1)
         print(f"seed {seed}: loss {np.mean(hist['loss'][-50:]):.3f}  precision {p:.3f}  "
-              f"recall {r:.3f}  F1 {f1:.3f}")
+              f"recall {r:.3f}  F1 {f1:.3f}  ({time.perf_counter() - t0:.0f} s)")
     print(f"median F1 over {args.seeds} seeds: {np.median(f1s):.3f}   "
           f"wall time {time.perf_counter() - start:.1f} s")
 

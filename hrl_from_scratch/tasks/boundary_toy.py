@@ -116,19 +116,21 @@ def boundary_f1(z, ends):
 
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(8, 8), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.02,
-          rule="skip", progress=True):
+          rule="skip", z_bias=0.0, penalty_warmup=0, progress=True):
     """Train an M3LSTM and a readout of h^1 on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + z_penalty * mean(z^1). Slope annealing (on by default):
     a = schedule(update / updates_per_epoch), schedule = SlopeSchedule(a_max=5, rate=0.04) (the
-    HM-LSTM's). history: "loss" (cross-entropy) and "rate" (mean z^1) per update, final "slope".
+    HM-LSTM's). z_bias: initial bias of the z columns (0: undecided). penalty_warmup: ramp the
+    firing cost linearly over that many updates (0: full cost from the start). history: "loss"
+    (cross-entropy) and "rate" (mean z^1) per update, and the final "slope".
     """
     schedule = SlopeSchedule(a_max=5.0, rate=0.04) if schedule is None else schedule
     updates = check_int("updates", updates, low=1)
     upe = check_float("updates_per_epoch", updates_per_epoch, low=0.0, low_open=True)
     z_penalty = check_float("z_penalty", z_penalty, low=0.0)
     rng = np.random.default_rng(seed)
-    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating)
+    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias)
     readout = Readout(model.hidden_sizes[0], VOCAB, rng)
     opt = Adam({**model.params, **readout.params}, lr=lr)
     history = {"loss": [], "rate": []}
@@ -139,7 +141,8 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(8, 8), gating="dis
         loss, dh1, g_ro = readout.loss_and_grad(out.h[0], data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
-        dz1 = np.full_like(out.z[0], z_penalty / (T * batch))  # d(z_penalty * mean z^1) / dz^1
+        lam = z_penalty * min(1.0, (u + 1) / penalty_warmup) if penalty_warmup else z_penalty
+        dz1 = np.full_like(out.z[0], lam / (T * batch))  # d(lam * mean z^1) / dz^1
         none = (None,) * (model.L - 1)
         _, g_m = model.backward(out._replace(h=(dh1,) + none, z=(dz1,) + none, final=None), cache)
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)

@@ -116,15 +116,17 @@ assert np.isclose(M[0, -1], 0.9 * -0.7 + 0.6 * 0.8) and np.isclose(M[0, 0], -0.7
 assert np.allclose(M[-1], 0.6 * 0.8)
 
 # %% [markdown]
+# ## Checks: gradients
 # Gradient checks of the soft cell over BPTT (T = 5, all parameters, biases and the initial
-# state randomised), of the discrete cell with z frozen (its gradient into z included), and of
-# the straight-through rule against its definition. The full set (L = 2 and 3, with and without
-# peepholes and top indicator) runs in `hrl-from-scratch gradcheck`.
+# state randomised) and of the discrete cell with z frozen (its gradient into z included). The
+# full set (L = 2 and 3, with and without peepholes and top indicator) runs in
+# `hrl-from-scratch gradcheck`; under HRL_FAST this notebook runs only the soft L = 2 case.
 
 # %%
-names = ["m3lstm_soft_L2", "m3lstm_discrete_frozen_L2", "m3lstm_straight_through"]
+names = ["m3lstm_soft_L2"]
 if not FAST:
-    names += ["m3lstm_soft_L3_peep", "m3lstm_soft_L3_notop", "m3lstm_discrete_frozen_L3_peep_notop"]
+    names += ["m3lstm_discrete_frozen_L2", "m3lstm_soft_L3_peep", "m3lstm_soft_L3_notop",
+              "m3lstm_discrete_frozen_L3_peep_notop"]
 for name in names:
     rows = run_case(name)
     print(f"{name:40s} worst rel. error {max(r.max_rel_error for r in rows):.1e}")
@@ -136,7 +138,8 @@ for name in names:
 # everywhere. Straight-through passes the gradient through the step unchanged and then
 # multiplies by the hard sigmoid's slope a/2 inside |s_z| < 1/a. Annealing a upward
 # (HM-LSTM: $a = \min(5, 1 + 0.04\,\mathrm{epoch})$) makes the hard sigmoid closer to the step,
-# so the estimator's bias shrinks while the window that passes gradient narrows.
+# so the estimator's bias shrinks while the window that passes gradient narrows. (The forward
+# decision $\tilde z > 0.5$ is $s_z > 0$ whatever a is: the slope changes only the gradient.)
 
 # %%
 s = np.linspace(-2, 2, 401)
@@ -152,38 +155,65 @@ sched = SlopeSchedule(a_max=5.0, rate=0.04)
 assert sched(0) == 1.0 and sched(100) == 5.0 and np.isclose(sched(50), 3.0)
 
 # %% [markdown]
-# ## The boundary toy
-# Four fixed words over five symbols, (0 1 2), (1 0), (2 2 1 0), (3 4 3 0), concatenated without
-# separators; the model predicts the next symbol. With probability 0.8 the next word is the
-# successor of the word two back, so predicting a word's first symbol needs a memory of the last
-# two words. Layer 1 is small (3 units): it can follow a word, not hold the two before it.
-# Layer 2 (6 units) can, because between two firings of $z^1$ it copies its state exactly. The
-# split pays off only if $z^1$ fires at word ends. Nothing in the loss names the boundaries.
-#
-# Full run (discrete gating, slope annealed $a = \min(5, 1 + 0.04 \cdot u/10)$ over update u):
-# `python -m hrl_from_scratch.tasks.boundary_toy --seeds 3`; its numbers are quoted below the
-# plot. Here one seed, shortened under HRL_FAST.
+# **Checking an estimator.** Straight-through is not the gradient of the discrete cell (that is
+# zero or undefined), but it *is* the exact gradient of a surrogate: $z = \tilde z + c$ with the
+# constant $c = \mathrm{step}(\tilde z_0) - \tilde z_0$ frozen at the point being checked. At that
+# point the surrogate's forward values are the discrete cell's, and $dz/ds_z$ is the hard
+# sigmoid's derivative. So the check is: the discrete cell's whole backward (every step and layer,
+# every parameter and the initial state) against central differences of the surrogate
+# (`m3lstm_cases.Surrogate`). Part one, the rule itself against differences of the hard sigmoid;
+# part two, the whole cell. A backward that forgot the a/2 factor fails part two.
 
 # %%
-updates = 100 if FAST else 1500
+for name in ("m3lstm_straight_through", "m3lstm_straight_through_L2"):
+    rows = run_case(name)
+    print(f"{name:40s} worst rel. error {max(r.max_rel_error for r in rows):.1e}")
+    assert all(r.passed for r in rows)
+
+# %% [markdown]
+# ## The boundary toy
+# Four fixed words over five symbols, (0 1 2), (0 2 1 3), (3 1 0), (3 2 4 1), concatenated
+# without separators; the model predicts the next symbol. With probability 0.8 the next word is
+# the successor of the word two back ($w_n = w_{n-2} + 1 \bmod 4$), else random.
+#
+# *Where the boundaries show.* Without that rule, the next symbol is uncertain exactly after a
+# word ends (which word starts, then which of its two variants) and certain everywhere else;
+# with it, those two predictions become certain for a memory of the last two words. No single
+# symbol marks an end (every last symbol also occurs inside or at the start of another word).
+#
+# *Why z^1 should fire there.* The readout reads $h^1$ only. Layer 2 copies its state exactly
+# between two firings of $z^1$, so it can hold the word history; it reaches the prediction only
+# through the top-down term $z^1_{t-1} U_{td} h^2_{t-1}$ of Eq. (10), open on the step after
+# $z^1$ fires. Firing at a word's last symbol hands layer 2 the completed word and brings the
+# word-level prediction into layer 1 right when the uncertain predictions are made. A small cost
+# on firing, $0.02 \cdot \mathrm{mean}(z^1)$, rules out the alternative of firing everywhere.
+# Nothing in the loss names the boundaries. Metric: F1 of $z^1$ against the true word ends,
+# exact to the step (words are 3-4 symbols long, so a +-1 window would be nearly vacuous).
+#
+# Here both gating modes with the default recipe (slope $a = \min(5, 1 + 0.04\,u/30)$ over
+# update u), shortened under HRL_FAST.
+
+# %%
+train_kw = {"updates": 40, "batch": 16, "T": 20} if FAST else {}
 start = time.perf_counter()
 runs = {}
 for gating in ("discrete", "soft"):
-    m, _, hist = boundary_toy.train(seed=0, updates=updates, gating=gating, progress=False)
+    m, _, hist = boundary_toy.train(seed=0, gating=gating, progress=False, **train_kw)
     runs[gating] = (m, hist)
-print(f"trained 2 models x {updates} updates in {time.perf_counter() - start:.1f} s")
-m_d, hist_d = runs["discrete"]
-p, r, f1 = boundary_toy.evaluate(m_d, hist_d["slope"])
-print(f"discrete z^1: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}")
-assert hist_d["loss"][-1] < hist_d["loss"][0]
+    p, r, f1 = boundary_toy.evaluate(m, hist["slope"])
+    print(f"{gating:8s} z^1: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}  "
+          f"firing rate {hist['rate'][-1]:.3f}")
+print(f"trained 2 models in {time.perf_counter() - start:.1f} s")
+for gating, (m, hist) in runs.items():
+    assert np.mean(hist["loss"][-5:]) < np.mean(hist["loss"][:5]) - 0.3, gating
 
 # %% [markdown]
 # ## Results: the indicator against the true word ends, soft vs discrete
-# The contrast of Figs. 27 and 29: soft indicators move gradually and spike at transitions;
-# discrete ones are clean on/off events.
+# The contrast of Figs. 27 and 29: soft indicators take any value in [0, 1] and blend the three
+# operations; discrete ones are clean on/off events. Dotted lines: the true word ends.
 
 # %%
-data = boundary_toy.make_batch(np.random.default_rng(7), 1, 40, rule="skip")
+data = boundary_toy.make_batch(np.random.default_rng(7), 1, 40)
 fig, axes = plt.subplots(2, 1, figsize=(11, 5), sharex=True)
 for ax, gating in zip(axes, ("discrete", "soft")):
     m, hist = runs[gating]
@@ -192,21 +222,43 @@ for ax, gating in zip(axes, ("discrete", "soft")):
     ax.step(range(40), o.z[1][:, 0, 0] * 0.5, where="mid", label="z^2 (x0.5)", alpha=0.6)
     for t in np.flatnonzero(data.ends[:, 0]):
         ax.axvline(t, color="k", ls=":", lw=1)
+    ax.set_ylim(-0.05, 1.05)
     ax.set_title(f"{gating} gating (dotted: true word ends)"); ax.legend(loc="upper right")
 axes[1].set_xticks(range(40), data.x[:, 0].argmax(-1))
 axes[1].set_xlabel("input symbol")
 plt.show()
 
 # %% [markdown]
-# **Measured** (full run, one thread): see the closing note of issue 5 and the README for the
-# median F1 over 3 seeds and its wall time, produced by
-# `OMP_NUM_THREADS=1 python -m hrl_from_scratch.tasks.boundary_toy --seeds 3`.
+# The same discrete model's operations on that sequence (as in the first figure): where $z^1$
+# fires at word ends, layer 2 updates once per word and copies in between, and layer 1 flushes
+# on every word's first symbol, reading layer 2 top-down.
+
+# %%
+m, hist = runs["discrete"]
+o, c = m.forward(data.x, slope=hist["slope"])
+ops2 = np.array([[("FLUSH" if s.zF[0, 0] else "UPDATE" if s.zU[0, 0] else "COPY") for s in step]
+                 for step in c["steps"]])
+fig, ax = plt.subplots(figsize=(11, 2.5))
+for k in range(m.L):
+    ax.scatter(range(40), [k + 1] * 40, s=120, c=[colour[op] for op in ops2[:, k]],
+               edgecolors="k")
+for t in np.flatnonzero(data.ends[:, 0]):
+    ax.axvline(t, color="k", ls=":", lw=1)
+ax.set_yticks([1, 2], ["layer 1", "layer 2"]); ax.set_ylim(0.5, 2.5)
+ax.set_xticks(range(40), data.x[:, 0].argmax(-1)); ax.set_xlabel("input symbol")
+plt.show()
+
+# %% [markdown]
+# **Measured** (full recipe, discrete gating, 1500 updates of 32 sequences x 40 symbols, seeds
+# 0, 1, 2; one thread on a shared 2-core machine): MEASURED_PLACEHOLDER
+# Produced with `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py`.
 #
 # ## Exercises
 # 1. Set `top_indicator=False` and check with a trace that layer 2 never flushes.
-# 2. Train the toy with the rule "iid" (words independent). Does z^1 still find the ends? Why
-#    would a model that fires always, or never, do just as well there?
-# 3. Make layer 1 as large as layer 2, (6, 6). What happens to the boundaries, and why?
-# 4. Replace straight-through by the plain identity (no a/2 factor, no window) and compare.
-# 5. Derive $\partial m_t / \partial z_{t-1}$ from the product form and find it in
+# 2. Train with `z_penalty=0`. Where does $z^1$ fire now, and why is that as good for the loss?
+# 3. Train with the rule "iid" (words independent). Does $z^1$ still find the ends? Why would
+#    a model that fires never do just as well there?
+# 4. Let the readout read $[h^1; h^2]$ (edit `train`). Why may $z^1$ now fire one step late?
+# 5. Replace straight-through by the plain identity (no a/2 factor, no window) and compare.
+# 6. Derive $\partial m_t / \partial z_{t-1}$ from the product form and find it in
 #    `layer_step_backward`.

@@ -100,6 +100,8 @@ def test_bad_arguments():
 
 
 def test_short_training_learns_and_fires_more_at_ends():
+    """80 updates of the default recipe, seed 0. Not every seed gets there this early (seed 1
+    still fires nowhere after 80 updates); the 3-seed numbers are in tools/m3lstm_targets.py."""
     model, _, hist = train(seed=0, updates=80, batch=16, T=20, progress=False)
     first, last = np.mean(hist["loss"][:5]), np.mean(hist["loss"][-10:])
     assert first > 1.4 and last < first - 0.6
@@ -107,3 +109,22 @@ def test_short_training_learns_and_fires_more_at_ends():
     out, _ = model.forward(data.x, slope=hist["slope"])
     z = out.z[0][3:, :, 0] > 0.5
     assert z[data.ends[3:]].mean() > 2 * z[~data.ends[3:]].mean()
+
+
+def test_layer_two_reaches_h1_only_after_z1_fires():
+    """The toy's premise: with z^1 = 0 everywhere, h^1 (all the readout sees) does not depend on
+    layer 2 at all; once z^1 fires, it does (through the top-down term on the next step)."""
+    from hrl_from_scratch.core.gradcheck import randomize_params
+    from hrl_from_scratch.rnn.m3lstm import M3LSTM
+
+    rng = np.random.default_rng(4)
+    model = randomize_params(M3LSTM(VOCAB, (4, 4), rng, gating="discrete"), rng)
+    x = make_batch(rng, 3, 12).x
+    quiet = (np.zeros((12, 3, 1)), np.zeros((12, 3, 1)))
+    fires = (np.tile(np.arange(12) % 3 == 2, (3, 1)).T[..., None].astype(float), quiet[1])
+    before = [model.forward(x, z_given=z)[0].h[0] for z in (quiet, fires)]
+    for k in ("W2", "U2", "b2"):
+        model.params[k] = model.params[k] + 0.5
+    after = [model.forward(x, z_given=z)[0].h[0] for z in (quiet, fires)]
+    assert np.array_equal(before[0], after[0])
+    assert not np.allclose(before[1], after[1])

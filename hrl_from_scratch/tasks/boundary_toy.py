@@ -17,7 +17,11 @@ Firing at the last symbol of a word is therefore what (a) hands layer 2 the comp
 when the two uncertain predictions are made. A small cost on firing, z_penalty * mean(z^1),
 removes the alternative of firing everywhere (then layer 2 is an ordinary LSTM layer).
 Departure: neither the dissertation nor the HM-LSTM puts a cost on z; without it the trained
-indicators fire on about two thirds of all steps (recall 1.0, precision about 0.45).
+indicators fire on about two thirds of all steps (layers (4, 8), seed 0, 900 updates: recall
+1.0, precision 0.44).
+Measured (tools/m3lstm_targets.py, seeds 0, 1, 2): exact F1 0.934, 0.000, 0.412, median 0.412,
+below the issue's target of 0.9: where z^1 fires it fires at ends (precision 1.0), but on some
+seeds it dies for some or all words (the straight-through gradient is 0 outside |s_z| < 1/a).
 
 Metric: precision, recall and F1 of z^1 (discrete: fired = z > 0.5) against the true word ends,
 exact to the step (z_t^1 = 1 at the last symbol of a word). No tolerance: words are 3-4 symbols

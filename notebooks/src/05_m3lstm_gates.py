@@ -250,8 +250,23 @@ plt.show()
 
 # %% [markdown]
 # **Measured** (full recipe, discrete gating, 1500 updates of 32 sequences x 40 symbols, seeds
-# 0, 1, 2; one thread on a shared 2-core machine): MEASURED_PLACEHOLDER
-# Produced with `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py`.
+# 0, 1, 2; one thread on a shared, heavily loaded 2-core machine): exact F1 of $z^1$ per seed
+# 0.934 (precision 1.000, recall 0.876), 0.000 ($z^1$ died: it fires nowhere; the loss, 0.212,
+# is about as low, layer 1 alone carries the history), 0.412 (precision 1.000, recall 0.259:
+# only some words' ends fire). Median 0.412, **below the target of 0.9**; 651 s for the three
+# seeds. Measured with `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py`.
+#
+# What this shows: where the discrete indicators fire they fire at word ends (precision 1.0 on
+# the two seeds that fire), but whether they fire at all, and for which words, depends on the
+# seed. Two things make it fragile. The straight-through gradient is zero outside
+# $|s_z| < 1/a$, so an indicator pushed out of that window early stays off (or on) for good,
+# and annealing a narrows the window further. And an 8-unit layer 1 can carry the two-word
+# history by itself, so a model whose $z^1$ never fires reaches nearly the same loss. Variants
+# tried (each on one or two seeds, 900-1500 updates): no firing cost (fires on about two thirds
+# of all steps, F1 about 0.6), costs 0.01-0.1, a cost warm-up, a positive or undecided z bias,
+# slower slope annealing, lr 5e-3, layer sizes (4, 8), (3, 12), (4, 16): none reached 0.7 on
+# seed 1 or 2. An earlier design (words told apart only by their last symbol, a readout of
+# $[h^1; h^2]$) gave 0.46-0.58: there layer 2 reaches the prediction whatever $z^1$ does.
 #
 # ## Exercises
 # 1. Set `top_indicator=False` and check with a trace that layer 2 never flushes.

@@ -32,7 +32,7 @@ from hrl_from_scratch.rnn.slope import binarize, straight_through_backward
 EPS = 1e-4
 KINK_MARGIN = 0.05
 MIN_GRAD = 1e-6
-T, B, D, H = 5, 2, 3, 3
+T, B, D, H = 5, 2, 3, 2
 
 
 def random_state(rng, L, H=H, batch=B):

@@ -264,7 +264,7 @@ plt.show()
 # history by itself, so a model whose $z^1$ never fires reaches nearly the same loss. Variants
 # tried (each on one or two seeds, 900-1500 updates): no firing cost (fires on about two thirds
 # of all steps, F1 about 0.6), costs 0.01-0.1, a cost warm-up, a positive or undecided z bias,
-# slower slope annealing, lr 5e-3, layer sizes (4, 8), (3, 12), (4, 16): none reached 0.7 on
+# slower slope annealing, lr 5e-3, batch 64, layers (4, 8), (3, 12), (4, 16): none reached 0.7 on
 # seed 1 or 2. An earlier design (words told apart only by their last symbol, a readout of
 # $[h^1; h^2]$) gave 0.46-0.58: there layer 2 reaches the prediction whatever $z^1$ does.
 #

@@ -1,0 +1,136 @@
+"""Every hyperparameter of the taxi actor-critic (Algorithm 1, Sec. 3.4.2-3.4.5) in one dataclass.
+
+Values the dissertation gives are the defaults of the `dissertation` preset: gamma 0.95, step
+penalty -0.05, Adam at lr 1e-3 (Algorithm 1 line 2), 8 agents (Sec. 3.4.4), 2 layers of 5 units,
+one indicator per layer and 4 inputs (Sec. 3.4.2, Fig. 23), the predictor with 8 inputs.
+Read literally, the critic is trained on the reverse max-Q targets of line 14 from a target
+network, and the actor on "a(t) - argmax A(t)" (line 16).
+
+The `default` preset is the smallest M3LSTM agent found to meet issue 7's targets on this machine;
+each of its differences from the literal reading is a field below with a `Departure:` line.
+"""
+
+import dataclasses
+from dataclasses import dataclass
+
+from hrl_from_scratch.core.validate import check_choice, check_float, check_int
+
+ARCHS = ("m3lstm", "lstm")
+ACTOR_LOSSES = ("policy_gradient", "argmax_advantage")
+CRITIC_TARGETS = ("lambda_return", "max_q")
+CRITICS = ("dueling", "compositional")
+
+
+@dataclass
+class Config:
+    """Hyperparameters; `Config.preset(name, **overrides)` builds a named set."""
+
+    # ---- network (Figs. 22, 23)
+    arch: str = "m3lstm"              # "lstm": the flat baseline (one LSTM layer, no indicators)
+    hidden_sizes: tuple = (5, 5)      # M3LSTM units per layer; for "lstm" one entry
+    gating: str = "soft"              # Sec. 3.4.5: the taxi results use gradual (soft) gates
+    slope: float = 1.0                # hard sigmoid slope of z
+    peepholes: bool = False
+    prev_action_input: bool = False   # Departure (default preset): feed a_{t-1} one-hot, see below
+    prev_reward_input: bool = False   # Departure (default preset): feed r_{t-1}
+    critic: str = "dueling"           # "compositional": Eq. (13), one value head per layer
+    # ---- rewards and targets (Algorithm 1 lines 2, 11, 13-14)
+    gamma: float = 0.95
+    step_penalty: float = -0.05
+    delivery_reward: float = 1.0
+    max_steps_factor: int = 4          # an episode ends after max_steps_factor * length steps
+    intrinsic_c: float = 0.0           # r' = r + c * error (line 11); 0 turns it off
+    critic_target: str = "max_q"       # line 14 literally; "lambda_return": Departure
+    gae_lambda: float = 0.95
+    target_every: int = 10             # refresh the target network every K updates (Sec. 3.3.3)
+    # ---- losses (lines 15-18)
+    actor_loss: str = "argmax_advantage"   # line 16 literally; "policy_gradient": Departure
+    entropy_coef: float = 0.0
+    value_coef: float = 0.5
+    predictor_coef: float = 1.0
+    lr: float = 1e-3
+    clip_norm: float = 1.0
+    # ---- batch, exploration, replay (lines 3, 7, 8, 19)
+    num_agents: int = 8
+    eps_start: float = 0.5            # exploration: share of uniformly random actions (line 7)
+    eps_end: float = 0.0              # 0: 1 / (length + 2), about one random action an episode
+    eps_decay_episodes: int = 50_000  # episodes (all agents) over which eps decays to eps_end
+    replay_start: float = 0.0         # share of tracks replaying a good trajectory (line 8)
+    replay_decay_episodes: int = 20_000
+    # ---- world (line 4)
+    start: str = "default"
+    p_no_packet: float = 0.0
+    # ---- trainer
+    checkpoint_every: int = 50        # updates between checkpoints
+    history_every: int = 1            # updates between logged critic errors
+
+    def __post_init__(self):
+        self.hidden_sizes = tuple(int(h) for h in self.hidden_sizes)
+        check_choice("arch", self.arch, ARCHS)
+        check_choice("gating", self.gating, ("soft", "discrete"))
+        check_choice("critic", self.critic, CRITICS)
+        check_choice("critic_target", self.critic_target, CRITIC_TARGETS)
+        check_choice("actor_loss", self.actor_loss, ACTOR_LOSSES)
+        check_choice("start", self.start, ("default", "random"))
+        for h in self.hidden_sizes:
+            check_int("hidden_sizes", h, low=1)
+        if self.arch == "lstm" and len(self.hidden_sizes) != 1:
+            raise ValueError(f"hidden_sizes: expected one size for arch 'lstm', got "
+                             f"{self.hidden_sizes}")
+        if self.arch == "lstm" and self.critic == "compositional":
+            raise ValueError("critic: 'compositional' needs indicator layers, got arch 'lstm'")
+        check_int("num_agents", self.num_agents, low=1)
+        check_int("target_every", self.target_every, low=1)
+        check_int("max_steps_factor", self.max_steps_factor, low=1)
+        check_float("gamma", self.gamma, low=0.0, high=1.0)
+        check_float("gae_lambda", self.gae_lambda, low=0.0, high=1.0)
+        check_float("lr", self.lr, low=0.0, low_open=True)
+        check_float("clip_norm", self.clip_norm, low=0.0, low_open=True)
+        check_float("eps_start", self.eps_start, low=0.0, high=1.0)
+        check_float("eps_end", self.eps_end, low=0.0, high=1.0)
+        check_float("replay_start", self.replay_start, low=0.0, high=1.0)
+        check_float("p_no_packet", self.p_no_packet, low=0.0, high=1.0)
+
+    @property
+    def input_size(self):
+        """4 observation bits (+ 4 for a_{t-1} one-hot, + 1 for r_{t-1})."""
+        return 4 + 4 * self.prev_action_input + self.prev_reward_input
+
+    def to_dict(self):
+        d = dataclasses.asdict(self)
+        d["hidden_sizes"] = list(self.hidden_sizes)
+        return d
+
+    @classmethod
+    def from_dict(cls, d):
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ValueError(f"config: unknown keys {unknown}")
+        return cls(**d)
+
+    def replace(self, **changes):
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def preset(cls, name, **overrides):
+        """'dissertation' (literal 2x5 M3LSTM) or 'default' (see DEFAULT below); overrides win."""
+        check_choice("preset", name, tuple(PRESETS))
+        return cls(**{**PRESETS[name], **overrides})
+
+
+DISSERTATION = {}
+
+# Departure: prev_action_input / prev_reward_input. With exploration noise the network cannot
+# know which action was taken unless it is told; the 4-input actor of Fig. 23 then learns from
+# actions it cannot see. Feeding a_{t-1} and r_{t-1} (as most recurrent agents do) fixes it.
+# Departure: actor_loss "policy_gradient" with an entropy bonus and critic_target "lambda_return"
+# (GAE, lambda 0.95) with target_every 1: the literal argmax-advantage actor and max-Q targets of
+# lines 14 and 16 did not learn in calibration; an advantage actor-critic does.
+# Departure: hidden_sizes (8, 8): 2 x 5 stayed below the targets in calibration (issue 7).
+DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=True,
+               critic_target="lambda_return", actor_loss="policy_gradient", target_every=1,
+               entropy_coef=0.01, num_agents=16, eps_start=0.1, eps_end=0.0,
+               eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3)
+
+PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT}

@@ -1,0 +1,69 @@
+"""`hrl-from-scratch train / evaluate / demo`: bad arguments give one line and exit 2; a short
+train writes a checkpoint that evaluate reads; the fast demo writes every figure."""
+
+import json
+import os
+
+import pytest
+
+from hrl_from_scratch.cli import main
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["train", "--length", "3", "--out", "X"], "--length"),
+    (["train", "--agents", "0", "--out", "X"], "--agents"),
+    (["train", "--length", "6", "--max-length", "5", "--out", "X"], "--max-length"),
+    (["evaluate", "missing.npz", "--length", "6"], "no such file"),
+    (["evaluate", "missing.npz", "--length", "2"], "--length"),
+])
+def test_bad_arguments_print_one_line_and_exit_2(argv, word, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and word in err
+
+
+def test_corrupt_checkpoint_exits_2(tmp_path, capsys):
+    bad = tmp_path / "checkpoint.npz"
+    bad.write_bytes(b"not a zip archive")
+    assert main(["evaluate", str(bad), "--length", "6"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "cannot read" in err
+
+
+def test_non_integer_argument_is_one_line(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--length", "six", "--out", "X"])
+    assert e.value.code == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_train_then_evaluate_json(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["train", "--length", "6", "--agents", "4", "--episodes", "8", "--seed", "1",
+                 "--out", str(out), "--hidden", "4,4", "--no-progress"]) == 0
+    assert main(["train", "--out", str(out), "--resume", "--episodes", "16",
+                 "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["evaluate", str(out / "checkpoint.npz"), "--length", "6", "--episodes", "20",
+                 "--seed", "5", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for key in ("success_rate", "mean_steps", "mean_ratio_to_oracle", "mean_ratio_to_scripted",
+                "boundary_alignment", "indicators"):
+        assert key in report
+    assert len(report["indicators"]) == 2
+    assert main(["evaluate", str(out / "checkpoint.npz"), "--length", "6", "--episodes", "5",
+                 "--no-packet"]) == 0
+
+
+def test_fast_demo_writes_figures(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--fast", "--out", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "Table 3" in text and "Table 5" in text and str(out) in text
+    names = set(os.listdir(out))
+    for fig in ("table3", "table5", "fig26_q_values", "fig27_indicators", "fig28_predictor",
+                "fig29_discrete_indicators", "fig32_33_critic_error", "fig34_length_ratio",
+                "fig35_length_ratio_transfer"):
+        assert f"{fig}.png" in names, fig
+    assert "checkpoint.npz" in names and "summary.json" in names

@@ -1,0 +1,68 @@
+"""Trainer: resume gives exactly the uninterrupted weights; a NaN loss stops training naming the
+update and leaves the last checkpoint loadable; a seeded length-6 run learns the task."""
+
+import numpy as np
+import pytest
+
+from hrl_from_scratch.agents import actor_critic
+from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.curriculum import Schedule
+from hrl_from_scratch.agents.evaluate import evaluate_agent
+from hrl_from_scratch.agents.trainer import Trainer, checkpoint_path
+from hrl_from_scratch.core.io import load_checkpoint
+
+SMALL = dict(hidden_sizes=(4, 4), num_agents=4, checkpoint_every=3, replay_start=0.3,
+             target_every=2, intrinsic_c=0.1)
+
+
+def same_state(a, b):
+    for k in a.params:
+        np.testing.assert_array_equal(a.params[k], b.params[k], err_msg=k)
+    for k in a.pred_params:
+        np.testing.assert_array_equal(a.pred_params[k], b.pred_params[k], err_msg=k)
+    assert a.opt.t == b.opt.t and a.episodes == b.episodes
+    assert a.rng.bit_generator.state == b.rng.bit_generator.state
+
+
+@pytest.mark.parametrize("arch", ["m3lstm", "lstm"])
+def test_resume_equals_uninterrupted(tmp_path, arch):
+    over = {**SMALL, "arch": arch, **({"hidden_sizes": (5,)} if arch == "lstm" else {})}
+    cfg = Config.preset("default", **over)
+    sched = Schedule.parse("6:16,6-8")
+    full = Trainer(cfg, sched, seed=3).train(40, progress=False)
+    part = Trainer(cfg, sched, seed=3).train(24, out=tmp_path, progress=False)
+    resumed = Trainer.load(checkpoint_path(tmp_path)).train(40, progress=False)
+    same_state(full, resumed)
+    assert part.updates == 6 and resumed.updates == full.updates == 10
+    assert resumed.history["steps"] == full.history["steps"]
+
+
+def test_nan_loss_names_the_update_and_keeps_the_checkpoint(tmp_path, monkeypatch):
+    cfg = Config.preset("default", **SMALL)
+    tr = Trainer(cfg, Schedule.fixed(6), seed=0)
+    real = actor_critic.critic_loss
+    calls = {"n": 0}
+
+    def poisoned(*args):
+        calls["n"] += 1
+        loss, dQ = real(*args)
+        return (float("nan"), dQ) if calls["n"] == 5 else (loss, dQ)
+
+    monkeypatch.setattr(actor_critic, "critic_loss", poisoned)
+    with pytest.raises(FloatingPointError, match="update 4"):
+        tr.train(100, out=tmp_path, progress=False)
+    ck = load_checkpoint(checkpoint_path(tmp_path))
+    assert int(ck.extra["updates"]) == 3
+    assert all(np.isfinite(v).all() for v in ck.params.values())
+    assert Trainer.load(checkpoint_path(tmp_path)).updates == 3
+
+
+def test_seeded_length_6_run_learns():
+    """The default agent (smaller batch budget) reaches >= 90% greedy success on length 6."""
+    cfg = Config.preset("default")
+    tr = Trainer(cfg, Schedule.fixed(6), seed=0).train(LEARN_EPISODES, progress=False)
+    report = evaluate_agent(tr.agent, tr.predictor, cfg, 6, 200, seed=11)
+    assert report["success_rate"] >= 0.9, report["success_rate"]
+
+
+LEARN_EPISODES = 20_000

@@ -100,12 +100,18 @@ def losses_and_grads(agent, ro, config, r_prime, y, adv, heads=None):
         dV_l, l_seg = segment_value_grads(agent, ro, config, r_prime, n)
     dfeats, g_c, g_a = agent.heads_backward(dQ_all.reshape(-1, 4), dL_all.reshape(-1, 4),
                                             caches, dV_l)
+    dz, l_z = None, 0.0
+    if config.z_penalty > 0 and ro.z is not None:
+        # Departure: an L1 cost z_penalty * mean z on every indicator (sparse boundaries)
+        m_all = np.concatenate([ro.mask, np.zeros((1, B), bool)])[..., None]
+        l_z = config.z_penalty * float(np.sum(np.where(m_all, ro.z, 0.0))) / n
+        dz = np.where(m_all, config.z_penalty / n, 0.0) * np.ones_like(ro.z)
     # line 18: one BPTT pass over the episode through the shared base
-    g_base = agent.base.backward(dfeats.reshape(ro.feats.shape), ro.caches)
+    g_base = agent.base.backward(dfeats.reshape(ro.feats.shape), ro.caches, dz)
     grads = flat_grads({"base": g_base, "critic": g_c, "actor": g_a})
     Q_a = Q[:T][np.arange(T)[:, None], np.arange(B)[None, :], ro.actions]
     q_err = float(np.sum(np.abs(np.where(ro.mask, Q_a - y, 0.0))) / n)
-    losses = {"critic": l_c, "actor": l_a, "segments": l_seg}
+    losses = {"critic": l_c, "actor": l_a, "segments": l_seg, "z": l_z}
     return losses, grads, {"entropy": entropy, "q_error_targets": q_err, "Q": Q}
 
 

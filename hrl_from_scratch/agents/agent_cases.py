@@ -97,6 +97,7 @@ CASES = {
     "agent_m3lstm_dueling_argmax": Config(**SMALL, actor_loss="argmax_advantage"),
     "agent_m3lstm_compositional": Config(**SMALL, critic="compositional",
                                          actor_loss="policy_gradient"),
+    "agent_m3lstm_z_penalty": Config(**SMALL, z_penalty=0.3, actor_loss="policy_gradient"),
     "agent_lstm_pg": Config(**{**SMALL, "hidden_sizes": (4,)}, arch="lstm",
                             actor_loss="policy_gradient"),
 }

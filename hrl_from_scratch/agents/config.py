@@ -31,6 +31,8 @@ class Config:
     gating: str = "soft"              # Sec. 3.4.5: the taxi results use gradual (soft) gates
     slope: float = 1.0                # hard sigmoid slope of z
     peepholes: bool = False
+    z_bias: float = 0.0               # initial bias of every indicator's pre-activation
+    z_penalty: float = 0.0            # Departure when > 0: L1 cost on the indicators (sparsity)
     prev_action_input: bool = False   # Departure (default preset): feed a_{t-1} one-hot, see below
     prev_reward_input: bool = False   # Departure (default preset): feed r_{t-1}
     critic: str = "dueling"           # "compositional": Eq. (13), one value head per layer

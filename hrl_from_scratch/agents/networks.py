@@ -26,9 +26,10 @@ N_ACTIONS = 4
 class M3Base:
     """The M3LSTM of Sec. 3.4.1.1 as a stepping feature extractor (features = concat of h^l)."""
 
-    def __init__(self, input_size, hidden_sizes, rng, gating="soft", slope=1.0, peepholes=False):
+    def __init__(self, input_size, hidden_sizes, rng, gating="soft", slope=1.0, peepholes=False,
+                 z_bias=0.0):
         self.net = M3LSTM(input_size, tuple(hidden_sizes), rng, gating=gating, slope=slope,
-                          peepholes=peepholes)
+                          peepholes=peepholes, z_bias=z_bias)
         self.params = self.net.params
         self.n_features = int(sum(hidden_sizes))
         self.n_layers = len(hidden_sizes)
@@ -47,10 +48,12 @@ class M3Base:
         """Split features (..., F) back into the per-layer h tuple."""
         return self.net.split_h(feats)
 
-    def backward(self, dfeats, step_caches):
+    def backward(self, dfeats, step_caches, dz=None):
+        """BPTT from dfeatures (T, B, F) and optionally dz (T, B, L) on the indicators."""
         T, B = dfeats.shape[:2]
         cache = {"steps": list(step_caches), "z_given": False, "T": T, "B": B}
-        dout = M3Output(self.net.split_h(dfeats), None, None)
+        dz = None if dz is None else tuple(dz[..., [k]] for k in range(self.n_layers))
+        dout = M3Output(self.net.split_h(dfeats), dz, None)
         _, grads = self.net.backward(dout, cache)
         return grads
 
@@ -76,7 +79,7 @@ class LSTMBase:
     def layer_h(self, feats):
         return (feats,)
 
-    def backward(self, dfeats, step_caches):
+    def backward(self, dfeats, step_caches, dz=None):
         grads = self.cell.zero_grads()
         dstate = self.cell.zero_state(dfeats.shape[1])
         for t in reversed(range(dfeats.shape[0])):
@@ -90,7 +93,7 @@ class LSTMBase:
 def make_base(config, input_size, rng):
     cls = M3Base if config.arch == "m3lstm" else LSTMBase
     return cls(input_size, config.hidden_sizes, rng, gating=config.gating, slope=config.slope,
-               peepholes=config.peepholes)
+               peepholes=config.peepholes, z_bias=config.z_bias)
 
 
 class CompositionalCritic:

@@ -91,7 +91,7 @@ class Trainer:
         if self.target is not None:
             target = (self.target, self._features(self.target, ro.x))
         losses, grads, diag = gradients(self.agent, ro, c, r_prime, target)           # 13-16
-        total = losses["critic"] + losses["actor"] + losses["segments"] + l_p
+        total = sum(losses.values()) + l_p
         if not np.isfinite(total):
             raise FloatingPointError(f"update {k}: the loss is {total} (critic "
                                      f"{losses['critic']}, actor {losses['actor']}, predictor "

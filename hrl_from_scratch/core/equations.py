@@ -45,7 +45,7 @@ EQUATIONS = [
     Equation(12, "Q(s, a) = V(s) + A(s, a)  (dueling decomposition)",
              "hrl_from_scratch.core.layers:DuelingHead.forward"),
     Equation(13, "V^s = sum_l V_l^s; V_l^s = sum_options V_{l-1,o}^s + sum_{t in segment} r gamma^t",
-             None),
+             "hrl_from_scratch.agents.networks:CompositionalCritic.forward"),
 ]
 
 

@@ -123,16 +123,21 @@ class Config:
 
 DISSERTATION = {}
 
+# The default preset; each entry below differs from the literal reading.
 # Departure: prev_action_input / prev_reward_input. With exploration noise the network cannot
 # know which action was taken unless it is told; the 4-input actor of Fig. 23 then learns from
 # actions it cannot see. Feeding a_{t-1} and r_{t-1} (as most recurrent agents do) fixes it.
 # Departure: actor_loss "policy_gradient" with an entropy bonus and critic_target "lambda_return"
-# (GAE, lambda 0.95) with target_every 1: the literal argmax-advantage actor and max-Q targets of
-# lines 14 and 16 did not learn in calibration; an advantage actor-critic does.
+# (GAE, lambda 0.95) bootstrapped from the online network (target_every 1): the literal
+# argmax-advantage actor and one-step max-Q targets of lines 14 and 16 did not learn in
+# calibration; an advantage actor-critic does.
 # Departure: hidden_sizes (8, 8): 2 x 5 stayed below the targets in calibration (issue 7).
+# Departure: num_agents 32 (the text's 8): the loop over time costs nearly the same for 8 or 32
+# tracks (measured on length 6: 96 episodes/s with 16 tracks, 230 with 32; loaded machine).
+# Departure: lr 3e-3 (Algorithm 1 line 2: 1e-3) and eps from 0.1: faster on this task.
 DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=True,
                critic_target="lambda_return", actor_loss="policy_gradient", target_every=1,
-               entropy_coef=0.01, num_agents=16, eps_start=0.1, eps_end=0.0,
+               entropy_coef=0.01, num_agents=32, eps_start=0.1, eps_end=0.0,
                eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3)
 
 PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT}

@@ -1,0 +1,42 @@
+"""Issue 7's transfer target, measured: median over seeds of the episodes (all agents) to 95%
+training success on random lengths 6-15, from the length-6 model against from scratch.
+
+    python tools/transfer_experiment.py [--seeds 0 1 2] [--first-budget 40000] [--budget 60000]
+
+Prints one JSON line per seed and the medians (None: a budget ran out).
+"""
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.transfer import transfer_experiment
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--first-budget", type=int, default=40_000)
+    p.add_argument("--budget", type=int, default=60_000)
+    p.add_argument("--preset", default="default")
+    args = p.parse_args()
+    config = Config.preset(args.preset)
+    rows = []
+    for seed in args.seeds:
+        t0 = time.time()
+        r = transfer_experiment(config, seed, args.first_budget, args.budget)
+        row = {k: r[k] for k in ("seed", "first_phase", "transferred", "scratch")}
+        row["seconds"] = round(time.time() - t0, 1)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    for key in ("transferred", "scratch"):
+        values = [r[key] for r in rows]
+        med = float(np.median(values)) if None not in values else None
+        print(f"median {key}: {med}")
+
+
+if __name__ == "__main__":
+    main()

@@ -49,7 +49,6 @@ class Config:
     actor_loss: str = "argmax_advantage"   # line 16 literally; "policy_gradient": Departure
     entropy_coef: float = 0.0
     value_coef: float = 0.5
-    predictor_coef: float = 1.0
     lr: float = 1e-3
     clip_norm: float = 1.0
     # ---- batch, exploration, replay (lines 3, 7, 8, 19)
@@ -121,7 +120,9 @@ class Config:
         return cls(**{**PRESETS[name], **overrides})
 
 
-DISSERTATION = {}
+# The text names a replay mixing ratio and an intrinsic-reward weight c but gives no values;
+# the dissertation preset turns both on with these choices.
+DISSERTATION = dict(replay_start=0.25, intrinsic_c=0.05)
 
 # The default preset; each entry below differs from the literal reading.
 # Departure: prev_action_input / prev_reward_input. With exploration noise the network cannot
@@ -135,6 +136,8 @@ DISSERTATION = {}
 # Departure: num_agents 32 (the text's 8): the loop over time costs nearly the same for 8 or 32
 # tracks (measured on length 6: 96 episodes/s with 16 tracks, 230 with 32; loaded machine).
 # Departure: lr 3e-3 (Algorithm 1 line 2: 1e-3) and eps from 0.1: faster on this task.
+# Departure: replay_start 0 and intrinsic_c 0 (fields left at their off values): the advantage
+# actor-critic learns without them; the dissertation preset has them on.
 DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=True,
                critic_target="lambda_return", actor_loss="policy_gradient", target_every=1,
                entropy_coef=0.01, num_agents=32, eps_start=0.1, eps_end=0.0,

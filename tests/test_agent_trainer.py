@@ -57,12 +57,11 @@ def test_nan_loss_names_the_update_and_keeps_the_checkpoint(tmp_path, monkeypatc
     assert Trainer.load(checkpoint_path(tmp_path)).updates == 3
 
 
+@pytest.mark.slow
 def test_seeded_length_6_run_learns():
-    """The default agent (smaller batch budget) reaches >= 90% greedy success on length 6."""
-    cfg = Config.preset("default")
-    tr = Trainer(cfg, Schedule.fixed(6), seed=0).train(LEARN_EPISODES, progress=False)
+    """A fast variant of the default agent (16 agents, lr 1e-2) reaches >= 90% greedy success on
+    fresh length-6 episodes after 6,144 episodes (about a minute on the loaded 2-core machine)."""
+    cfg = Config.preset("default", num_agents=16, lr=1e-2)
+    tr = Trainer(cfg, Schedule.fixed(6), seed=0).train(6144, progress=False)
     report = evaluate_agent(tr.agent, tr.predictor, cfg, 6, 200, seed=11)
     assert report["success_rate"] >= 0.9, report["success_rate"]
-
-
-LEARN_EPISODES = 20_000

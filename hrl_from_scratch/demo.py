@@ -26,7 +26,7 @@ from hrl_from_scratch.viz.agent_figures import (
 from hrl_from_scratch.viz.tables import trace_table, trace_table_figure
 from hrl_from_scratch.viz.training_figures import plot_critic_error, plot_length_ratio
 
-FULL = dict(first=12_000, total=30_000)
+FULL = dict(first=16_000, total=28_000)
 FAST = dict(first=64, total=128)
 
 

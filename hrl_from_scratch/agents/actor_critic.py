@@ -1,8 +1,10 @@
 """Algorithm 1 lines 10-18 for one batch of B episodes: predictor, intrinsic reward, reverse
 targets, the three errors, and their gradients through the heads and BPTT over each episode.
 
-`gradients(agent, predictor, ro, config, target=None)` returns (losses dict, grads dict of the
-agent keyed 'part/name', grads of the predictor, diagnostics). The trainer clips and applies them.
+    predictor_step(predictor, ro) -> (loss, grads, error per step)        lines 10, 17
+    gradients(agent, ro, config, r_prime, target) -> (losses, grads, diagnostics)   lines 13-18
+    losses_and_grads(agent, ro, config, r_prime, y, adv)   the same with the targets given
+grads are keyed 'part/name' like networks.flat_params; the trainer clips and applies them.
 """
 
 import numpy as np

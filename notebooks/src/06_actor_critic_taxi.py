@@ -65,7 +65,7 @@ assert all(v < 1e-5 for v in worst.values())
 # Under `HRL_FAST=1` this is a few updates only; the full run is `hrl-from-scratch demo`.
 
 # %%
-first, total = (64, 128) if FAST else (16_000, 40_000)
+first, total = (64, 128) if FAST else (16_000, 28_000)
 config = Config.preset("default")
 trainer = Trainer(config, Schedule.curriculum(first, 6, 15), seed=0)
 trainer.train(total)

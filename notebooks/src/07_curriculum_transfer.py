@@ -85,7 +85,7 @@ plot_length_ratio(phase(r["history_transferred"], r["switch"]),
 # its best single hidden unit on the same alignment measure.
 
 # %%
-first, total = (64, 128) if FAST else (16_000, 40_000)
+first, total = (64, 128) if FAST else (16_000, 28_000)
 variants = {
     "m3lstm 2x8, dueling (Eq. 12)": config,
     "m3lstm 2x8, compositional (Eq. 13)": config.replace(critic="compositional"),

@@ -3,7 +3,7 @@ training success on random lengths 6-15, from the length-6 model against from sc
 
     python tools/transfer_experiment.py [--seeds 0 1 2] [--first-budget 40000] [--budget 60000]
 
-Prints one JSON line per seed and the medians (None: a budget ran out).
+Prints one JSON line per seed (None: the budget ran out) and the medians.
 """
 
 import argparse
@@ -33,9 +33,9 @@ def main():
         rows.append(row)
         print(json.dumps(row), flush=True)
     for key in ("transferred", "scratch"):
-        values = [r[key] for r in rows]
-        med = float(np.median(values)) if None not in values else None
-        print(f"median {key}: {med}")
+        # a run whose budget ran out counts as more than the budget (a right-censored value)
+        med = float(np.median([np.inf if r[key] is None else r[key] for r in rows]))
+        print(f"median {key}: {med if np.isfinite(med) else f'> {args.budget} (not reached)'}")
 
 
 if __name__ == "__main__":

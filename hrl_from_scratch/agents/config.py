@@ -6,8 +6,10 @@ one indicator per layer and 4 inputs (Sec. 3.4.2, Fig. 23), the predictor with 8
 Read literally, the critic is trained on the reverse max-Q targets of line 14 from a target
 network, and the actor on "a(t) - argmax A(t)" (line 16).
 
-The `default` preset is the smallest M3LSTM agent found to meet issue 7's targets on this machine;
-each of its differences from the literal reading is a field below with a `Departure:` line.
+The `default` preset is the M3LSTM agent that came closest to issue 7's targets in the time
+available (2 x 8 soft gates; 100% greedy success on length 10 at 1.05 x the scripted policy's
+mean steps, but its indicators do not mark the pickup); each of its differences from the literal
+reading is a field below with a `Departure:` line.
 """
 
 import dataclasses

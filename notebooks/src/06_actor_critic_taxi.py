@@ -115,9 +115,11 @@ plot_length_ratio({k: h[k] for k in ("episodes", "steps", "oracle_steps")},
 # ## Greedy evaluation on fresh episodes
 # Against the scripted policy (Bayes-optimal under the default start) on the same episodes, and
 # the boundary alignment of each layer's indicator (the fraction of successful episodes whose
-# indicator peak lies within one step of the pickup). The full-run numbers are in the README,
-# measured with `hrl-from-scratch evaluate runs/demo/checkpoint.npz --length 10 --episodes 1000
-# --seed 1`.
+# indicator peak lies within one step of the pickup). Measured with `hrl-from-scratch demo` then
+# `hrl-from-scratch evaluate runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 1`
+# (28,000 episodes, 258 s): success 1.000, mean steps 12.42 against the scripted 11.77, layer
+# alignments 0.108 / 0.108: the indicators of this agent do not mark the pickup (a hidden unit
+# does, and the compositional critic of notebook 07 does).
 
 # %%
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 40 if FAST else 1000, 1)

@@ -42,10 +42,14 @@ assert set(schedule.lengths(0, 100, rng)) == {6}
 
 # %% [markdown]
 # ## Transfer against from scratch
-# Full run (3 seeds, medians in the README): `first_budget` 40,000 and `budget` 60,000 episodes.
+# Measured with `python tools/transfer_experiment.py --seeds 0 1 2 --first-budget 30000
+# --budget 40000` (29 min on the loaded 2-core machine): episodes to 95% on lengths 6-15 after
+# the length-6 phase 1824, 544, 448 (median 544); from scratch 36544, not reached in 40000,
+# 26304 (median 36544). The length-6 phase itself took 25344, 17824, 19360 episodes, so even
+# counting it the curriculum reaches the target first (median 19808 against 36544).
 
 # %%
-first_budget, budget, seeds = (64, 64, [0]) if FAST else (40_000, 60_000, [0, 1, 2])
+first_budget, budget, seeds = (64, 64, [0]) if FAST else (30_000, 40_000, [0, 1, 2])
 results = [transfer_experiment(config, s, first_budget, budget) for s in seeds]
 for r in results:
     print({k: r[k] for k in ("seed", "first_phase", "transferred", "scratch")})
@@ -83,6 +87,14 @@ plot_length_ratio(phase(r["history_transferred"], r["switch"]),
 # previous action and reward as inputs). Same curriculum, same budget; greedy evaluation on
 # length 10. The flat network has no indicator, so its number beside the M3LSTM's layers is
 # its best single hidden unit on the same alignment measure.
+#
+# Measured with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
+# `hrl-from-scratch evaluate CHECKPOINT --length 10 --episodes 1000 --seed 1`: the dueling
+# M3LSTM (44,000 episodes) 100% success, 1.052 x the scripted mean steps, layer alignments
+# 0.108 / 0.22; the compositional critic (`--set critic='"compositional"'`, 28,000 episodes)
+# 100%, 1.149 x, layer alignments 0.94 / 0.108 (at 44,000 episodes: 1.064 x, 0.81 / 0.378);
+# the flat LSTM of 15 units (`--arch lstm --hidden 15`, 44,000 episodes) 100%, 1.200 x, best
+# unit 0.969.
 
 # %%
 first, total = (64, 128) if FAST else (16_000, 28_000)

@@ -3,6 +3,8 @@
     hrl-from-scratch gradcheck [--case NAME]   every registered gradient check, as one table
     hrl-from-scratch equations                 the index of Eqs. (1)-(13) and where they live
     hrl-from-scratch demo                      the main job (for now: the gradcheck table)
+    hrl-from-scratch bench [--quick] [--out FILE.md] [--threads N]
+                                               timings beside PyTorch, as markdown tables
 
 Bad arguments print one line and exit 2 (argparse's convention); a failed check exits 1.
 """
@@ -52,6 +54,24 @@ def cmd_demo(args):
     return cmd_gradcheck(argparse.Namespace(case=None))
 
 
+def cmd_bench(args):
+    from hrl_from_scratch.bench.timing import pin_numpy_threads
+
+    if args.threads < 1:
+        print(f"error: --threads: expected an integer >= 1, got {args.threads}", file=sys.stderr)
+        return 2
+    pin_numpy_threads(args.threads)   # only effective before NumPy's first import: done here
+    from hrl_from_scratch.bench.run import run_bench
+
+    text = run_bench(quick=args.quick, threads=args.threads,
+                     log=lambda msg: print(f"bench: {msg}", file=sys.stderr, flush=True))
+    print(text)
+    if args.out is not None:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="hrl-from-scratch",
@@ -65,6 +85,11 @@ def build_parser():
     p.set_defaults(func=cmd_equations)
     p = sub.add_parser("demo", help="the main job")
     p.set_defaults(func=cmd_demo)
+    p = sub.add_parser("bench", help="time forward+backward passes beside PyTorch (markdown)")
+    p.add_argument("--quick", action="store_true", help="fewer repeats (under two minutes)")
+    p.add_argument("--out", default=None, metavar="FILE.md", help="also write the tables here")
+    p.add_argument("--threads", type=int, default=1, help="threads for NumPy and torch (1)")
+    p.set_defaults(func=cmd_bench)
     return parser
 
 

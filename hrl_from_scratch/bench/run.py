@@ -1,0 +1,133 @@
+"""`hrl-from-scratch bench`: run every bench row and format the results as markdown tables.
+
+    text = run_bench(quick=False, threads=1)      # the markdown the command prints
+
+Table 1: forward + backward time per call (one batch of B sequences), median of repeats, ours and
+torch, in float64 and float32, and the ratio ours / torch (below 1: ours is faster).
+Table 2: throughput of the RBM, the environment and the actor-critic update.
+The header states the machine, the library versions, both thread counts and the load average,
+because timings on a shared machine mean little without them.
+"""
+
+import os
+import platform
+import time
+
+import numpy as np
+
+from hrl_from_scratch.bench import recurrent, throughput
+from hrl_from_scratch.bench.timing import (
+    import_torch,
+    median_time,
+    numpy_threads,
+    pin_torch_threads,
+)
+
+DTYPES = (np.float64, np.float32)
+NOT_INSTALLED = "not installed"
+
+
+def _repeats(quick):
+    """(timed runs, warm-up runs, time budget per row and library in seconds)."""
+    return (3, 1, 2.0) if quick else (7, 2, 30.0)
+
+
+def _ms(seconds):
+    return f"{1e3 * seconds:.2f}" if seconds >= 1e-3 else f"{1e3 * seconds:.3f}"
+
+
+def _cpu_name():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def header(torch, threads, quick):
+    """The lines that say where and how the numbers were measured."""
+    load = ", ".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
+    tv = torch.__version__ if torch is not None else NOT_INSTALLED
+    tt = threads if torch is not None else "-"
+    repeats, warmup, budget = _repeats(quick)
+    return [
+        f"Machine: {_cpu_name()}, {os.cpu_count()} logical cores, {platform.system()}; "
+        f"Python {platform.python_version()}, NumPy {np.__version__}, torch {tv}.",
+        f"Threads: NumPy BLAS {numpy_threads()} (OMP/OPENBLAS/MKL_NUM_THREADS), "
+        f"torch.set_num_threads({tt}). Load average at start: {load}.",
+        f"Mode: {'quick' if quick else 'full'}; median of up to {repeats} timed runs after "
+        f"{warmup} warm-up (fewer when the runs would exceed {budget:.0f} s; the 'runs' column "
+        f"says how many); measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+    ]
+
+
+def recurrent_rows(torch, quick, log):
+    repeats, warmup, budget = _repeats(quick)
+    rows = []
+    for name, family, make, counterpart in recurrent.CASES:
+        for size in recurrent.SIZES[family]:
+            for dtype in DTYPES:
+                log(f"{name} {size.name} {np.dtype(dtype).name}")
+                ours_fn, theirs_fn = make(size, dtype, torch)
+                ours, n_ours = median_time(ours_fn, repeats, warmup, budget)
+                if theirs_fn is None:
+                    theirs, ratio, runs = NOT_INSTALLED, NOT_INSTALLED, f"{n_ours}"
+                else:
+                    t, n_theirs = median_time(theirs_fn, repeats, warmup, budget)
+                    theirs, ratio, runs = _ms(t), f"{ours / t:.2f}", f"{n_ours}/{n_theirs}"
+                rows.append((name, size.label(), np.dtype(dtype).name, _ms(ours), theirs,
+                             ratio, runs, counterpart if torch is not None else NOT_INSTALLED))
+    return rows
+
+
+def throughput_rows(quick, log):
+    repeats, warmup, budget = _repeats(quick)
+    rows = []
+    for label, D, H, batch in throughput.RBM_SIZES:
+        for dtype in DTYPES:
+            log(f"RBM {label} {np.dtype(dtype).name}")
+            t, _ = median_time(throughput.rbm_update(D, H, batch, dtype), repeats, warmup, budget)
+            rows.append(("RBM CD-1 update", f"{label} (D={D}, H={H}), batch {batch}",
+                         np.dtype(dtype).name, f"{1.0 / t:,.0f} updates/s", _ms(t)))
+    for B in throughput.TAXI_BATCHES:
+        log(f"VectorTaxi B={B}")
+        n = throughput.TAXI_STEPS_PER_CALL
+        t = median_time(throughput.taxi_steps(B), repeats, warmup, budget)[0] / n
+        rows.append(("VectorTaxi step", f"B={B}, length 10, auto_reset", "-",
+                     f"{1.0 / t:,.0f} calls/s = {B / t:,.0f} track-steps/s", _ms(t)))
+    update = throughput.actor_critic_update()
+    if update is None:
+        rows.append(("actor-critic update", "-", "-", "not built", "-"))
+    else:
+        log("actor-critic update")
+        t, _ = median_time(update, repeats, warmup, budget)
+        rows.append(("actor-critic update", "bench_update() config", "float64",
+                     f"{1.0 / t:,.2f} updates/s", _ms(t)))
+    return rows
+
+
+def markdown_table(head, rows):
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines.extend("| " + " | ".join(map(str, r)) + " |" for r in rows)
+    return "\n".join(lines)
+
+
+def run_bench(quick=False, threads=1, log=None):
+    """Run every row; return the markdown text (header, two tables)."""
+    log = log or (lambda msg: None)
+    torch = import_torch()
+    if torch is not None:
+        pin_torch_threads(torch, threads)
+    head = header(torch, threads, quick)
+    rec = recurrent_rows(torch, quick, log)
+    thr = throughput_rows(quick, log)
+    parts = ["## hrl-from-scratch bench", "", *head, "",
+             "### Forward + backward per call (one batch of B sequences)", "",
+             markdown_table(("network", "size", "dtype", "ours (ms)", "torch (ms)",
+                             "ours / torch", "runs", "torch side"), rec), "",
+             "### Throughput", "",
+             markdown_table(("what", "size", "dtype", "rate", "per call (ms)"), thr), ""]
+    return "\n".join(parts)

@@ -10,6 +10,7 @@ Bad arguments print one line and exit 2 (argparse's convention); a failed check 
 """
 
 import argparse
+import os
 import sys
 
 
@@ -59,6 +60,11 @@ def cmd_bench(args):
 
     if args.threads < 1:
         print(f"error: --threads: expected an integer >= 1, got {args.threads}", file=sys.stderr)
+        return 2
+    folder = os.path.dirname(os.path.abspath(args.out)) if args.out is not None else None
+    if folder is not None and not (os.path.isdir(folder) and os.access(folder, os.W_OK)):
+        print(f"error: --out: expected a file in an existing, writable folder, got {args.out!r}",
+              file=sys.stderr)
         return 2
     pin_numpy_threads(args.threads)   # only effective before NumPy's first import: done here
     from hrl_from_scratch.bench.run import run_bench

@@ -45,8 +45,17 @@ class Checkpoint:
 
 def restore_rng(state):
     """Rebuild a Generator from a bit_generator.state dict."""
-    bitgen = getattr(np.random, state["bit_generator"])()
-    bitgen.state = state
+    name = state.get("bit_generator") if isinstance(state, dict) else None
+    bitgen_type = getattr(np.random, str(name), None)
+    if not (isinstance(bitgen_type, type) and issubclass(bitgen_type, np.random.BitGenerator)):
+        raise CheckpointError(f"checkpoint: the saved generator state names an unknown bit "
+                              f"generator {name!r}")
+    bitgen = bitgen_type()
+    try:
+        bitgen.state = state
+    except (TypeError, ValueError, KeyError) as e:
+        raise CheckpointError(f"checkpoint: the saved {name} generator state is malformed "
+                              f"({e})") from None
     return np.random.Generator(bitgen)
 
 
@@ -87,14 +96,24 @@ def load_checkpoint(path):
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
     except ValueError as e:
+        if "pickle" not in str(e):
+            raise CheckpointError(f"checkpoint: {path!r} holds an unreadable array "
+                                  f"({_one_line(e)})") from None
         raise CheckpointError(
-            f"checkpoint: {path!r} holds pickled objects, which are refused ({e})"
+            f"checkpoint: {path!r} holds pickled objects, which are refused ({_one_line(e)})"
         ) from None
     except (zipfile.BadZipFile, EOFError, OSError) as e:
-        raise CheckpointError(f"checkpoint: {path!r} is truncated or not an .npz ({e})") from None
-    if "__format__" not in arrays or int(arrays["__format__"]) != FORMAT:
+        raise CheckpointError(f"checkpoint: {path!r} is truncated or not an .npz "
+                              f"({_one_line(e)})") from None
+    for key, a in arrays.items():
+        if not isinstance(a, np.ndarray):
+            raise CheckpointError(f"checkpoint: {path!r} entry {key!r} is not a .npy array")
+    fmt = arrays.get("__format__")
+    if fmt is None or fmt.shape != () or fmt.dtype.kind not in "iu" or int(fmt) != FORMAT:
         raise CheckpointError(f"checkpoint: {path!r} is not a hrl_from_scratch checkpoint "
                               f"of format {FORMAT}")
+    config = _json_entry(path, arrays, "__config__", dict)
+    rng_state = _json_entry(path, arrays, "__rng__", (dict, type(None)))
 
     def section(prefix):
         n = len(prefix)
@@ -102,11 +121,29 @@ def load_checkpoint(path):
 
     return Checkpoint(
         params=section("params/"),
-        config=json.loads(str(arrays["__config__"])),
-        rng_state=json.loads(str(arrays["__rng__"])),
+        config=config,
+        rng_state=rng_state,
         optim=section("optim/"),
         extra=section("extra/"),
     )
+
+
+def _one_line(e):
+    return " ".join(str(e).split())
+
+
+def _json_entry(path, arrays, key, kinds):
+    """The JSON text stored under `key`, decoded, or CheckpointError if missing or malformed."""
+    try:
+        value = json.loads(str(arrays[key]))
+    except KeyError:
+        raise CheckpointError(f"checkpoint: {path!r} has no {key} entry") from None
+    except json.JSONDecodeError as e:
+        raise CheckpointError(f"checkpoint: {path!r} has a malformed {key} ({e})") from None
+    if not isinstance(value, kinds):
+        raise CheckpointError(f"checkpoint: {path!r} has a {key} of type "
+                              f"{type(value).__name__}, expected a JSON object")
+    return value
 
 
 def assign_params(params, saved, source="checkpoint"):

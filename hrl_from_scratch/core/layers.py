@@ -28,6 +28,7 @@ class Linear(Module):
     def backward(self, dy, cache):
         """dx = dy W^T, dW = x^T dy, db = sum over the batch of dy."""
         x = cache
+        check_array("dy", dy, shape=(x.shape[0], self.n_out))
         grads = {"W": x.T @ dy, "b": dy.sum(axis=0)}
         return (dy @ self.params["W"].T,), grads
 
@@ -69,6 +70,7 @@ class DuelingHead(Module):
     def backward(self, dQ, cache):
         """dV = sum_a dQ; dA = dQ - mean_a dQ (the mean subtraction's Jacobian, transposed)."""
         h, p = cache, self.params
+        check_array("dQ", dQ, shape=(h.shape[0], self.n_actions))
         dV = dQ.sum(axis=1, keepdims=True)
         dA = dQ - dQ.mean(axis=1, keepdims=True)
         grads = {"w_V": h.T @ dV, "b_V": dV.sum(axis=0), "W_A": h.T @ dA, "b_A": dA.sum(axis=0)}

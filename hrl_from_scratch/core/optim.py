@@ -15,6 +15,8 @@ def _check_grads(params, grads):
     for k, g in grads.items():
         if np.shape(g) != params[k].shape:
             raise ValueError(f"grads[{k!r}]: expected shape {params[k].shape}, got {np.shape(g)}")
+        if not np.all(np.isfinite(g)):
+            raise ValueError(f"grads[{k!r}]: expected finite values, got NaN or inf")
 
 
 class Optimizer:

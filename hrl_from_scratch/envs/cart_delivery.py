@@ -19,6 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from hrl_from_scratch.core.validate import check_choice, check_int, check_rng
+from hrl_from_scratch.envs.taxi import check_action
 
 LEFT, RIGHT, PICK, DROP = 0, 1, 2, 3
 ACTIONS = ("left", "right", "pick", "drop")
@@ -66,7 +67,7 @@ class CartDelivery:
         self.packet = int(self.rng.choice(cells))
 
     def step(self, action):
-        action = check_choice("action", int(action), (LEFT, RIGHT, PICK, DROP))
+        action = check_action("action", action)
         reward = 0.0
         if action == LEFT:
             self.pos = max(0, self.pos - 1)

@@ -133,6 +133,38 @@ class M3LSTM(Module):
                 check_array(f"{name}.{field}[{l - 1}]", a, shape=(B, H))
         return state
 
+    def _check_dout(self, dout, T, B):
+        """dout: an M3Output whose h, z (tuples over layers) and final may be None, as may any
+        entry; every given array must have its output's exact shape (no broadcasting)."""
+        if not isinstance(dout, M3Output):
+            raise ValueError(f"dout: expected an M3Output(h, z, final), got {type(dout).__name__}")
+        for field, width in (("h", None), ("z", 1)):
+            part = getattr(dout, field)
+            if part is None:
+                continue
+            if not isinstance(part, (tuple, list)) or len(part) != self.L:
+                raise ValueError(f"dout.{field}: expected None or a tuple of {self.L} arrays, "
+                                 f"got {type(part).__name__} of length {len(part)}")
+            for k, a in enumerate(part):
+                if a is not None:
+                    H = self.hidden_sizes[k] if width is None else width
+                    check_array(f"dout.{field}[{k}]", a, shape=(T, B, H))
+        if dout.final is not None:
+            if not isinstance(dout.final, M3State):
+                raise ValueError(f"dout.final: expected None or an M3State, "
+                                 f"got {type(dout.final).__name__}")
+            for field, width in (("h", None), ("m", None), ("z", 1)):
+                part = getattr(dout.final, field)
+                if part is None:
+                    continue
+                if not isinstance(part, (tuple, list)) or len(part) != self.L:
+                    raise ValueError(f"dout.final.{field}: expected None or a tuple of {self.L} "
+                                     f"arrays, got {type(part).__name__}")
+                for k, a in enumerate(part):
+                    if a is not None:
+                        H = self.hidden_sizes[k] if width is None else width
+                        check_array(f"dout.final.{field}[{k}]", a, shape=(B, H))
+
     def _check_slope(self, slope):
         return self.slope if slope is None else check_float("slope", slope, low=0.0, low_open=True)
 
@@ -204,6 +236,7 @@ class M3LSTM(Module):
         z_t^l; layer l at step t reads h_{t-1}^{l+1}, whose gradient is carried to step t-1.
         """
         T, B, L = cache["T"], cache["B"], self.L
+        self._check_dout(dout, T, B)
         dt = self.params["W1"].dtype
         zero = M3State(*self.initial_state(B))
         dh_out, dz_out, dfinal = _fill(dout.h, L), _fill(dout.z, L), dout.final

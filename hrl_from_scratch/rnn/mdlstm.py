@@ -128,6 +128,11 @@ class MDLSTM2D(Module):
         dy, dstate = dout
         caches, B, given = cache
         nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size
+        if dy is not None:
+            check_array("dy", dy, shape=(B, R, C, H))
+        if dstate is not None:
+            check_array("dstate.h", dstate.h, shape=(nd, B, R, C, H))
+            check_array("dstate.m", dstate.m, shape=(nd, B, R, C, H))
         dHp, dMp = np.zeros((nd, B, R + 1, C + 1, H)), np.zeros((nd, B, R + 1, C + 1, H))
         if dy is not None:
             dHp[:, :, 1:, 1:] += self._flip_all(np.broadcast_to(dy, (nd,) + dy.shape), 2)
@@ -222,7 +227,7 @@ class MDLSTMSequence(Module):
 
     def _grid_input(self, x):
         R, C = self.grid
-        if x.ndim == 3:
+        if isinstance(x, np.ndarray) and x.ndim == 3:
             check_array("x", x, shape=(None, None, self.input_size))
             return np.broadcast_to(x[:, :, None, None, :], x.shape[:2] + (R, C, x.shape[2]))
         return check_array("x", x, shape=(None, None, R, C, self.input_size))
@@ -246,6 +251,8 @@ class MDLSTMSequence(Module):
         caches, ndim, given, _ = cache
         (R, C), H = self.grid, self.hidden_size
         T, B = len(caches), caches[0][1]
+        if dys is not None:
+            check_array("dys", dys, shape=(T, B, self.output_size))
         grads = self.layer.zero_grads()
         dxg = np.empty((T, B, R, C, self.input_size))
         for t in reversed(range(T)):

@@ -32,12 +32,12 @@ class SequenceLayer(Module):
     def params(self, value):
         self.cell.params = value
 
-    def _check_state(self, state, B):
+    def _check_state(self, state, B, what="state0"):
         fields = type(self.cell.zero_state(1))._fields
         if not (isinstance(state, tuple) and len(state) == len(fields)):
-            raise ValueError(f"state0: expected a {fields} tuple of (B, H) arrays, got {state!r}")
+            raise ValueError(f"{what}: expected a {fields} tuple of (B, H) arrays, got {state!r}")
         for name, a in zip(fields, state):
-            check_array(f"state0.{name}", a, shape=(B, self.hidden_size))
+            check_array(f"{what}.{name}", a, shape=(B, self.hidden_size))
 
     def forward(self, x, state0=None, truncate=None):
         """x (T, B, D) -> ((hs (T, B, H), final_state), cache).
@@ -67,6 +67,10 @@ class SequenceLayer(Module):
         """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
         dhs, dfinal = dout
         caches, given, truncate, (T, B, D) = cache
+        if dhs is not None:
+            check_array("dhs", dhs, shape=(T, B, self.hidden_size))
+        if dfinal is not None:
+            self._check_state(dfinal, B, "dfinal")
         zero = self.cell.zero_state(B)
         dstate = zero if dfinal is None else type(zero)(*dfinal)
         grads = self.cell.zero_grads()

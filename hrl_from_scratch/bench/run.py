@@ -19,6 +19,7 @@ from hrl_from_scratch.bench import recurrent, throughput
 from hrl_from_scratch.bench.timing import (
     import_torch,
     median_time,
+    median_times_interleaved,
     numpy_threads,
     pin_torch_threads,
 )
@@ -59,8 +60,8 @@ def header(torch, threads, quick):
         f"Threads: NumPy BLAS {numpy_threads()} (OMP/OPENBLAS/MKL_NUM_THREADS), "
         f"torch.set_num_threads({tt}). Load average at start: {load}.",
         f"Mode: {'quick' if quick else 'full'}; median of up to {repeats} timed runs after "
-        f"{warmup} warm-up (fewer when the runs would exceed {budget:.0f} s; the 'runs' column "
-        f"says how many); measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+        f"{warmup} warm-up, ours and torch in turns (fewer runs when they would exceed "
+        f"{budget:.0f} s per library; the 'runs' column says how many); measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
     ]
 
 
@@ -72,12 +73,13 @@ def recurrent_rows(torch, quick, log):
             for dtype in DTYPES:
                 log(f"{name} {size.name} {np.dtype(dtype).name}")
                 ours_fn, theirs_fn = make(size, dtype, torch)
-                ours, n_ours = median_time(ours_fn, repeats, warmup, budget)
                 if theirs_fn is None:
-                    theirs, ratio, runs = NOT_INSTALLED, NOT_INSTALLED, f"{n_ours}"
+                    ours, runs = median_time(ours_fn, repeats, warmup, budget)
+                    theirs, ratio = NOT_INSTALLED, NOT_INSTALLED
                 else:
-                    t, n_theirs = median_time(theirs_fn, repeats, warmup, budget)
-                    theirs, ratio, runs = _ms(t), f"{ours / t:.2f}", f"{n_ours}/{n_theirs}"
+                    (ours, t), runs = median_times_interleaved((ours_fn, theirs_fn), repeats,
+                                                               warmup, budget)
+                    theirs, ratio = _ms(t), f"{ours / t:.2f}"
                 rows.append((name, size.label(), np.dtype(dtype).name, _ms(ours), theirs,
                              ratio, runs, counterpart if torch is not None else NOT_INSTALLED))
     return rows

@@ -72,3 +72,26 @@ def median_time(fn, repeats=5, warmup=1, budget=None):
         fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), repeats
+
+
+def median_times_interleaved(fns, repeats=5, warmup=1, budget=None):
+    """Like median_time for several callables, timed in turns (a, b, a, b, ...).
+
+    On a shared machine the load drifts; alternating the calls exposes every callable to the
+    same drift, so their ratio is fairer than from two separate blocks of runs.
+    Returns ([median seconds of each], timed calls of each).
+    """
+    t0 = time.perf_counter()
+    for _ in range(warmup):
+        for fn in fns:
+            fn()
+    if budget is not None and warmup > 0:
+        per_round = (time.perf_counter() - t0) / warmup
+        repeats = max(1, min(repeats, int(len(fns) * budget / max(per_round, 1e-9))))
+    times = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, ts in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+    return [statistics.median(ts) for ts in times], repeats

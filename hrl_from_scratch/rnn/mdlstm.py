@@ -97,13 +97,14 @@ class MDLSTM2D(Module):
     def forward(self, x, state_prev=None):
         self._check(x, state_prev)
         nd, (R, C), H, B = len(self.directions), self.grid, self.hidden_size, x.shape[0]
+        dt = np.result_type(x, self.params["W"])   # float32 stays float32 (no silent upcast)
         xf = self._flip_all(np.broadcast_to(x, (nd,) + x.shape), 2)
         if self.temporal:
             if state_prev is None:
-                state_prev = LSTMState(*(np.zeros((nd, B, R, C, H)) for _ in range(2)))
+                state_prev = LSTMState(*(np.zeros((nd, B, R, C, H), dt) for _ in range(2)))
             prev = LSTMState(*(self._flip_all(a, 2) for a in state_prev))
         # padded grids: cell (r, c) lives at (r + 1, c + 1); row 0 and column 0 stay zero
-        Hp, Mp = np.zeros((nd, B, R + 1, C + 1, H)), np.zeros((nd, B, R + 1, C + 1, H))
+        Hp, Mp = np.zeros((nd, B, R + 1, C + 1, H), dt), np.zeros((nd, B, R + 1, C + 1, H), dt)
         caches = []
         for rs, cs in anti_diagonals(R, C):
             n = len(rs)
@@ -115,32 +116,32 @@ class MDLSTM2D(Module):
                      "left": LSTMState(take(Hp, rs + 1, cs), take(Mp, rs + 1, cs))}
             if self.temporal:
                 preds["time"] = LSTMState(take(prev.h, rs, cs), take(prev.m, rs, cs))
-            inv_n = np.tile(self._inv_n[rs, cs], B)[:, None]
+            inv_n = np.tile(self._inv_n[rs, cs], B)[:, None].astype(dt)
             state, c = self.cell.step_forward(take(xf, rs, cs), preds, inv_n)
             Hp[:, :, rs + 1, cs + 1] = state.h.reshape(nd, B, n, H)
             Mp[:, :, rs + 1, cs + 1] = state.m.reshape(nd, B, n, H)
             caches.append(c)
         state = LSTMState(self._flip_all(Hp[:, :, 1:, 1:], 2), self._flip_all(Mp[:, :, 1:, 1:], 2))
-        return (state.h.sum(axis=0), state), (caches, B, state_prev is not None)
+        return (state.h.sum(axis=0), state), (caches, B, state_prev is not None, dt)
 
     def backward(self, dout, cache):
         """((dy, dstate), cache) -> ((dx, dstate_prev), grads); dstate may be None."""
         dy, dstate = dout
-        caches, B, given = cache
+        caches, B, given, dt = cache
         nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size
         if dy is not None:
             check_array("dy", dy, shape=(B, R, C, H))
         if dstate is not None:
             check_array("dstate.h", dstate.h, shape=(nd, B, R, C, H))
             check_array("dstate.m", dstate.m, shape=(nd, B, R, C, H))
-        dHp, dMp = np.zeros((nd, B, R + 1, C + 1, H)), np.zeros((nd, B, R + 1, C + 1, H))
+        dHp, dMp = np.zeros((nd, B, R + 1, C + 1, H), dt), np.zeros((nd, B, R + 1, C + 1, H), dt)
         if dy is not None:
             dHp[:, :, 1:, 1:] += self._flip_all(np.broadcast_to(dy, (nd,) + dy.shape), 2)
         if dstate is not None:
             dHp[:, :, 1:, 1:] += self._flip_all(dstate.h, 2)
             dMp[:, :, 1:, 1:] += self._flip_all(dstate.m, 2)
-        dxf = np.zeros((nd, B, R, C, D))
-        dprev = LSTMState(np.zeros((nd, B, R, C, H)), np.zeros((nd, B, R, C, H)))
+        dxf = np.zeros((nd, B, R, C, D), dt)
+        dprev = LSTMState(np.zeros((nd, B, R, C, H), dt), np.zeros((nd, B, R, C, H), dt))
         grads = self.cell.zero_grads()
         for (rs, cs), c in reversed(list(zip(anti_diagonals(R, C), caches))):
             n = len(rs)
@@ -236,7 +237,7 @@ class MDLSTMSequence(Module):
         """return_states=True also returns the per-step grid states (for Fig. 14) in the cache."""
         xg = self._grid_input(x)
         T, B = xg.shape[:2]
-        ys = np.empty((T, B, self.output_size))
+        ys = np.empty((T, B, self.output_size), np.result_type(xg, self.params["W"]))
         state, caches, states = state0, [], []
         for t in range(T):
             (y, state), c = self.layer.forward(xg[t], state)
@@ -254,7 +255,7 @@ class MDLSTMSequence(Module):
         if dys is not None:
             check_array("dys", dys, shape=(T, B, self.output_size))
         grads = self.layer.zero_grads()
-        dxg = np.empty((T, B, R, C, self.input_size))
+        dxg = np.empty((T, B, R, C, self.input_size), caches[0][3])
         for t in reversed(range(T)):
             dy = None if dys is None else dys[t].reshape(B, R, C, H)
             (dxg[t], dstate), g = self.layer.backward((dy, dstate), caches[t])

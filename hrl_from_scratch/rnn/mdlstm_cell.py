@@ -110,7 +110,8 @@ class MDLSTMCell(Module):
         x, preds, inv_n, f, i, o, g, tanh_m = cache
         dh, dm_in = dstate
         dm = dm_in + dh * o * (1.0 - tanh_m * tanh_m)
-        ds = np.empty(x.shape[:2] + (len(self.gates) * self.hidden_size,))
+        ds = np.empty(x.shape[:2] + (len(self.gates) * self.hidden_size,),
+                      np.result_type(x, dh))
         ds[..., self.gate_slice("o")] = dh * tanh_m * o * (1.0 - o)
         ds[..., self.gate_slice("i")] = dm * g * i * (1.0 - i)
         ds[..., self.gate_slice("g")] = dm * i * (1.0 - g * g)

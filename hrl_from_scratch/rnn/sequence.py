@@ -61,20 +61,20 @@ class SequenceLayer(Module):
             state, c = self.cell.step_forward(x[t], state)
             hs[t] = state.h
             caches.append(c)
-        return (hs, state), (caches, given, truncate, x.shape)
+        return (hs, state), (caches, given, truncate, x.shape, x.dtype)
 
     def backward(self, dout, cache):
         """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
         dhs, dfinal = dout
-        caches, given, truncate, (T, B, D) = cache
+        caches, given, truncate, (T, B, D), dtype = cache
         if dhs is not None:
             check_array("dhs", dhs, shape=(T, B, self.hidden_size))
         if dfinal is not None:
             self._check_state(dfinal, B, "dfinal")
-        zero = self.cell.zero_state(B)
+        zero = self.cell.zero_state(B, dtype)   # float32 stays float32 (no silent upcast)
         dstate = zero if dfinal is None else type(zero)(*dfinal)
         grads = self.cell.zero_grads()
-        dx = np.empty((T, B, D))
+        dx = np.empty((T, B, D), dtype=dtype)
         for t in reversed(range(T)):
             if dhs is not None:
                 dstate = dstate._replace(h=dstate.h + dhs[t])

@@ -89,9 +89,10 @@ class MDLSTMCell(Module):
         s = x @ p["W"] + p["b"][:, None, :]
         for k in self.dims:
             s = s + preds[k].h @ p[f"U_{k}"]
-        f = {k: sigmoid(s[..., self.gate_slice(f"f_{k}")]) for k in self.dims}
-        i = sigmoid(s[..., self.gate_slice("i")])
-        o = sigmoid(s[..., self.gate_slice("o")])
+        # the sigmoid gates f_k..., i, o are adjacent columns: one call squashes them all
+        sig = sigmoid(s[..., :self.gate_slice("o").stop])
+        f = {k: sig[..., self.gate_slice(f"f_{k}")] for k in self.dims}
+        i, o = sig[..., self.gate_slice("i")], sig[..., self.gate_slice("o")]
         g = np.tanh(s[..., self.gate_slice("g")])
         carry = sum(f[k] * preds[k].m for k in self.dims)
         m = i * g + inv_n * carry

@@ -36,7 +36,7 @@ def straight_through_backward(dz, s_z, slope):
 
     In soft gating the same line is the exact chain rule, because there z = z~.
     """
-    return dz * hard_sigmoid_deriv(s_z, slope)
+    return dz * hard_sigmoid_deriv(s_z, slope).astype(s_z.dtype, copy=False)  # float32 stays
 
 
 class SlopeSchedule:

@@ -245,8 +245,8 @@ def _backward_cases():
     lin = Linear(3, 2, r)
     _, c = lin.forward(r.normal(size=(4, 3)))
     cases["Linear"] = ("dy", lin, c, r.normal(size=(4, 2)),
-                       {"extra column": r.normal(size=(4, 3)), "broadcast row": r.normal(size=(1, 2)),
-                        "nan": np.full((4, 2), np.nan)})
+                       {"extra column": r.normal(size=(4, 3)),
+                        "broadcast row": r.normal(size=(1, 2)), "nan": np.full((4, 2), np.nan)})
     head = DuelingHead(3, 2, r)
     _, c = head.forward(r.normal(size=(4, 3)))
     cases["DuelingHead"] = ("dQ", head, c, r.normal(size=(4, 2)),

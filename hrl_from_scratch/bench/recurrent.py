@@ -53,7 +53,13 @@ def _data(rng, size, dtype, D, out_shape):
 
 # ---------------------------------------------------------------------------------- LSTM
 def lstm_pair(size, dtype, torch=None, seed=0):
-    """(ours, theirs) zero-argument callables: one forward + backward of an LSTM each."""
+    """(ours, theirs) zero-argument callables: one forward + backward of an LSTM each.
+
+    ours() returns our backward's ((dx, dstate0), grads), theirs() torch's dx (theirs is None
+    without torch). Same for every pair below; the M3LSTM and MDLSTM pairs share the weights, so
+    their dx agree (tests/test_bench.py); torch.nn.LSTM keeps its own initial weights here (the
+    weight-copying cross-check is tests/test_lstm_torch.py).
+    """
     rng = np.random.default_rng(seed)
     net = randomize_params(LSTM(size.H, size.H, rng), rng).astype(dtype)
     x, R = _data(rng, size, dtype, size.H, (size.T, size.B, size.H))
@@ -73,6 +79,7 @@ def lstm_pair(size, dtype, torch=None, seed=0):
         xt.grad = None
         hs, _ = tnet(xt)
         (hs * Rt).sum().backward()
+        return xt.grad
 
     return ours, theirs
 
@@ -103,6 +110,7 @@ def m3lstm_pair(size, dtype, torch=None, gating="soft", seed=0):
         xt.grad = None
         h_seq, _, _ = torch_twins.m3lstm_forward(p, xt, state0, sizes, net.slope, gating)
         sum((h * Rt).sum() for h in h_seq).backward()
+        return xt.grad
 
     return ours, theirs
 
@@ -130,6 +138,7 @@ def mdlstm_pair(size, dtype, torch=None, seed=0):
         xt.grad = None
         ys, _ = torch_twins.mdlstm_sequence(p, xt, tuple(DIRECTIONS), size.grid)
         (ys * Rt).sum().backward()
+        return xt.grad
 
     return ours, theirs
 

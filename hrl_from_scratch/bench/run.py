@@ -61,7 +61,8 @@ def header(torch, threads, quick):
         f"torch.set_num_threads({tt}). Load average at start: {load}.",
         f"Mode: {'quick' if quick else 'full'}; median of up to {repeats} timed runs after "
         f"{warmup} warm-up, ours and torch in turns (fewer runs when they would exceed "
-        f"{budget:.0f} s per library; the 'runs' column says how many); measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
+        f"{budget:.0f} s per library; the 'runs' column says how many); measured "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}.",
     ]
 
 

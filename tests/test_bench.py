@@ -1,0 +1,81 @@
+"""The bench machinery on tiny sizes: timing helpers, both torch paths, the markdown it prints.
+
+Speed itself is never asserted (DESIGN.md); these tests check that every row is produced, that the
+table says "not installed" without torch, and that the torch twins the bench times compute the
+same function as our networks.
+"""
+
+import numpy as np
+import pytest
+
+from hrl_from_scratch.bench import recurrent, run, throughput, timing
+from hrl_from_scratch.bench.recurrent import Size
+from hrl_from_scratch.cli import main
+
+TINY = {"lstm": (Size("tiny", 3, 2, 4),), "m3lstm": (Size("tiny", 3, 2, 4),),
+        "mdlstm": (Size("tiny", 2, 2, 2, (2, 3)),)}
+
+
+@pytest.fixture
+def tiny(monkeypatch):
+    monkeypatch.setattr(recurrent, "SIZES", TINY)
+    monkeypatch.setattr(throughput, "RBM_SIZES", (("tiny", 4, 3, 5),))
+    monkeypatch.setattr(throughput, "TAXI_STEPS_PER_CALL", 3)
+
+
+def test_median_time_is_the_median_and_respects_the_budget():
+    calls = []
+    seconds, n = timing.median_time(lambda: calls.append(1), repeats=5, warmup=2)
+    assert n == 5 and len(calls) == 7 and seconds >= 0.0
+    import time
+    _, n = timing.median_time(lambda: time.sleep(0.02), repeats=50, warmup=1, budget=0.05)
+    assert 1 <= n <= 3
+
+
+def test_interleaved_timing_runs_each_callable_in_turn():
+    order = []
+    (ta, tb), n = timing.median_times_interleaved(
+        (lambda: order.append("a"), lambda: order.append("b")), repeats=3, warmup=1)
+    assert n == 3 and order == ["a", "b"] * 4 and ta >= 0 and tb >= 0
+
+
+def test_table_without_torch_says_not_installed(tiny, monkeypatch):
+    monkeypatch.setattr(run, "import_torch", lambda: None)
+    text = run.run_bench(quick=True)
+    rows = [line for line in text.splitlines() if line.startswith("| ") and "tiny" in line]
+    assert len(rows) == 4 * 2 + 2            # 4 networks x 2 dtypes, RBM x 2 dtypes
+    for line in rows[:8]:
+        assert line.count("not installed") == 3
+    assert "torch not installed" in text and "not built" in text
+    assert text.count("VectorTaxi step") == len(throughput.TAXI_BATCHES)
+
+
+def test_table_with_torch_has_ratios(tiny):
+    pytest.importorskip("torch")
+    text = run.run_bench(quick=True, threads=1)
+    rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| ")
+            and "tiny" in line and ("LSTM" in line)]
+    assert len(rows) == 8
+    for cells in rows:
+        ours, theirs, ratio = float(cells[3]), float(cells[4]), float(cells[5])
+        assert ratio == pytest.approx(ours / theirs, rel=0.02, abs=0.01)
+    assert "torch.set_num_threads(1)" in text
+
+
+@pytest.mark.parametrize("name", ["M3LSTM soft", "M3LSTM discrete", "MDLSTM sweep"])
+def test_bench_pairs_time_the_same_function(name):
+    """The torch side of a row computes our network's output: same weights, same loss."""
+    torch = pytest.importorskip("torch")
+    _, family, make, _ = next(c for c in recurrent.CASES if c[0] == name)
+    ours, theirs = make(TINY[family][0], np.float64, torch)
+    (dx_ours, _), _ = ours()
+    np.testing.assert_allclose(dx_ours, theirs().numpy(), rtol=1e-9, atol=1e-11)
+
+
+def test_cli_bench_writes_the_table(tiny, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(run, "import_torch", lambda: None)
+    out = tmp_path / "bench.md"
+    assert main(["bench", "--quick", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert out.read_text().strip() == printed.strip()
+    assert "| network | size | dtype |" in printed

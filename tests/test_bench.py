@@ -21,6 +21,7 @@ def tiny(monkeypatch):
     monkeypatch.setattr(recurrent, "SIZES", TINY)
     monkeypatch.setattr(throughput, "RBM_SIZES", (("tiny", 4, 3, 5),))
     monkeypatch.setattr(throughput, "TAXI_STEPS_PER_CALL", 3)
+    monkeypatch.setattr(throughput, "AC_PRESETS", (("dissertation", "2x5 M3LSTM, 8 agents"),))
 
 
 def test_median_time_is_the_median_and_respects_the_budget():
@@ -41,6 +42,7 @@ def test_interleaved_timing_runs_each_callable_in_turn():
 
 def test_table_without_torch_says_not_installed(tiny, monkeypatch):
     monkeypatch.setattr(run, "import_torch", lambda: None)
+    monkeypatch.setattr(throughput, "actor_critic_update", lambda *args: None)
     text = run.run_bench(quick=True)
     rows = [line for line in text.splitlines() if line.startswith("| ") and "tiny" in line]
     assert len(rows) == 4 * 2 + 2            # 4 networks x 2 dtypes, RBM x 2 dtypes
@@ -60,6 +62,7 @@ def test_table_with_torch_has_ratios(tiny):
         ours, theirs, ratio = float(cells[3]), float(cells[4]), float(cells[5])
         assert ratio == pytest.approx(ours / theirs, rel=0.02, abs=0.01)
     assert "torch.set_num_threads(1)" in text
+    assert "| actor-critic update | preset 'dissertation'" in text and "updates/s" in text
 
 
 @pytest.mark.parametrize("name", ["M3LSTM soft", "M3LSTM discrete", "MDLSTM sweep"])

@@ -457,10 +457,10 @@ CLI_ARGPARSE = {
 
 
 @pytest.mark.parametrize("case", list(CLI_ARGPARSE))
-def test_cli_argparse_errors_exit_2(case, capsys):
+def test_cli_argparse_errors_exit_2_with_one_line(case, capsys):
     argv, name = CLI_ARGPARSE[case]
     with pytest.raises(SystemExit) as e:
         main(argv)
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert name in err[-1] and "error" in err[-1]
+    assert len(err) == 1 and name in err[0] and "error" in err[0]

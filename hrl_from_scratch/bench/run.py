@@ -101,14 +101,15 @@ def throughput_rows(quick, log):
         t = median_time(throughput.taxi_steps(B), repeats, warmup, budget)[0] / n
         rows.append(("VectorTaxi step", f"B={B}, length 10, auto_reset", "-",
                      f"{1.0 / t:,.0f} calls/s = {B / t:,.0f} track-steps/s", _ms(t)))
-    update = throughput.actor_critic_update()
-    if update is None:
-        rows.append(("actor-critic update", "-", "-", "not built", "-"))
-    else:
-        log("actor-critic update")
+    for preset, label in throughput.AC_PRESETS:
+        update = throughput.actor_critic_update(preset, throughput.AC_LENGTH)
+        if update is None:
+            rows.append(("actor-critic update", "-", "-", "not built", "-"))
+            break
+        log(f"actor-critic update ({preset})")
         t, _ = median_time(update, repeats, warmup, budget)
-        rows.append(("actor-critic update", "bench_update() config", "float64",
-                     f"{1.0 / t:,.2f} updates/s", _ms(t)))
+        rows.append(("actor-critic update", f"preset {preset!r} ({label}), length "
+                     f"{throughput.AC_LENGTH}", "float64", f"{1.0 / t:,.2f} updates/s", _ms(t)))
     return rows
 
 

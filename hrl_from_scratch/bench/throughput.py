@@ -49,15 +49,24 @@ def taxi_steps(B, seed=0, n_steps=TAXI_STEPS_PER_CALL):
     return run
 
 
-def actor_critic_update():
-    """A callable for one actor-critic update, or None when no trainer is built yet.
+def actor_critic_update(preset="dissertation", length=6, seed=0):
+    """A callable doing one actor-critic update (Algorithm 1 lines 4-19 over B parallel episodes:
+    rollout, predictor step, losses and gradients, clipping, Adam), or None when
+    hrl_from_scratch.agents has no trainer.
 
-    Looks for hrl_from_scratch.agents.actor_critic with a `bench_update()` factory returning such
-    a callable (the trainer's own smallest configuration of Algorithm 1).
+    preset "dissertation": the literal 2 x 5 M3LSTM with 8 agents; "default": the trainer's
+    calibrated preset (8 x 8 units, 32 agents). Tracks of `length` cells.
     """
     try:
-        module = importlib.import_module("hrl_from_scratch.agents.actor_critic")
+        trainer_module = importlib.import_module("hrl_from_scratch.agents.trainer")
+        config_module = importlib.import_module("hrl_from_scratch.agents.config")
+        curriculum = importlib.import_module("hrl_from_scratch.agents.curriculum")
     except ImportError:
         return None
-    factory = getattr(module, "bench_update", None)
-    return None if factory is None else factory()
+    config = config_module.Config.preset(preset)
+    trainer = trainer_module.Trainer(config, curriculum.Schedule.fixed(length), seed=seed)
+    return trainer.update
+
+
+AC_PRESETS = (("dissertation", "2x5 M3LSTM, 8 agents"), ("default", "8x8 M3LSTM, 32 agents"))
+AC_LENGTH = 6

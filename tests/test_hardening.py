@@ -464,3 +464,64 @@ def test_cli_argparse_errors_exit_2_with_one_line(case, capsys):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and name in err[0] and "error" in err[0]
+
+
+# ------------------------------------------------------------------------- agents (Algorithm 1)
+def _config(**kw):
+    from hrl_from_scratch.agents.config import Config
+
+    return Config(**kw)
+
+
+def _trainer(**kw):
+    from hrl_from_scratch.agents.config import Config
+    from hrl_from_scratch.agents.trainer import Trainer
+
+    return Trainer(Config.preset("dissertation"), **kw)
+
+
+AGENT_CASES = {
+    "Config arch unknown": ("arch", lambda: _config(arch="gru")),
+    "Config gating unknown": ("gating", lambda: _config(gating="hard")),
+    "Config gamma > 1": ("gamma", lambda: _config(gamma=1.5)),
+    "Config lr nan": ("lr", lambda: _config(lr=float("nan"))),
+    "Config num_agents=0": ("num_agents", lambda: _config(num_agents=0)),
+    "Config hidden_sizes zero": ("hidden_sizes", lambda: _config(hidden_sizes=(5, 0))),
+    "Config.preset unknown": ("preset", lambda: __import__(
+        "hrl_from_scratch.agents.config", fromlist=["Config"]).Config.preset("huge")),
+    "Config.from_dict unknown key": ("config", lambda: __import__(
+        "hrl_from_scratch.agents.config", fromlist=["Config"]).Config.from_dict({"gama": 0.9})),
+    "Trainer seed negative": ("seed", lambda: _trainer(seed=-1)),
+}
+
+
+@pytest.mark.parametrize("case", list(AGENT_CASES))
+def test_agent_api_refuses(case):
+    name, call = AGENT_CASES[case]
+    raises_naming(name, call)
+
+
+def _pickled_checkpoint(tmp_path):
+    return _zip_with(tmp_path, _ours(**{"params/W.npy": _npy(
+        np.array([{"a": 1}], dtype=object), allow_pickle=True)}))
+
+
+CLI_AGENT_CASES = {
+    "train length too short": (lambda p: ["train", "--length", "2", "--out", str(p)], "--length"),
+    "train agents zero": (lambda p: ["train", "--agents", "0", "--out", str(p)], "--agents"),
+    "train unknown --set key": (lambda p: ["train", "--set", "gama=0.9", "--out", str(p)],
+                                "gama"),
+    "train resume without checkpoint": (lambda p: ["train", "--resume", "--out", str(p)],
+                                        "--resume"),
+    "evaluate missing checkpoint": (lambda p: ["evaluate", str(p / "none.npz")], "CHECKPOINT"),
+    "evaluate pickled checkpoint": (lambda p: ["evaluate", str(_pickled_checkpoint(p))],
+                                    "CHECKPOINT"),
+}
+
+
+@pytest.mark.parametrize("case", list(CLI_AGENT_CASES))
+def test_cli_agent_commands_exit_2_with_one_line(case, tmp_path, capsys):
+    argv, name = CLI_AGENT_CASES[case]
+    assert main(argv(tmp_path)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and name in err[0]

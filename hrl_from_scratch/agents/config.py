@@ -118,7 +118,7 @@ class Config:
     def preset(cls, name, **overrides):
         """'dissertation' (literal 2x5 M3LSTM) or 'default' (see DEFAULT below); overrides win."""
         check_choice("preset", name, tuple(PRESETS))
-        return cls(**{**PRESETS[name], **overrides})
+        return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
 
 
 DISSERTATION = {}

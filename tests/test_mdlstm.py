@@ -2,8 +2,15 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.core.gradcheck import randomize_params
-from hrl_from_scratch.rnn import (LSTM, MDLSTM2D, LSTMState, MDLSTMCell, MDLSTMSequence,
-                                  gate_slice, sweep_reference)
+from hrl_from_scratch.rnn import (
+    LSTM,
+    MDLSTM2D,
+    LSTMState,
+    MDLSTMCell,
+    MDLSTMSequence,
+    gate_slice,
+    sweep_reference,
+)
 from hrl_from_scratch.rnn.mdlstm import anti_diagonals, predecessor_counts
 
 B, D, H = 2, 3, 2
@@ -136,7 +143,12 @@ def test_bad_input_names_the_argument(call, arg):
         call(layer)
 
 
-def test_sequence_rejects_wrong_rank():
+def test_sequence_rejects_wrong_rank_and_state_shape():
     seq = MDLSTMSequence(D, H, (2, 2), np.random.default_rng(0))
     with pytest.raises(ValueError, match="x"):
         seq.forward(np.zeros((4, D)))
+    good = np.zeros((4, B, 2, 2, H))
+    with pytest.raises(ValueError, match="state0.m"):
+        seq.forward(np.zeros((3, B, D)), LSTMState(good, np.zeros((4, B, 2, 3, H))))
+    with pytest.raises(ValueError, match="state0"):
+        seq.forward(np.zeros((3, B, D)), (good, good, good))

@@ -1,7 +1,11 @@
 """Measure the targets of issue 3 and print them.
 
-    OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 1.5 minutes on one thread)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 2 minutes on one thread)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-cd   (level 1 trained with CD-1,
+                                                  the recipe before crbm_exact.py, for comparison)
 """
+
+import argparse
 
 import numpy as np
 
@@ -9,9 +13,10 @@ from hrl_from_scratch.envs.cart_delivery import expert_traces
 from hrl_from_scratch.rbm import RBM, cart_eval, exact
 from hrl_from_scratch.rbm.cd import CDConfig, train_rbm
 from hrl_from_scratch.rbm.datasets import bars_and_stripes
-from hrl_from_scratch.rbm.stack import CRBMStack
+from hrl_from_scratch.rbm.stack import CRBMStack, StackConfig
 
 TRAIN_LENGTHS = range(4, 11)
+HELD_OUT_LENGTHS = (5, 7, 9, 20)
 
 
 def bas_target():
@@ -25,29 +30,57 @@ def bas_target():
           f"median {np.median(lls):.3f} nats (target >= -3.0, optimum {-np.log(14):.3f})")
 
 
-def cart_targets():
+def cart_targets(level1_cd=False):
     rng = np.random.default_rng(0)
-    stack = CRBMStack(rng)
+    stack = CRBMStack(rng, StackConfig(level1_exact=None) if level1_cd else None)
     stack.fit(expert_traces(TRAIN_LENGTHS, 20, rng), rng, progress=False)
     for name, lengths in (("training lengths", list(TRAIN_LENGTHS)), ("length 20", [20])):
         wins = [cart_eval.closed_loop(stack, L, top, 20, rng).success
                 for L in lengths for top in (0, 1)]
         print(f"closed loop, top label pinned, {name}: {np.mean(np.concatenate(wins)):.3f} "
               f"of episodes complete 4 alternating deliveries in 4 (L + 4) steps")
-    acc, bits, aucs = [], [], []
-    for L in (5, 7, 9, 20):
+    acc, aucs, scores = [], [], []
+    sample = expert_traces(HELD_OUT_LENGTHS, 100, np.random.default_rng(1))  # for the tables
+    for L in HELD_OUT_LENGTHS:
         traces = expert_traces([L], 10, np.random.default_rng(100 + L))
         rep = cart_eval.replay(stack, traces)
         acc.append(cart_eval.label_accuracy(rep, traces))
-        b, a = cart_eval.prediction_scores(rep, traces)
-        bits.append(b)
-        aucs.append(a)
+        aucs.append(cart_eval.prediction_scores(rep, traces)[1])
+        scores.append(cart_eval.obs_scores(rep, traces, sample, HELD_OUT_LENGTHS,
+                                           stack.levels[0].order))
     acc = np.array(acc)
     print(f"held-out label inference (lengths 5, 7, 9, 20): level 2 {acc[:, 0].mean():.3f}, "
           f"level 3 {acc[:, 1].mean():.3f} (after a 3-step burn-in)")
-    print(f"next-observation bits correct {np.mean(bits):.3f}; reward ROC AUC {np.mean(aucs):.3f}")
+    print(f"reward ROC AUC {np.mean(aucs):.3f}")
+    obs_report(scores, stack.levels[0].order)
+
+
+def obs_report(scores, n):
+    """Next-observation bits (mean over the held-out lengths) beside baselines and ceilings."""
+    mean = {k: np.mean([getattr(s, k) for s in scores]) for k in cart_eval.ObsScores._fields}
+    per_length = ", ".join(f"{L}: {s.crbm:.3f}" for L, s in zip(HELD_OUT_LENGTHS, scores))
+    print(f"next-observation bits correct (p(obs_t | history), all steps): CRBM stack "
+          f"{mean['crbm']:.3f} (per length {per_length}; target >= 0.95)")
+    print(f"  baselines: copy obs_(t-1) {mean['copy_previous']:.3f}, "
+          f"per-bit majority {mean['majority']:.3f}")
+    print(f"  Bayes ceilings: last {n} frames (what level 1 sees) {mean['window']:.3f}, "
+          f"whole past (exact filter, lengths uniform over 5, 7, 9, 20) {mean['full_past']:.3f}")
+    gain = {k: (mean["crbm"] - mean["majority"]) / (mean[k] - mean["majority"])
+            for k in ("window", "full_past")}
+    print(f"  CRBM / ceiling: {mean['crbm'] / mean['window']:.3f} of the {n}-frame ceiling "
+          f"({gain['window']:.2f} of its gain over the majority), "
+          f"{mean['crbm'] / mean['full_past']:.3f} of the whole-past ceiling "
+          f"({gain['full_past']:.2f} of its gain)")
+    print(f"  on the predictable bits: CRBM {mean['crbm_window_predictable']:.3f} on the "
+          f"{mean['window_predictable']:.3f} of bits the last {n} frames determine, "
+          f"{mean['crbm_past_predictable']:.3f} on the {mean['past_predictable']:.3f} "
+          f"the whole past determines")
 
 
 if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--level1-cd", action="store_true",
+                        help="train level 1 of the stack with CD-1 instead of the exact gradient")
+    args = parser.parse_args()
     bas_target()
-    cart_targets()
+    cart_targets(args.level1_cd)

@@ -4,7 +4,11 @@
     level 2 visible: [p(h1 | v1, u1) (H1 Bernoulli), level-2 label (2 softmax)]
     level 3 visible: [p(h2 | v2, u2) (H2 Bernoulli), level-3 label (2 softmax)]
 Each level has its own history (newest first, zero frames before the episode) and is trained
-greedily with CD-k on the level below's hidden probabilities, as in Taylor's stacking.
+greedily on the level below's hidden probabilities, as in Taylor's stacking: levels 2 and 3
+with CD-k, level 1 by default with the exact gradient of log p(v | u) (crbm_exact.py).
+Departure: the text trains every level by CD; level 1 is small enough to enumerate, and CD-1
+left its p(obs_t | history) below the Bayes ceiling of a 3-frame history where the exact gradient
+reaches it (tools/rbm_targets.py, with and without --level1-cd, measures both).
 
 Inference at one time step pins what is known (the observation, a label, a past trajectory, the
 histories) and runs up-down passes over the three levels: level 1's free units are summed out
@@ -25,6 +29,7 @@ from hrl_from_scratch.rbm.cd import CDConfig
 from hrl_from_scratch.rbm.clamped import exact_clamped
 from hrl_from_scratch.rbm.crbm import CRBM, history_windows
 from hrl_from_scratch.rbm.crbm_cd import train_crbm
+from hrl_from_scratch.rbm.crbm_exact import exact_conditional_gradient
 from hrl_from_scratch.rbm.units import Group, Layout
 
 N_OBS, N_ACTIONS = 3, 4          # the cart's observation bits and actions
@@ -53,6 +58,11 @@ class StackConfig:
     order: tuple = (3, 3, 3)
     cd: CDConfig = field(default_factory=lambda: CDConfig(k=1, lr=0.05, epochs=100,
                                                           batch_size=100))
+    # level 1's 256 visible configurations can be enumerated: None trains it with `cd` like the
+    # others; a CDConfig trains it with the exact gradient of log p(v | u) (crbm_exact.py) and
+    # that config's rate, momentum, decay and epochs (its `k` is unused)
+    level1_exact: CDConfig | None = field(default_factory=lambda: CDConfig(
+        k=1, lr=0.05, epochs=60, batch_size=100))
 
 
 class CRBMStack:
@@ -76,7 +86,7 @@ class CRBMStack:
         """Train level 1 on the traces, then each level on the hidden probabilities below."""
         frames = [level1_frames(t) for t in traces]
         labels = [None, [t.label2 for t in traces], [t.label3 for t in traces]]
-        records = []
+        records, hidden = [], None
         for lvl, crbm in enumerate(self.levels):
             if lvl > 0:
                 frames = [np.concatenate([mu, one_hot(lab, LABEL_SIZES[lvl])], axis=1)
@@ -84,7 +94,10 @@ class CRBMStack:
             windows = [history_windows(f[:, None, :], crbm.order) for f in frames]
             v = np.concatenate([w[0][:, 0] for w in windows])
             u = np.concatenate([w[1][:, 0] for w in windows])
-            records.append(train_crbm(crbm, v, u, rng, self.config.cd, progress))
+            exact = lvl == 0 and self.config.level1_exact is not None
+            records.append(train_crbm(crbm, v, u, rng,
+                                      self.config.level1_exact if exact else self.config.cd,
+                                      progress, exact_conditional_gradient if exact else None))
             hidden = [crbm.p_h(w[0][:, 0], w[1][:, 0]) for w in windows]
         return records
 
@@ -124,7 +137,7 @@ class CRBMStack:
         a2, _ = c2.dynamic_biases(hist[1])
         a3, _ = c3.dynamic_biases(hist[2])
         mu2 = mu3 = None
-        for it in range(n_iter):
+        for _ in range(n_iter):
             td1 = None if mu2 is None else top_down * self._down(c2, a2, mu2, 1)
             # level 1's free units are few (at most 256 joint values): solved exactly
             x1, mu1, _ = exact_clamped(c1, x1, hist[0], clamp1, td1)
@@ -150,7 +163,8 @@ class CRBMStack:
 
     def push(self, hist, decided):
         """Append one decided step (one-hot action and labels, observed obs and reward) to the
-        histories, newest first; the hidden probabilities are recomputed bottom-up, as in training."""
+        histories, newest first; the hidden probabilities are recomputed bottom-up, as in
+        training."""
         c1, c2, c3 = self.levels
         x1 = np.concatenate([decided["obs"], decided["action"], decided["label1"],
                              decided["reward"]], axis=1)

@@ -36,6 +36,9 @@ print("level 2 ", trace.label2.tolist())
 
 # %% [markdown]
 # ## Training the three-level stack (greedy, level by level)
+# Levels 2 and 3 learn by CD-1. Level 1 has only 256 visible configurations, so it learns by the
+# exact gradient of log p(v | u) (`rbm/crbm_exact.py`, CD with the chain run to equilibrium);
+# `StackConfig(level1_exact=None)` trains it by CD-1 as well, for comparison.
 
 # %%
 lengths = range(4, 8) if FAST else range(4, 11)
@@ -64,6 +67,39 @@ acc2, acc3 = cart_eval.label_accuracy(rep, held_out)
 bits, auc = cart_eval.prediction_scores(rep, held_out)
 print(f"label accuracy: level 2 {acc2:.3f}, level 3 {acc3:.3f}; bits {bits:.3f}; AUC {auc:.3f}")
 assert acc2 >= 0.9 and auc >= 0.9
+
+# %% [markdown]
+# ## How good can next-observation prediction be?
+# The packet reappears at a random cell, and the cart cannot see how long the track is, so some
+# bits cannot be predicted by anything. `envs/cart_bayes.py` puts two baselines (copy the last
+# observation; each bit's majority value) and two Bayes ceilings beside the CRBM, on the same
+# traces: a lookup table keyed by the last n frames (what level 1 of the stack sees), counted
+# over many expert traces, and an exact filter over the hidden state given the whole past (its
+# prior: track lengths uniform over the training range). On the held-out lengths of
+# tools/rbm_targets.py the 3-frame table misses exactly 9 bits of every trace: the start edge
+# (two tied bits, one expected miss), and per delivery the step that finds the packet and the
+# step that reaches the far edge; the whole past removes most of the latter once the cart has
+# crossed the track and knows its length.
+
+# %%
+sample = expert_traces(lengths, 20 if FAST else 100, np.random.default_rng(6))
+s = cart_eval.obs_scores(rep, held_out, sample, list(lengths), stack.levels[0].order)
+print(f"CRBM {s.crbm:.3f} | copy {s.copy_previous:.3f}, majority {s.majority:.3f} | "
+      f"ceilings: last 3 frames {s.window:.3f}, whole past {s.full_past:.3f}")
+print(f"CRBM on the bits the last 3 frames determine ({s.window_predictable:.2f} of all): "
+      f"{s.crbm_window_predictable:.3f}")
+
+# %% [markdown]
+# Measured with `OMP_NUM_THREADS=1 python tools/rbm_targets.py` (held-out lengths 5, 7, 9 and
+# 20, 20 traces each, the stack trained on lengths 4..10, mean over the lengths; the filter's
+# prior is uniform over 5, 7, 9 and 20): the stack gets 0.918 of the bits right (per length
+# 0.875, 0.906, 0.925, 0.964), exactly the Bayes ceiling of its 3-frame history (0.918), against
+# 0.844 for copying the last observation and 0.885 for the per-bit majority; it is right on all
+# the bits the 3 frames determine (0.614 of the bits). The whole past would allow 0.952, so the
+# issue's target of 0.95 is out of reach for any predictor that sees 3 frames; the stack reaches
+# 0.964 of the whole-past ceiling (0.961 on the 0.823 of bits the whole past determines).
+# With level 1 trained by CD-1 (`python tools/rbm_targets.py --level1-cd`) the stack got 0.912:
+# after a pick and one step left it gave the left edge p = 0.59, where the 3-frame table has 0.21.
 
 # %% [markdown]
 # ## Results: the figure of Sec. 3.2.1 (action brightness and policy-node activations)

@@ -7,6 +7,8 @@
     hrl-from-scratch train --length 6 [--max-length 15] --agents 8 --episodes N --seed S
                            --out DIR [--resume] [--arch m3lstm|lstm] [--preset default]
     hrl-from-scratch evaluate CHECKPOINT --length N --episodes M --seed S [--no-packet] [--json]
+    hrl-from-scratch bench [--quick] [--out FILE.md] [--threads N]
+                                               timings beside PyTorch, as markdown tables
 
 Bad arguments print one line and exit 2 (argparse's convention); a failed check exits 1.
 """
@@ -163,6 +165,29 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def cmd_bench(args):
+    from hrl_from_scratch.bench.timing import pin_numpy_threads
+
+    if args.threads < 1:
+        print(f"error: --threads: expected an integer >= 1, got {args.threads}", file=sys.stderr)
+        return 2
+    folder = os.path.dirname(os.path.abspath(args.out)) if args.out is not None else None
+    if folder is not None and not (os.path.isdir(folder) and os.access(folder, os.W_OK)):
+        print(f"error: --out: expected a file in an existing, writable folder, got {args.out!r}",
+              file=sys.stderr)
+        return 2
+    pin_numpy_threads(args.threads)   # only effective before NumPy's first import: done here
+    from hrl_from_scratch.bench.run import run_bench
+
+    text = run_bench(quick=args.quick, threads=args.threads,
+                     log=lambda msg: print(f"bench: {msg}", file=sys.stderr, flush=True))
+    print(text)
+    if args.out is not None:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+    return 0
+
+
 def build_parser():
     parser = _Parser(
         prog="hrl-from-scratch",
@@ -209,6 +234,11 @@ def build_parser():
     p.add_argument("--no-packet", action="store_true", help="episodes without a packet")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_evaluate)
+    p = sub.add_parser("bench", help="time forward+backward passes beside PyTorch (markdown)")
+    p.add_argument("--quick", action="store_true", help="fewer repeats (under two minutes)")
+    p.add_argument("--out", default=None, metavar="FILE.md", help="also write the tables here")
+    p.add_argument("--threads", type=int, default=1, help="threads for NumPy and torch (1)")
+    p.set_defaults(func=cmd_bench)
     return parser
 
 

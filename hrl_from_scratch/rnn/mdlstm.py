@@ -124,7 +124,7 @@ class MDLSTM2D(Module):
         """(n_dir, B, R, C, F) grid -> skewed (n_dir, K + pad, R + pad, B, F), K = R + C - 1."""
         nd, B, R, C, F = g.shape
         d, k, j = self._skew
-        S = np.zeros((nd, R + C - 1 + pad, R + pad, B, F))
+        S = np.zeros((nd, R + C - 1 + pad, R + pad, B, F), g.dtype)
         S[d, k + pad, j + pad] = g.transpose(0, 2, 3, 1, 4).reshape(nd * R * C, B, F)
         return S
 
@@ -137,13 +137,14 @@ class MDLSTM2D(Module):
     def forward(self, x, state_prev=None):
         self._check(x, state_prev)
         nd, (R, C), H, B = len(self.directions), self.grid, self.hidden_size, x.shape[0]
+        dt = np.result_type(x, self.params["W"])   # float32 stays float32 (no silent upcast)
         X = self._to_skew(np.broadcast_to(x, (nd,) + x.shape), 0)
         if self.temporal and state_prev is None:
-            P = LSTMState(np.zeros((nd, R + C - 1, R, B, H)), np.zeros((nd, R + C - 1, R, B, H)))
+            P = LSTMState(*(np.zeros((nd, R + C - 1, R, B, H), dt) for _ in range(2)))
         elif self.temporal:
             P = LSTMState(self._to_skew(state_prev.h, 0), self._to_skew(state_prev.m, 0))
         # skewed grids padded by one: diagonal k, row r lives at [k + 1, r + 1]
-        Hs, Ms = np.zeros((nd, R + C, R + 1, B, H)), np.zeros((nd, R + C, R + 1, B, H))
+        Hs, Ms = np.zeros((nd, R + C, R + 1, B, H), dt), np.zeros((nd, R + C, R + 1, B, H), dt)
         caches = []
         for k, (r0, r1, inv_n) in enumerate(self._diagonals):
             preds = {"up": LSTMState(_block(Hs, k, r0, r1), _block(Ms, k, r0, r1)),
@@ -152,27 +153,32 @@ class MDLSTM2D(Module):
             if self.temporal:
                 preds["time"] = LSTMState(_block(P.h, k, r0, r1), _block(P.m, k, r0, r1))
             state, c = self.cell.step_forward(_block(X, k, r0, r1), preds,
-                                              np.repeat(inv_n, B)[:, None])
+                                              np.repeat(inv_n, B)[:, None].astype(dt))
             Hs[:, k + 1, r0 + 1:r1 + 1] = state.h.reshape(nd, r1 - r0, B, H)
             Ms[:, k + 1, r0 + 1:r1 + 1] = state.m.reshape(nd, r1 - r0, B, H)
             caches.append(c)
         state = LSTMState(self._from_skew(Hs, 1), self._from_skew(Ms, 1))
-        return (state.h.sum(axis=0), state), (caches, B, state_prev is not None)
+        return (state.h.sum(axis=0), state), (caches, B, state_prev is not None, dt)
 
     def backward(self, dout, cache):
         """((dy, dstate), cache) -> ((dx, dstate_prev), grads); dstate may be None."""
         dy, dstate = dout
-        caches, B, given = cache
+        caches, B, given, dt = cache
         nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size
-        dh_grid = np.zeros((nd, B, R, C, H))
+        if dy is not None:
+            check_array("dy", dy, shape=(B, R, C, H))
+        if dstate is not None:
+            check_array("dstate.h", dstate.h, shape=(nd, B, R, C, H))
+            check_array("dstate.m", dstate.m, shape=(nd, B, R, C, H))
+        dh_grid = np.zeros((nd, B, R, C, H), dt)
         if dy is not None:
             dh_grid = dh_grid + dy
-        dm_grid = np.zeros((nd, B, R, C, H))
+        dm_grid = np.zeros((nd, B, R, C, H), dt)
         if dstate is not None:
             dh_grid, dm_grid = dh_grid + dstate.h, dm_grid + dstate.m
         dHs, dMs = self._to_skew(dh_grid, 1), self._to_skew(dm_grid, 1)
-        dX = np.zeros((nd, R + C - 1, R, B, D))
-        dP = LSTMState(np.zeros((nd, R + C - 1, R, B, H)), np.zeros((nd, R + C - 1, R, B, H)))
+        dX = np.zeros((nd, R + C - 1, R, B, D), dt)
+        dP = LSTMState(*(np.zeros((nd, R + C - 1, R, B, H), dt) for _ in range(2)))
         grads = self.cell.zero_grads()
         for k in reversed(range(len(caches))):
             r0, r1, _ = self._diagonals[k]
@@ -255,7 +261,7 @@ class MDLSTMSequence(Module):
 
     def _grid_input(self, x):
         R, C = self.grid
-        if x.ndim == 3:
+        if isinstance(x, np.ndarray) and x.ndim == 3:
             check_array("x", x, shape=(None, None, self.input_size))
             return np.broadcast_to(x[:, :, None, None, :], x.shape[:2] + (R, C, x.shape[2]))
         return check_array("x", x, shape=(None, None, R, C, self.input_size))
@@ -271,7 +277,7 @@ class MDLSTMSequence(Module):
                                  f"got {type(state0).__name__}")
             check_array("state0.h", state0.h, shape=want)
             check_array("state0.m", state0.m, shape=want)
-        ys = np.empty((T, B, self.output_size))
+        ys = np.empty((T, B, self.output_size), np.result_type(xg, self.params["W"]))
         state, caches, states = state0, [], []
         for t in range(T):
             (y, state), c = self.layer.forward(xg[t], state)
@@ -287,7 +293,9 @@ class MDLSTMSequence(Module):
         (R, C), H = self.grid, self.hidden_size
         T, B = len(caches), caches[0][1]
         grads = self.layer.zero_grads()
-        dxg = np.empty((T, B, R, C, self.input_size))
+        if dys is not None:
+            check_array("dys", dys, shape=(T, B, self.output_size))
+        dxg = np.empty((T, B, R, C, self.input_size), caches[0][3])
         for t in reversed(range(T)):
             dy = None if dys is None else dys[t].reshape(B, R, C, H)
             (dxg[t], dstate), g = self.layer.backward((dy, dstate), caches[t])

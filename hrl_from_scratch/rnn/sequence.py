@@ -32,12 +32,12 @@ class SequenceLayer(Module):
     def params(self, value):
         self.cell.params = value
 
-    def _check_state(self, state, B):
+    def _check_state(self, state, B, what="state0"):
         fields = type(self.cell.zero_state(1))._fields
         if not (isinstance(state, tuple) and len(state) == len(fields)):
-            raise ValueError(f"state0: expected a {fields} tuple of (B, H) arrays, got {state!r}")
+            raise ValueError(f"{what}: expected a {fields} tuple of (B, H) arrays, got {state!r}")
         for name, a in zip(fields, state):
-            check_array(f"state0.{name}", a, shape=(B, self.hidden_size))
+            check_array(f"{what}.{name}", a, shape=(B, self.hidden_size))
 
     def forward(self, x, state0=None, truncate=None):
         """x (T, B, D) -> ((hs (T, B, H), final_state), cache).
@@ -61,16 +61,20 @@ class SequenceLayer(Module):
             state, c = self.cell.step_forward(x[t], state)
             hs[t] = state.h
             caches.append(c)
-        return (hs, state), (caches, given, truncate, x.shape)
+        return (hs, state), (caches, given, truncate, x.shape, x.dtype)
 
     def backward(self, dout, cache):
         """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
         dhs, dfinal = dout
-        caches, given, truncate, (T, B, D) = cache
-        zero = self.cell.zero_state(B)
+        caches, given, truncate, (T, B, D), dtype = cache
+        if dhs is not None:
+            check_array("dhs", dhs, shape=(T, B, self.hidden_size))
+        if dfinal is not None:
+            self._check_state(dfinal, B, "dfinal")
+        zero = self.cell.zero_state(B, dtype)   # float32 stays float32 (no silent upcast)
         dstate = zero if dfinal is None else type(zero)(*dfinal)
         grads = self.cell.zero_grads()
-        dx = np.empty((T, B, D))
+        dx = np.empty((T, B, D), dtype=dtype)
         for t in reversed(range(T)):
             if dhs is not None:
                 dstate = dstate._replace(h=dstate.h + dhs[t])

@@ -1,4 +1,4 @@
-"""The index from each numbered equation (1)-(13) of the dissertation to the code that implements it.
+"""The index from each numbered equation (1)-(13) of the dissertation to the code implementing it.
 
 `target` is a dotted path "package.module:Object.attribute"; None means the equation's issue has
 not landed yet and the entry shows as pending. tests/test_equations.py imports every target and
@@ -47,7 +47,8 @@ EQUATIONS = [
              "hrl_from_scratch.agents.tabular:value_iteration"),
     Equation(12, "Q(s, a) = V(s) + A(s, a)  (dueling decomposition)",
              "hrl_from_scratch.core.layers:DuelingHead.forward"),
-    Equation(13, "V^s = sum_l V_l^s; V_l^s = sum_options V_{l-1,o}^s + sum_{t in segment} r gamma^t",
+    Equation(13, "V^s = sum_l V_l^s; "
+                 "V_l^s = sum_options V_{l-1,o}^s + sum_{t in segment} r gamma^t",
              "hrl_from_scratch.agents.networks:CompositionalCritic.forward"),
 ]
 

@@ -57,7 +57,7 @@ class M3State(NamedTuple):
 
 
 class M3Output(NamedTuple):
-    """Sequence output: h and z tuples over layers, (T, B, H_l) and (T, B, 1), and the final state."""
+    """Sequence output: h and z tuples over layers, (T, B, H_l) and (T, B, 1); the final state."""
 
     h: tuple
     z: tuple
@@ -128,7 +128,8 @@ class M3LSTM(Module):
         for field, width in (("h", None), ("m", None), ("z", 1)):
             part = getattr(state, field)
             if not isinstance(part, (tuple, list)) or len(part) != self.L:
-                raise ValueError(f"{name}.{field}: expected a tuple of {self.L} arrays, got {part!r}")
+                raise ValueError(f"{name}.{field}: expected a tuple of {self.L} arrays, "
+                                 f"got {part!r}")
             for l, a in enumerate(part, 1):
                 H = self.hidden_sizes[l - 1] if width is None else width
                 check_array(f"{name}.{field}[{l - 1}]", a, shape=(B, H))
@@ -182,7 +183,10 @@ class M3LSTM(Module):
             h, m, z, cache = layer_step_forward(
                 self.layer_params(l), self.hidden_sizes[k], state.h[k], state.m[k], state.z[k],
                 h_below, z_below, h_above_prev, slope, self.gating, zg)
-            hs.append(h); ms.append(m); zs.append(z); caches.append(cache)
+            hs.append(h)
+            ms.append(m)
+            zs.append(z)
+            caches.append(cache)
             h_below, z_below = h, z
         return M3State(tuple(hs), tuple(ms), tuple(zs)), caches
 
@@ -274,7 +278,7 @@ class M3LSTM(Module):
 
     # ---------------------------------------------------------------- features for heads
     def concat_h(self, h):
-        """Concatenate every layer's h along the last axis: (..., sum H_l). Heads read all levels."""
+        """Join every layer's h along the last axis: (..., sum H_l); heads read all levels."""
         return np.concatenate(h, axis=-1)
 
     def split_h(self, dfeatures):

@@ -5,7 +5,8 @@ h (B, H) and U (H, n). The pre-activation s has n = 4H + 1 columns, sliced in th
 f | i | o | g | z (a top layer without an indicator has only 4H columns).
 
 The three operations of Eq. (7) are written once, as a product form whose selectors are
-    flush  zF = z_{t-1}^l,   update  zU = (1 - z_{t-1}^l) z_t^{l-1},   copy  zC = (1 - z_{t-1}^l)(1 - z_t^{l-1}).
+    flush  zF = z_{t-1}^l,  update  zU = (1 - z_{t-1}^l) z_t^{l-1},
+    copy   zC = (1 - z_{t-1}^l)(1 - z_t^{l-1}).
 With binary z exactly one selector is 1 and the product form is Eq. (7) case by case; with soft
 z in [0, 1] it blends the three, and it is a polynomial in z, hence differentiable. The gradient
 reaches z through the selectors and through the gated top-down and bottom-up terms of Eq. (10).
@@ -51,7 +52,8 @@ def gate_slices(H):
 
 
 def pre_activation(p, h_prev, h_above_prev, z_prev, h_below, z_below):
-    """Eq. (10): s_rec = U h_{t-1}^l; s_td = z_{t-1}^l U_td h_{t-1}^{l+1}; s_bu = z_t^{l-1} W h_t^{l-1}.
+    """Eq. (10): s_rec = U h_{t-1}^l; s_td = z_{t-1}^l U_td h_{t-1}^{l+1};
+    s_bu = z_t^{l-1} W h_t^{l-1}.
 
     Returns s = s_rec + s_td + s_bu + b (the argument of Eq. 9) and the ungated products
     td = h_{t-1}^{l+1} U_td (None on the top layer, which has no layer above) and bu = h_t^{l-1} W,
@@ -108,7 +110,8 @@ def cell_update(f, i, g, m_prev, zF, zU, zC):
 
 
 def hidden_update(a_o, m, h_prev, zC, p):
-    """Eq. (8): h_t = h_{t-1} (copy) | o * tanh(m_t) (else), as h_t = (1 - zC) o tanh(m_t) + zC h_{t-1}.
+    """Eq. (8): h_t = h_{t-1} (copy) | o * tanh(m_t) (else),
+    as h_t = (1 - zC) o tanh(m_t) + zC h_{t-1}.
 
     o = sigm(a_o + p_o * m_t) (the peephole term only with peepholes). Returns h, o, tanh(m).
     """
@@ -120,7 +123,8 @@ def hidden_update(a_o, m, h_prev, zC, p):
 
 def layer_step_forward(p, H, h_prev, m_prev, z_prev, h_below, z_below, h_above_prev,
                        slope, gating, z_given=None):
-    """Eq. (6): h_t^l, m_t^l, z_t^l = F^l(m_{t-1}^l, h_{t-1}^l, h_t^{l-1}, h_{t-1}^{l+1}, z_{t-1}^l, z_t^{l-1}).
+    """Eq. (6): h_t^l, m_t^l, z_t^l = F^l(m_{t-1}^l, h_{t-1}^l, h_t^{l-1}, h_{t-1}^{l+1},
+    z_{t-1}^l, z_t^{l-1}).
 
     Composes Eqs. (10), (9), (7) and (8) for one layer. z_given (B, 1), when not None, replaces
     the computed indicator (z frozen: used by gradient checks of the discrete cell and by tests).
@@ -143,7 +147,8 @@ def layer_step_forward(p, H, h_prev, m_prev, z_prev, h_below, z_below, h_above_p
 
 
 def layer_step_backward(p, dh, dm_next, dz, cache):
-    """Backward of layer_step_forward for the total gradients dh, dm (from step t+1), dz on its outputs.
+    """Backward of layer_step_forward for the total gradients dh, dm (from step t+1), dz
+    on its outputs.
 
     Returns dict with dh_prev, dm_prev, dz_prev, dh_below, dz_below, dh_above_prev (None on
     the top layer), and grads keyed like p. The indicator's gradient goes through

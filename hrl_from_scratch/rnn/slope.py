@@ -2,7 +2,7 @@
 
     z~ = hard_sigm(s_z; a) = max(0, min(1, (a s_z + 1) / 2))          (the z row of Eq. 9)
     soft gating:     z = z~                       (the "gradual" indicator of Sec. 3.4.5)
-    discrete gating: z = 1 if z~ > 0.5 else 0    (a step: its true derivative is 0 almost everywhere)
+    discrete gating: z = 1 if z~ > 0.5 else 0  (a step: its derivative is 0 almost everywhere)
 
 Straight-through (Sec. 3.4.1.1, after Hinton; HM-LSTM Sec. 3.2): the backward pass treats the step
 as the identity, so dL/dz~ = dL/dz, and then multiplies by the hard sigmoid's derivative,

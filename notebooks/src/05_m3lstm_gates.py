@@ -204,7 +204,7 @@ for gating in ("discrete", "soft"):
     print(f"{gating:8s} z^1: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}  "
           f"firing rate {hist['rate'][-1]:.3f}")
 print(f"trained 2 models in {time.perf_counter() - start:.1f} s")
-for gating, (m, hist) in runs.items():
+for gating, (_, hist) in runs.items():
     assert np.mean(hist["loss"][-5:]) < np.mean(hist["loss"][:5]) - 0.3, gating
 
 # %% [markdown]

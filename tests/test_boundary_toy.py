@@ -128,3 +128,15 @@ def test_layer_two_reaches_h1_only_after_z1_fires():
     after = [model.forward(x, z_given=z)[0].h[0] for z in (quiet, fires)]
     assert np.array_equal(before[0], after[0])
     assert not np.allclose(before[1], after[1])
+
+
+def test_cli_runs_the_named_seeds_with_the_given_recipe(capsys):
+    from hrl_from_scratch.tasks.boundary_toy import main
+
+    f1s = main(["--seeds", "2", "--first-seed", "10", "--updates", "2", "--a0", "0.25",
+                "--z-penalty", "0", "--hidden", "2", "3"])
+    printed = capsys.readouterr().out
+    assert len(f1s) == 2 and all(0.0 <= f <= 1.0 for f in f1s)
+    assert "seed 10:" in printed and "seed 11:" in printed and "seed 0:" not in printed
+    with pytest.raises(ValueError, match="a_0"):
+        main(["--seeds", "1", "--updates", "1", "--a0", "0"])

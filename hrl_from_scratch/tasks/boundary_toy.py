@@ -166,20 +166,29 @@ def evaluate(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="skip"):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--seeds", type=int, default=3, help="how many seeds")
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds first..first+seeds-1")
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--gating", default="discrete", choices=("soft", "discrete"))
+    parser.add_argument("--a0", type=float, default=1.0, help="initial slope of the schedule")
+    parser.add_argument("--z-penalty", type=float, default=0.02)
+    parser.add_argument("--hidden", type=int, nargs=2, default=(8, 8), metavar=("H1", "H2"))
     args = parser.parse_args(argv)
+    schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
     f1s, start = [], time.perf_counter()
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         t0 = time.perf_counter()
-        model, _, hist = train(seed, args.updates, gating=args.gating, progress=False)
+        model, _, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
+                               z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
+                               progress=False)
         p, r, f1 = evaluate(model, hist["slope"])
         f1s.append(f1)
         print(f"seed {seed}: loss {np.mean(hist['loss'][-50:]):.3f}  precision {p:.3f}  "
-              f"recall {r:.3f}  F1 {f1:.3f}  ({time.perf_counter() - t0:.0f} s)")
+              f"recall {r:.3f}  F1 {f1:.3f}  firing rate {hist['rate'][-1]:.3f}  "
+              f"({time.perf_counter() - t0:.0f} s)")
     print(f"median F1 over {args.seeds} seeds: {np.median(f1s):.3f}   "
           f"wall time {time.perf_counter() - start:.1f} s")
+    return f1s
 
 
 if __name__ == "__main__":

@@ -22,6 +22,9 @@ indicators fire on about two thirds of all steps (layers (4, 8), seed 0, 900 upd
 Measured (tools/m3lstm_targets.py, seeds 0, 1, 2): exact F1 0.934, 0.000, 0.412, median 0.412,
 below the issue's target of 0.9: where z^1 fires it fires at ends (precision 1.0), but on some
 seeds it dies for some or all words (the straight-through gradient is 0 outside |s_z| < 1/a).
+On seeds 10, 11, 12 the default gives 0.506, 0.000, 0.673; a slope starting at a_0 = 0.25 or 0.5
+(wider straight-through window) or layers (3, 10) do not help (notebook 05 lists the runs): without
+any firing the loss is as low, so the firing cost decides between firing too often and never.
 
 Metric: precision, recall and F1 of z^1 (discrete: fired = z > 0.5) against the true word ends,
 exact to the step (z_t^1 = 1 at the last symbol of a word). No tolerance: words are 3-4 symbols

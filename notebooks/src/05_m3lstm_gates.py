@@ -268,6 +268,19 @@ plt.show()
 # seed 1 or 2. An earlier design (words told apart only by their last symbol, a readout of
 # $[h^1; h^2]$) gave 0.46-0.58: there layer 2 reaches the prediction whatever $z^1$ does.
 #
+# A second search, on seeds 10, 11, 12 so that nothing is selected on the reporting seeds (1500
+# updates each, about 60 s per seed, one thread on the shared machine; measured with
+# `OMP_NUM_THREADS=1 python -m hrl_from_scratch.tasks.boundary_toy --first-seed 10` plus the
+# options named): the default recipe gives F1 0.506, 0.000, 0.673 (median 0.506; seeds 10 and
+# 12 fire on more than half of all steps, seed 11 fires on 30% of the steps but never at an
+# end). A wider straight-through window early (`--a0 0.25`, slope starting at 0.25 instead
+# of 1) keeps $z^1$ alive but it fires too often: 0.442, 0.000, 0.603; `--a0 0.5`: 0.495,
+# 0.198, 0.673; `--a0 0.5 --z-penalty 0.05`: $z^1$ dies on all three seeds, and the loss
+# without any firing (0.204-0.212) is as low as with it; a smaller layer 1, `--a0 0.25
+# --hidden 3 10`: 0.431, 0.514, 0.000. The firing cost alone decides between firing too often
+# and not at all, because the two-word rule does not need layer 2: a task whose dependency is
+# longer than layer 1 can hold is the next thing to try.
+#
 # ## Exercises
 # 1. Set `top_indicator=False` and check with a trace that layer 2 never flushes.
 # 2. Train with `z_penalty=0`. Where does $z^1$ fire now, and why is that as good for the loss?

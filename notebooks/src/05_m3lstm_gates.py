@@ -277,9 +277,10 @@ plt.show()
 # of 1) keeps $z^1$ alive but it fires too often: 0.442, 0.000, 0.603; `--a0 0.5`: 0.495,
 # 0.198, 0.673; `--a0 0.5 --z-penalty 0.05`: $z^1$ dies on all three seeds, and the loss
 # without any firing (0.204-0.212) is as low as with it; a smaller layer 1, `--a0 0.25
-# --hidden 3 10`: 0.431, 0.514, 0.000. The firing cost alone decides between firing too often
-# and not at all, because the two-word rule does not need layer 2: a task whose dependency is
-# longer than layer 1 can hold is the next thing to try.
+# --hidden 3 10`: 0.431, 0.514, 0.000; `--hidden 2 16` (default slope): 0.229, 0.305,
+# 0.000 (loss 0.31-0.45: two units cannot follow a word). The firing cost alone decides
+# between firing too often and not at all, because the two-word rule does not need layer 2: a
+# task whose dependency is longer than layer 1 can hold is the next thing to try.
 #
 # ## Exercises
 # 1. Set `top_indicator=False` and check with a trace that layer 2 never flushes.

@@ -254,7 +254,8 @@ plt.show()
 # 0.934 (precision 1.000, recall 0.876), 0.000 ($z^1$ died: it fires nowhere; the loss, 0.212,
 # is about as low, layer 1 alone carries the history), 0.412 (precision 1.000, recall 0.259:
 # only some words' ends fire). Median 0.412, **below the target of 0.9**; 651 s for the three
-# seeds. Measured with `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py`.
+# seeds (a re-run on a less loaded machine gave the same numbers in 181 s). Measured with
+# `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py`.
 #
 # What this shows: where the discrete indicators fire they fire at word ends (precision 1.0 on
 # the two seeds that fire), but whether they fire at all, and for which words, depends on the

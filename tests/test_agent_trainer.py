@@ -37,6 +37,20 @@ def test_resume_equals_uninterrupted(tmp_path, arch):
     assert resumed.history["steps"] == full.history["steps"]
 
 
+def test_learning_rate_decays_linearly_between_the_given_episodes():
+    cfg = Config.preset("default", num_agents=4, lr=1e-2, lr_end=1e-3, lr_decay_start=8,
+                        lr_decay_episodes=8)
+    tr = Trainer(cfg, Schedule.fixed(6), seed=0)
+    seen = []
+    for _ in range(5):
+        seen.append(tr.learning_rate())
+        tr.update()
+        assert tr.opt.lr == seen[-1]
+    np.testing.assert_allclose(seen, [1e-2, 1e-2, 1e-2, 5.5e-3, 1e-3])
+    assert tr.learning_rate() == pytest.approx(1e-3)
+    assert Trainer(Config.preset("default", lr=2e-3), seed=0).learning_rate() == 2e-3
+
+
 def test_nan_loss_names_the_update_and_keeps_the_checkpoint(tmp_path, monkeypatch):
     cfg = Config.preset("default", **SMALL)
     tr = Trainer(cfg, Schedule.fixed(6), seed=0)

@@ -52,6 +52,9 @@ class Config:
     entropy_coef: float = 0.0
     value_coef: float = 0.5
     lr: float = 1e-3
+    lr_end: float = 0.0               # > 0: lr decays linearly to lr_end (Departure, see below)
+    lr_decay_start: int = 0           # episodes (all agents) at which the lr decay begins
+    lr_decay_episodes: int = 1        # episodes over which lr falls from lr to lr_end
     clip_norm: float = 1.0
     # ---- batch, exploration, replay (lines 3, 7, 8, 19)
     num_agents: int = 8
@@ -88,6 +91,9 @@ class Config:
         check_float("gamma", self.gamma, low=0.0, high=1.0)
         check_float("gae_lambda", self.gae_lambda, low=0.0, high=1.0)
         check_float("lr", self.lr, low=0.0, low_open=True)
+        check_float("lr_end", self.lr_end, low=0.0)
+        check_int("lr_decay_start", self.lr_decay_start, low=0)
+        check_int("lr_decay_episodes", self.lr_decay_episodes, low=1)
         check_float("clip_norm", self.clip_norm, low=0.0, low_open=True)
         check_float("eps_start", self.eps_start, low=0.0, high=1.0)
         check_float("eps_end", self.eps_end, low=0.0, high=1.0)

@@ -75,6 +75,17 @@ class Trainer:
         end = c.eps_end or 1.0 / (self.schedule.phase(self.episodes).max_length + 2)
         return decayed(c.eps_start, self.episodes, c.eps_decay_episodes, min(end, c.eps_start))
 
+    def learning_rate(self):
+        """Algorithm 1 line 2's constant lr, or, when lr_end > 0, a linear decay from lr at
+        lr_decay_start episodes to lr_end lr_decay_episodes later.
+        Departure: the text keeps lr fixed; annealing it lets the policy settle late in training
+        without undoing the subgoal segmentation learnt earlier."""
+        c = self.config
+        if c.lr_end <= 0.0:
+            return c.lr
+        return decayed(c.lr, max(0, self.episodes - c.lr_decay_start), c.lr_decay_episodes,
+                       c.lr_end)
+
     def update(self):
         """One pass of lines 4-19 over B episodes in lockstep; returns the rollout."""
         c, rng, k = self.config, self.rng, self.updates
@@ -102,6 +113,7 @@ class Trainer:
         except FloatingPointError as e:
             raise FloatingPointError(f"update {k}: {e}; training stopped, the last checkpoint "
                                      f"is intact") from None
+        self.opt.lr = self.learning_rate()
         self.opt.step(grads)                                                           # line 18
         self.opt_pred.step(g_p)
         self.store.record(ro.layouts, ro.actions, ro.steps, ro.delivered)              # line 12

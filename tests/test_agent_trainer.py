@@ -49,6 +49,9 @@ def test_learning_rate_decays_linearly_between_the_given_episodes():
     np.testing.assert_allclose(seen, [1e-2, 1e-2, 1e-2, 5.5e-3, 1e-3])
     assert tr.learning_rate() == pytest.approx(1e-3)
     assert Trainer(Config.preset("default", lr=2e-3), seed=0).learning_rate() == 2e-3
+    sub = Trainer(Config.preset("subgoal", num_agents=2), seed=0)
+    sub.update()
+    assert sub.opt.lr == 3e-3 and sub.config.critic == "compositional"
 
 
 def test_nan_loss_names_the_update_and_keeps_the_checkpoint(tmp_path, monkeypatch):

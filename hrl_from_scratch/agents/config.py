@@ -123,7 +123,8 @@ class Config:
 
     @classmethod
     def preset(cls, name, **overrides):
-        """'dissertation' (literal 2x5 M3LSTM) or 'default' (see DEFAULT below); overrides win."""
+        """'dissertation' (literal 2x5 M3LSTM), 'default' or 'subgoal' (see DEFAULT and SUBGOAL
+        below); overrides win."""
         check_choice("preset", name, tuple(PRESETS))
         return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
 
@@ -151,4 +152,14 @@ DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
                entropy_coef=0.01, num_agents=32, eps_start=0.1, eps_end=0.0,
                eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3)
 
-PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT}
+# The subgoal preset: the default agent with the Eq. (13) compositional critic, exploration
+# decayed to 0.01 by 30k episodes and the lr annealed from 3e-3 to 3e-4 over episodes 36k-90k.
+# With training seed 1 on schedule 6:16000,6-15 for 90k episodes (280 s, one core) it met both
+# of issue 7's length-10 targets (1.03 x the scripted steps, layer-1 pickup alignment 1.0);
+# seeds 0 and 2 at 36k reached 0.89 and 0.79 alignment, so which seed marks the subgoal varies.
+# Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
+# from 1.075 at 36k while the layer-1 indicator stayed on the pickup.
+SUBGOAL = dict(DEFAULT, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,
+               lr_end=3e-4, lr_decay_start=36_000, lr_decay_episodes=54_000)
+
+PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "subgoal": SUBGOAL}

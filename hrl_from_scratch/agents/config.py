@@ -156,7 +156,8 @@ DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
 # decayed to 0.01 by 30k episodes and the lr annealed from 3e-3 to 3e-4 over episodes 36k-90k.
 # With training seed 1 on schedule 6:16000,6-15 for 90k episodes (280 s, one core) it met both
 # of issue 7's length-10 targets (1.03 x the scripted steps, layer-1 pickup alignment 1.0);
-# seeds 0 and 2 at 36k reached 0.89 and 0.79 alignment, so which seed marks the subgoal varies.
+# seed 0 with the same preset gave 1.02 x but alignment 0.79: whether the subgoal is marked
+# still depends on the training seed.
 # Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
 # from 1.075 at 36k while the layer-1 indicator stayed on the pickup.
 SUBGOAL = dict(DEFAULT, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,

@@ -219,7 +219,7 @@ def build_parser():
     p.add_argument("--out", required=True, help="folder for checkpoint.npz")
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     p.add_argument("--arch", choices=("m3lstm", "lstm"), default="m3lstm")
-    p.add_argument("--preset", choices=("default", "dissertation"), default="default")
+    p.add_argument("--preset", choices=("default", "dissertation", "subgoal"), default="default")
     p.add_argument("--hidden", default=None, help="hidden sizes, e.g. '8,8' or '16'")
     p.add_argument("--gating", choices=("soft", "discrete"), default=None)
     p.add_argument("--set", action="append", default=None, metavar="KEY=JSON",

@@ -67,3 +67,12 @@ def test_fast_demo_writes_figures(tmp_path, capsys):
                 "fig35_length_ratio_transfer"):
         assert f"{fig}.png" in names, fig
     assert "checkpoint.npz" in names and "summary.json" in names
+
+
+def test_train_preset_choices_are_the_config_presets():
+    from hrl_from_scratch.agents.config import PRESETS
+    from hrl_from_scratch.cli import build_parser
+
+    train = build_parser()._subparsers._group_actions[0].choices["train"]
+    (preset,) = [a for a in train._actions if a.dest == "preset"]
+    assert set(preset.choices) == set(PRESETS)

@@ -121,18 +121,25 @@ class M3LSTM(Module):
                        tuple(np.zeros((batch, H), dt) for H in self.hidden_sizes),
                        tuple(np.zeros((batch, 1), dt) for _ in self.hidden_sizes))
 
+    def _check_layers(self, name, part, lead, width=None, allow_none=False):
+        """part: one array per layer, each of shape lead + (H_l,), or lead + (width,) if given."""
+        if not isinstance(part, (tuple, list)) or len(part) != self.L:
+            got = type(part).__name__
+            if isinstance(part, (tuple, list)):
+                got += f" of length {len(part)}"
+            raise ValueError(f"{name}: expected a tuple of {self.L} arrays, got {got}")
+        for k, a in enumerate(part):
+            if a is None and allow_none:
+                continue
+            H = self.hidden_sizes[k] if width is None else width
+            check_array(f"{name}[{k}]", a, shape=(*lead, H))
+
     def _check_state(self, name, state, B):
         if not isinstance(state, M3State):
             raise ValueError(  # noqa: TRY004 (house rule: bad input raises ValueError)
                 f"{name}: expected an M3State(h, m, z), got {type(state).__name__}")
         for field, width in (("h", None), ("m", None), ("z", 1)):
-            part = getattr(state, field)
-            if not isinstance(part, (tuple, list)) or len(part) != self.L:
-                raise ValueError(f"{name}.{field}: expected a tuple of {self.L} arrays, "
-                                 f"got {part!r}")
-            for l, a in enumerate(part, 1):
-                H = self.hidden_sizes[l - 1] if width is None else width
-                check_array(f"{name}.{field}[{l - 1}]", a, shape=(B, H))
+            self._check_layers(f"{name}.{field}", getattr(state, field), (B,), width)
         return state
 
     def _check_dout(self, dout, T, B):
@@ -141,31 +148,17 @@ class M3LSTM(Module):
         if not isinstance(dout, M3Output):
             raise ValueError(f"dout: expected an M3Output(h, z, final), got {type(dout).__name__}")
         for field, width in (("h", None), ("z", 1)):
-            part = getattr(dout, field)
-            if part is None:
-                continue
-            if not isinstance(part, (tuple, list)) or len(part) != self.L:
-                raise ValueError(f"dout.{field}: expected None or a tuple of {self.L} arrays, "
-                                 f"got {type(part).__name__} of length {len(part)}")
-            for k, a in enumerate(part):
-                if a is not None:
-                    H = self.hidden_sizes[k] if width is None else width
-                    check_array(f"dout.{field}[{k}]", a, shape=(T, B, H))
-        if dout.final is not None:
-            if not isinstance(dout.final, M3State):
-                raise ValueError(f"dout.final: expected None or an M3State, "
-                                 f"got {type(dout.final).__name__}")
-            for field, width in (("h", None), ("m", None), ("z", 1)):
-                part = getattr(dout.final, field)
-                if part is None:
-                    continue
-                if not isinstance(part, (tuple, list)) or len(part) != self.L:
-                    raise ValueError(f"dout.final.{field}: expected None or a tuple of {self.L} "
-                                     f"arrays, got {type(part).__name__}")
-                for k, a in enumerate(part):
-                    if a is not None:
-                        H = self.hidden_sizes[k] if width is None else width
-                        check_array(f"dout.final.{field}[{k}]", a, shape=(B, H))
+            if getattr(dout, field) is not None:
+                self._check_layers(f"dout.{field}", getattr(dout, field), (T, B), width, True)
+        if dout.final is None:
+            return
+        if not isinstance(dout.final, M3State):
+            raise ValueError(f"dout.final: expected None or an M3State, "
+                             f"got {type(dout.final).__name__}")
+        for field, width in (("h", None), ("m", None), ("z", 1)):
+            if getattr(dout.final, field) is not None:
+                self._check_layers(f"dout.final.{field}", getattr(dout.final, field), (B,),
+                                   width, True)
 
     def _check_slope(self, slope):
         return self.slope if slope is None else check_float("slope", slope, low=0.0, low_open=True)

@@ -9,12 +9,53 @@ Softmax is not elementwise, so it comes with a vector-Jacobian product `softmax_
 
 import numpy as np
 
+_ONES = {}
+
+
+def _one(dtype):
+    """A 0-d 1 of `dtype`: as a ufunc operand it costs about 1 us less per call than Python's 1.0
+    (which the ufunc must convert each time); that matters in per-step loops over small arrays."""
+    if dtype not in _ONES:
+        _ONES[dtype] = np.ones((), dtype)
+    return _ONES[dtype]
+
 
 def sigmoid(x):
     """sigm(x) = 1 / (1 + exp(-x)), computed from exp(-|x|) so that exp never overflows."""
     x = np.asarray(x)
     e = np.exp(-np.abs(x))
     return np.where(x >= 0, 1.0 / (1.0 + e), e / (1.0 + e))
+
+
+def sigmoid_into(x, out):
+    """out <- sigm(x) = 1 / (1 + exp(-x)) in place (out may be x itself): four passes, no temporary.
+
+    Equal to sigmoid(x) within 5e-16 relative. For x < -709 exp(-x) overflows to inf and the result
+    is the limit 0 (sigmoid gives a denormal there); call it inside np.errstate(over="ignore").
+    """
+    np.negative(x, out=out)
+    np.exp(out, out=out)
+    np.add(out, _one(out.dtype), out=out)
+    return np.reciprocal(out, out=out)
+
+
+def tanh_into(x, out):
+    """out <- tanh(x) in place (out may be x itself); for float64 arrays of 256 entries or more as
+    tanh(x) = 1 - 2 / (1 + exp(2x)).
+
+    Why: NumPy's float64 tanh costs about five times its exp (47 vs 10 ns per entry measured here),
+    while on small arrays the four extra calls cost more than they save. The exp form differs from
+    np.tanh by at most 4e-16 (absolute; not relatively accurate near 0). exp(2x) overflows to inf
+    for x > 354, which gives the limit 1; call it inside np.errstate(over="ignore").
+    """
+    if out.dtype != np.float64 or out.size < 256:
+        return np.tanh(x, out=out)
+    np.multiply(x, 2.0, out=out)
+    np.exp(out, out=out)
+    out += 1.0
+    np.divide(-2.0, out, out=out)
+    out += 1.0
+    return out
 
 
 def sigmoid_deriv(x):

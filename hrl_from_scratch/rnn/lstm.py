@@ -20,6 +20,7 @@ from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import sigmoid
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.rnn.lstm_sequence import sequence_backward, sequence_forward
 from hrl_from_scratch.rnn.sequence import SequenceLayer
 
 GATES = ("f", "i", "o", "g")
@@ -136,9 +137,29 @@ class LSTM(SequenceLayer):
 
     forward(x, state0=None, truncate=None) -> ((hs (T, B, H), final LSTMState), cache)
     backward((dhs, dfinal), cache) -> ((dx, dstate0), grads)    (dstate0 is None if state0 was)
+    Computed by rnn/lstm_sequence.py, which takes the input projections and the weight gradients
+    out of the time loop; SequenceLayer.forward/backward (a loop of LSTMCell steps) is the
+    readable reference it is tested against.
     """
 
     def __init__(self, input_size, hidden_size, rng, peepholes=False, forget_bias=1.0,
                  dtype=np.float64):
         super().__init__(LSTMCell(input_size, hidden_size, rng, peepholes, forget_bias, dtype))
         self.peepholes = self.cell.peepholes
+
+    def forward(self, x, state0=None, truncate=None):
+        """x (T, B, D) -> ((hs (T, B, H), final LSTMState), cache); arguments as SequenceLayer."""
+        state, given = self._start(x, state0, truncate)
+        hs, seq_cache = sequence_forward(self.params, x, state.h, state.m, self.peepholes)
+        ms = seq_cache[2]
+        out = (hs[1:].astype(x.dtype), LSTMState(hs[-1], ms[-1]))
+        return out, (seq_cache, given, truncate, x.dtype)
+
+    def backward(self, dout, cache):
+        """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
+        seq_cache, given, truncate, dtype = cache
+        T, B, _ = seq_cache[0].shape
+        dhs, dfinal, _ = self._start_backward(dout, T, B, dtype)
+        dx, dstate0, grads = sequence_backward(self.params, dhs, dfinal.h, dfinal.m, seq_cache,
+                                               truncate, given)
+        return (dx.astype(dtype, copy=False), LSTMState(*dstate0) if given else None), grads

@@ -46,15 +46,8 @@ class SequenceLayer(Module):
         gradient every k steps (truncated BPTT over chunks [0, k), [k, 2k), ...); the forward pass
         is unchanged.
         """
-        check_array("x", x, shape=(None, None, self.input_size))
+        state, given = self._start(x, state0, truncate)
         T, B, _ = x.shape
-        if truncate is not None:
-            check_int("truncate", truncate, low=1)
-        given = state0 is not None
-        state = self.cell.zero_state(B, x.dtype) if state0 is None else state0
-        if given:
-            self._check_state(state, B)
-            state = type(self.cell.zero_state(1))(*state)
         hs = np.empty((T, B, self.hidden_size), dtype=x.dtype)
         caches = []
         for t in range(T):
@@ -63,16 +56,32 @@ class SequenceLayer(Module):
             caches.append(c)
         return (hs, state), (caches, given, truncate, x.shape, x.dtype)
 
-    def backward(self, dout, cache):
-        """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
+    def _start(self, x, state0, truncate):
+        """Check forward's arguments; return (initial state, whether state0 was given)."""
+        check_array("x", x, shape=(None, None, self.input_size))
+        if truncate is not None:
+            check_int("truncate", truncate, low=1)
+        given = state0 is not None
+        state = self.cell.zero_state(x.shape[1], x.dtype) if state0 is None else state0
+        if given:
+            self._check_state(state, x.shape[1])
+            state = type(self.cell.zero_state(1))(*state)
+        return state, given
+
+    def _start_backward(self, dout, T, B, dtype):
+        """Check backward's (dhs, dfinal); return (dhs, the state gradient at t = T, zero state)."""
         dhs, dfinal = dout
-        caches, given, truncate, (T, B, D), dtype = cache
         if dhs is not None:
             check_array("dhs", dhs, shape=(T, B, self.hidden_size))
         if dfinal is not None:
             self._check_state(dfinal, B, "dfinal")
         zero = self.cell.zero_state(B, dtype)   # float32 stays float32 (no silent upcast)
-        dstate = zero if dfinal is None else type(zero)(*dfinal)
+        return dhs, (zero if dfinal is None else type(zero)(*dfinal)), zero
+
+    def backward(self, dout, cache):
+        """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
+        caches, given, truncate, (T, B, D), dtype = cache
+        dhs, dstate, zero = self._start_backward(dout, T, B, dtype)
         grads = self.cell.zero_grads()
         dx = np.empty((T, B, D), dtype=dtype)
         for t in reversed(range(T)):

@@ -1,0 +1,125 @@
+"""The LSTM of rnn/lstm.py over a whole sequence: the same equations, with every product that does
+not lie on the recurrence taken out of the time loop.
+
+Forward (Fig. 6 unrolled; a_t = x_t W + h_{t-1} U + b, split f | i | o | g as in Eq. 9):
+    A = X W + b                          all T input projections as one (T B, D) x (D, 4H) product
+    for t: a_t = A_t + h_{t-1} U;  f, i, o, g = sigm, sigm, sigm, tanh(a_t) (+ peepholes)
+           m_t = f m_{t-1} + i g;  h_t = o tanh(m_t)
+Backward (BPTT): the factors of LSTMCell.step_backward that do not depend on the upstream
+gradient are computed for all steps at once before the loop,
+    K_f = m_{t-1} f (1 - f),  K_i = g i (1 - i),  K_o = tanh(m_t) o (1 - o),  K_g = i (1 - g^2),
+    C_t = o (1 - tanh^2 m_t),
+so that one step of the loop is
+    dh = dh_t^out + da_{t+1} U^T;   dm = dm_{t+1} f_{t+1} + dh C_t [+ da_o p_o]
+    da_o = dh K_o;   da_f, da_i, da_g = dm K_f, dm K_i, dm K_g
+and the weight gradients are one product each over all T B rows after the loop:
+    dW = X^T dA,  dU = H_prev^T dA,  db = sum dA,  dX = dA W^T.
+Layout: the gates are stored gate-major, Y[t, k] (B, H) for k = f, i, o, g, so that every array
+a step touches is contiguous (NumPy's per-call cost on a strided (B, H) view is about three times
+that on a contiguous one, which dominates at 5 units); dA keeps the (T, B, 4H) layout of the
+products.
+The per-step reference is SequenceLayer over LSTMCell (tests compare the two to 1e-12; they are
+not bit-identical because sums run in another order and sigm, tanh are computed from exp, see
+core/functional.sigmoid_into and tanh_into).
+"""
+
+import numpy as np
+
+from hrl_from_scratch.core.functional import sigmoid_into, tanh_into
+
+F, I, O, G = range(4)  # gate index in the gate-major arrays (the order of Eq. 9 and of GATES)
+
+
+def _gate_major(a, H):
+    """(..., 4H) -> a (4, ..., H) view, gate first."""
+    return np.moveaxis(a.reshape(a.shape[:-1] + (4, H)), -2, 0)
+
+
+def sequence_forward(p, x, h0, m0, peepholes):
+    """x (T, B, D), initial h0, m0 (B, H) -> (hs (T+1, B, H) with hs[0] = h0, cache).
+
+    The cache holds x, hs, the gates Y (T, 4, B, H), the cells ms (T+1, B, H) with ms[0] = m0 and
+    tanh(m_t) (T, B, H).
+    """
+    T, B, D = x.shape
+    H = p["U"].shape[0]
+    dt = np.result_type(x, p["W"], h0, m0)
+    Y = np.empty((T, 4, B, H), dt)
+    xW = (x.reshape(T * B, D) @ p["W"]).reshape(T, B, 4, H)
+    np.add(xW.transpose(0, 2, 1, 3), p["b"].reshape(4, 1, H), out=Y)
+    U4 = np.ascontiguousarray(_gate_major(p["U"], H))                 # (4, H, H)
+    hU = np.empty((4, B, H), dt)
+    hs, ms = np.empty((T + 1, B, H), dt), np.empty((T + 1, B, H), dt)
+    tanh_m = np.empty((T, B, H), dt)
+    hs[0], ms[0] = h0, m0
+    p_fi = np.stack([p["p_f"], p["p_i"]])[:, None, :] if peepholes else None
+    with np.errstate(over="ignore"):  # exp overflows to inf in the saturated tails, on purpose
+        for t in range(T):
+            y = Y[t]
+            y += np.matmul(hs[t], U4, out=hU)                          # + h_{t-1} U, per gate
+            if peepholes:
+                y[:2] += p_fi * ms[t]
+                sigmoid_into(y[:2], y[:2])                             # f, i
+            else:
+                sigmoid_into(y[:3], y[:3])                             # f, i, o at once
+            tanh_into(y[G], y[G])
+            np.multiply(y[F], ms[t], out=ms[t + 1])
+            ms[t + 1] += y[I] * y[G]                                   # m_t = f m_{t-1} + i g
+            if peepholes:
+                y[O] += p["p_o"] * ms[t + 1]
+                sigmoid_into(y[O], y[O])
+            tanh_into(ms[t + 1], tanh_m[t])
+            np.multiply(y[O], tanh_m[t], out=hs[t + 1])                # h_t = o tanh(m_t)
+    return hs, (x, hs, ms, Y, tanh_m)
+
+
+def _local_factors(Y, ms, tanh_m):
+    """K (T, 4, B, H) holding K_f, K_i, K_o, K_g, and C (T, B, H); see the module docstring."""
+    K = np.empty_like(Y)
+    sig = Y[:, :3]
+    np.multiply(sig, 1.0 - sig, out=K[:, :3])                         # sigm' = y (1 - y)
+    K[:, F] *= ms[:-1]
+    K[:, I] *= Y[:, G]
+    K[:, O] *= tanh_m
+    np.multiply(Y[:, I], 1.0 - Y[:, G] ** 2, out=K[:, G])
+    C = Y[:, O] * (1.0 - tanh_m * tanh_m)
+    return K, C
+
+
+def sequence_backward(p, dhs, dh_final, dm_final, cache, truncate, need_dstate0):
+    """BPTT over the cache of sequence_forward. dhs (T, B, H) or None; dh_final, dm_final (B, H).
+
+    Returns (dx (T, B, D), (dh0, dm0), grads); truncate as in SequenceLayer.backward. (dh0, dm0)
+    is only meaningful when need_dstate0.
+    """
+    x, hs, ms, Y, tanh_m = cache
+    T, B, D = x.shape
+    H = hs.shape[2]
+    K, C = _local_factors(Y, ms, tanh_m)
+    dA = np.empty((T, B, 4 * H), Y.dtype)
+    dAg = _gate_major(dA, H).swapaxes(0, 1)                           # (T, 4, B, H) view of dA
+    U_T = p["U"].T
+    dh_carry, dm = dh_final, dm_final
+    for t in reversed(range(T)):
+        dh = dh_carry if dhs is None else dh_carry + dhs[t]
+        dm = dm + dh * C[t]
+        if "p_o" in p:
+            dm += dh * K[t, O] * p["p_o"]                              # da_o p_o
+        np.multiply(K[t], dm, out=dAg[t])              # da_f, da_i, da_g; the o slice is set next
+        np.multiply(dh, K[t, O], out=dAg[t, O])        # da_o
+        dm = dm * Y[t, F]                              # dm_{t-1}
+        if "p_f" in p:
+            dm += dAg[t, F] * p["p_f"] + dAg[t, I] * p["p_i"]
+        if truncate is not None and t % truncate == 0:
+            dh_carry, dm = np.zeros_like(dh), np.zeros_like(dm)
+        elif t > 0 or need_dstate0:
+            dh_carry = dA[t] @ U_T
+    dA2 = dA.reshape(T * B, 4 * H)
+    grads = {"W": x.reshape(T * B, D).T @ dA2, "U": hs[:-1].reshape(T * B, H).T @ dA2,
+             "b": dA2.sum(axis=0)}
+    if "p_f" in p:
+        grads.update(p_f=(dAg[:, F] * ms[:-1]).sum(axis=(0, 1)),
+                     p_i=(dAg[:, I] * ms[:-1]).sum(axis=(0, 1)),
+                     p_o=(dAg[:, O] * ms[1:]).sum(axis=(0, 1)))
+    dx = (dA2 @ p["W"].T).reshape(T, B, D)
+    return dx, (dh_carry, dm), grads

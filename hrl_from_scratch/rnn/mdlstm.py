@@ -25,7 +25,7 @@ import numpy as np
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import check_array, check_int
 from hrl_from_scratch.rnn.lstm import LSTMState
-from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
+from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell, _T
 
 # the corner each sublayer starts from, as (flip rows, flip columns) of the top-left sweep
 DIRECTIONS = {"tl": (False, False), "tr": (False, True), "bl": (True, False), "br": (True, True)}
@@ -109,9 +109,10 @@ class MDLSTM2D(Module):
     def params(self, value):
         self.cell.params = value
 
-    def _check(self, x, state_prev):
+    def _check(self, x, state_prev, shared=False):
         R, C = self.grid
-        check_array("x", x, shape=(None, R, C, self.input_size))
+        check_array("x", x, shape=(None, self.input_size) if shared else
+                    (None, R, C, self.input_size))
         if state_prev is not None and not self.temporal:
             raise ValueError("state_prev: expected None for a layer built with temporal=False, "
                              "got a state")
@@ -135,35 +136,52 @@ class MDLSTM2D(Module):
         return S[d, k + pad, j + pad].reshape(nd, R, C, B, F).transpose(0, 3, 1, 2, 4)
 
     def forward(self, x, state_prev=None):
-        self._check(x, state_prev)
+        return self._forward(x, state_prev)
+
+    def _forward(self, x, state_prev=None, shared=False):
+        """shared=True: x is (B, D), the same input at every cell (MDLSTMSequence's 3-D input);
+        then x W + b is one (B, D) product per sublayer instead of one per cell, and backward's
+        dW, db and dx come from the gradient summed over the cells, dx of shape (B, D)."""
+        self._check(x, state_prev, shared)
         nd, (R, C), H, B = len(self.directions), self.grid, self.hidden_size, x.shape[0]
-        dt = np.result_type(x, self.params["W"])   # float32 stays float32 (no silent upcast)
-        X = self._to_skew(np.broadcast_to(x, (nd,) + x.shape), 0)
-        if self.temporal and state_prev is None:
-            P = LSTMState(*(np.zeros((nd, R + C - 1, R, B, H), dt) for _ in range(2)))
-        elif self.temporal:
+        p = self.params
+        dt = np.result_type(x, p["W"])   # float32 stays float32 (no silent upcast)
+        if shared:
+            xW = x @ p["W"] + p["b"][:, None, :]                               # (nd, B, G)
+        else:
+            X = self._to_skew(np.broadcast_to(x, (nd,) + x.shape), 0)
+        if self.temporal and state_prev is not None:
             P = LSTMState(self._to_skew(state_prev.h, 0), self._to_skew(state_prev.m, 0))
         # skewed grids padded by one: diagonal k, row r lives at [k + 1, r + 1]
         Hs, Ms = np.zeros((nd, R + C, R + 1, B, H), dt), np.zeros((nd, R + C, R + 1, B, H), dt)
         caches = []
         for k, (r0, r1, inv_n) in enumerate(self._diagonals):
+            n = r1 - r0
             preds = {"up": LSTMState(_block(Hs, k, r0, r1), _block(Ms, k, r0, r1)),
                      "left": LSTMState(_block(Hs, k, r0 + 1, r1 + 1),
                                        _block(Ms, k, r0 + 1, r1 + 1))}
-            if self.temporal:
-                preds["time"] = LSTMState(_block(P.h, k, r0, r1), _block(P.m, k, r0, r1))
-            state, c = self.cell.step_forward(_block(X, k, r0, r1), preds,
-                                              np.repeat(inv_n, B)[:, None].astype(dt))
-            Hs[:, k + 1, r0 + 1:r1 + 1] = state.h.reshape(nd, r1 - r0, B, H)
-            Ms[:, k + 1, r0 + 1:r1 + 1] = state.m.reshape(nd, r1 - r0, B, H)
-            caches.append(c)
+            if self.temporal:      # None without a previous state: zero, its products skipped
+                preds["time"] = (None if state_prev is None else
+                                 LSTMState(_block(P.h, k, r0, r1), _block(P.m, k, r0, r1)))
+            if shared:
+                s_in = np.broadcast_to(xW[:, None], (nd, n) + xW.shape[1:]).reshape(nd, n * B, -1)
+                x_k = None
+            else:
+                x_k = _block(X, k, r0, r1)
+                s_in = x_k @ p["W"] + p["b"][:, None, :]
+            state, c = self.cell.recurrent_step_forward(
+                s_in, preds, np.repeat(inv_n, B)[:, None].astype(dt))
+            Hs[:, k + 1, r0 + 1:r1 + 1] = state.h.reshape(nd, n, B, H)
+            Ms[:, k + 1, r0 + 1:r1 + 1] = state.m.reshape(nd, n, B, H)
+            caches.append((x_k, c))
         state = LSTMState(self._from_skew(Hs, 1), self._from_skew(Ms, 1))
-        return (state.h.sum(axis=0), state), (caches, B, state_prev is not None, dt)
+        x_shared = x if shared else None
+        return (state.h.sum(axis=0), state), (caches, B, state_prev is not None, dt, x_shared)
 
     def backward(self, dout, cache):
         """((dy, dstate), cache) -> ((dx, dstate_prev), grads); dstate may be None."""
         dy, dstate = dout
-        caches, B, given, dt = cache
+        caches, B, given, dt, x_shared = cache
         nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size
         if dy is not None:
             check_array("dy", dy, shape=(B, R, C, H))
@@ -177,7 +195,8 @@ class MDLSTM2D(Module):
         if dstate is not None:
             dh_grid, dm_grid = dh_grid + dstate.h, dm_grid + dstate.m
         dHs, dMs = self._to_skew(dh_grid, 1), self._to_skew(dm_grid, 1)
-        dX = np.zeros((nd, R + C - 1, R, B, D), dt)
+        dX = None if x_shared is not None else np.zeros((nd, R + C - 1, R, B, D), dt)
+        ds_sum = np.zeros((nd, B, self.params["b"].shape[1]), dt)   # d s_in summed over cells
         dP = LSTMState(*(np.zeros((nd, R + C - 1, R, B, H), dt) for _ in range(2)))
         grads = self.cell.zero_grads()
         for k in reversed(range(len(caches))):
@@ -185,18 +204,29 @@ class MDLSTM2D(Module):
             n = r1 - r0
             dstate_k = LSTMState(_block(dHs, k + 1, r0 + 1, r1 + 1),
                                  _block(dMs, k + 1, r0 + 1, r1 + 1))
-            dx, dpreds, g = self.cell.step_backward(dstate_k, caches[k])
-            for name in grads:
+            x_k, c = caches[k]
+            ds, dpreds, g = self.cell.recurrent_step_backward(dstate_k, c)
+            for name in g:
                 grads[name] += g[name]
-            dX[:, k, r0:r1] = dx.reshape(nd, n, B, D)
+            if x_k is None:
+                ds_sum += ds.reshape(nd, n, B, -1).sum(axis=1)
+            else:
+                grads["W"] += _T(x_k) @ ds
+                grads["b"] += ds.sum(axis=1)
+                dX[:, k, r0:r1] = (ds @ _T(self.params["W"])).reshape(nd, n, B, D)
             for A, a in ((dHs, dpreds["up"].h), (dMs, dpreds["up"].m)):
                 A[:, k, r0:r1] += a.reshape(nd, n, B, H)
             for A, a in ((dHs, dpreds["left"].h), (dMs, dpreds["left"].m)):
                 A[:, k, r0 + 1:r1 + 1] += a.reshape(nd, n, B, H)
-            if self.temporal:
+            if self.temporal and dpreds["time"] is not None:
                 dP.h[:, k, r0:r1] = dpreds["time"].h.reshape(nd, n, B, H)
                 dP.m[:, k, r0:r1] = dpreds["time"].m.reshape(nd, n, B, H)
-        dx = self._from_skew(dX, 0).sum(axis=0)
+        if x_shared is not None:
+            grads["W"] += _T(x_shared) @ ds_sum
+            grads["b"] += ds_sum.sum(axis=1)
+            dx = (ds_sum @ _T(self.params["W"])).sum(axis=0)                    # (B, D)
+        else:
+            dx = self._from_skew(dX, 0).sum(axis=0)
         dprev = LSTMState(self._from_skew(dP.h, 0), self._from_skew(dP.m, 0))
         return (dx, dprev if given else None), grads
 
@@ -260,16 +290,16 @@ class MDLSTMSequence(Module):
         self.layer.params = value
 
     def _grid_input(self, x):
+        """(x as an array, shared): shared when x is (T, B, D), the same vector at every cell."""
         R, C = self.grid
         if isinstance(x, np.ndarray) and x.ndim == 3:
-            check_array("x", x, shape=(None, None, self.input_size))
-            return np.broadcast_to(x[:, :, None, None, :], x.shape[:2] + (R, C, x.shape[2]))
-        return check_array("x", x, shape=(None, None, R, C, self.input_size))
+            return check_array("x", x, shape=(None, None, self.input_size)), True
+        return check_array("x", x, shape=(None, None, R, C, self.input_size)), False
 
     def forward(self, x, state0=None, return_states=False):
         """return_states=True also returns the per-step grid states (for Fig. 14) in the cache."""
-        xg = self._grid_input(x)
-        T, B = xg.shape[:2]
+        xs, shared = self._grid_input(x)
+        T, B = xs.shape[:2]
         if state0 is not None:
             want = (len(self.layer.directions), B) + self.grid + (self.hidden_size,)
             if not isinstance(state0, LSTMState):
@@ -277,29 +307,28 @@ class MDLSTMSequence(Module):
                                  f"got {type(state0).__name__}")
             check_array("state0.h", state0.h, shape=want)
             check_array("state0.m", state0.m, shape=want)
-        ys = np.empty((T, B, self.output_size), np.result_type(xg, self.params["W"]))
+        ys = np.empty((T, B, self.output_size), np.result_type(xs, self.params["W"]))
         state, caches, states = state0, [], []
         for t in range(T):
-            (y, state), c = self.layer.forward(xg[t], state)
+            (y, state), c = self.layer._forward(xs[t], state, shared)
             ys[t] = y.reshape(B, -1)
             caches.append(c)
             if return_states:
                 states.append(state)
-        return (ys, state), (caches, x.ndim, state0 is not None, states)
+        return (ys, state), (caches, xs.shape[2:], state0 is not None, states)
 
     def backward(self, dout, cache):
         dys, dstate = dout
-        caches, ndim, given, _ = cache
+        caches, x_tail, given, _ = cache
         (R, C), H = self.grid, self.hidden_size
         T, B = len(caches), caches[0][1]
         grads = self.layer.zero_grads()
         if dys is not None:
             check_array("dys", dys, shape=(T, B, self.output_size))
-        dxg = np.empty((T, B, R, C, self.input_size), caches[0][3])
+        dx = np.empty((T, B) + x_tail, caches[0][3])
         for t in reversed(range(T)):
             dy = None if dys is None else dys[t].reshape(B, R, C, H)
-            (dxg[t], dstate), g = self.layer.backward((dy, dstate), caches[t])
+            (dx[t], dstate), g = self.layer.backward((dy, dstate), caches[t])
             for k in grads:
                 grads[k] += g[k]
-        dx = dxg.sum(axis=(2, 3)) if ndim == 3 else dxg
         return (dx, dstate if given else None), grads

@@ -86,19 +86,30 @@ class MDLSTMCell(Module):
         s = x W + sum_k h_k U_k + b; m = i g + inv_n sum_k f_k m_k; h = o tanh(m).
         """
         p = self.params
-        s = x @ p["W"] + p["b"][:, None, :]
+        state, cache = self.recurrent_step_forward(x @ p["W"] + p["b"][:, None, :], preds, inv_n)
+        return state, (x, cache)
+
+    def recurrent_step_forward(self, s_in, preds, inv_n):
+        """The step from its input term s_in = x W + b (n_dir, M, G): s = s_in + sum_k h_k U_k.
+
+        A predecessor given as None is zero (no state to read, e.g. the first step of a
+        sequence without an initial state): its products are skipped.
+        """
+        p = self.params
+        s = s_in
         for k in self.dims:
-            s = s + preds[k].h @ p[f"U_{k}"]
+            if preds[k] is not None:
+                s = s + preds[k].h @ p[f"U_{k}"]
         # the sigmoid gates f_<dim>..., i, o come first, g last: one sigmoid call for all of them
         sig = sigmoid(s[..., :self.gate_slice("g").start])
         f = {k: sig[..., self.gate_slice(f"f_{k}")] for k in self.dims}
         i, o = sig[..., self.gate_slice("i")], sig[..., self.gate_slice("o")]
         g = np.tanh(s[..., self.gate_slice("g")])
-        carry = sum(f[k] * preds[k].m for k in self.dims)
+        carry = sum(f[k] * preds[k].m for k in self.dims if preds[k] is not None)
         m = i * g + inv_n * carry
         tanh_m = np.tanh(m)
         h = o * tanh_m
-        return LSTMState(h, m), (x, preds, inv_n, f, i, o, g, tanh_m)
+        return LSTMState(h, m), (preds, inv_n, f, i, o, g, tanh_m)
 
     def step_backward(self, dstate, cache):
         """(dstate, cache) -> (dx, {dim: dLSTMState}, grads).
@@ -107,25 +118,33 @@ class MDLSTMCell(Module):
         ds_g = dm i (1 - g^2); ds_fk = dm inv_n m_k f_k (1 - f_k); dm_k = dm inv_n f_k;
         dh_k = ds U_k^T; dx = ds W^T.
         """
+        x, rcache = cache
+        ds, dpreds, grads = self.recurrent_step_backward(dstate, rcache)
+        grads.update(W=_T(x) @ ds, b=ds.sum(axis=1))
+        return ds @ _T(self.params["W"]), dpreds, grads
+
+    def recurrent_step_backward(self, dstate, cache):
+        """Backward of recurrent_step_forward: (ds = d s_in, {dim: dLSTMState or None},
+        grads of the U_k)."""
         p = self.params
-        x, preds, inv_n, f, i, o, g, tanh_m = cache
+        preds, inv_n, f, i, o, g, tanh_m = cache
         dh, dm_in = dstate
         dm = dm_in + dh * o * (1.0 - tanh_m * tanh_m)
-        ds = np.empty(x.shape[:2] + (len(self.gates) * self.hidden_size,),
-                      np.result_type(x, dh))
+        ds = np.empty(o.shape[:2] + (len(self.gates) * self.hidden_size,), np.result_type(o, dh))
         ds[..., self.gate_slice("o")] = dh * tanh_m * o * (1.0 - o)
         ds[..., self.gate_slice("i")] = dm * g * i * (1.0 - i)
         ds[..., self.gate_slice("g")] = dm * i * (1.0 - g * g)
         dm_scaled = dm * inv_n
-        for k in self.dims:
-            ds[..., self.gate_slice(f"f_{k}")] = dm_scaled * preds[k].m * f[k] * (1.0 - f[k])
-        grads = {"W": _T(x) @ ds, "b": ds.sum(axis=1)}
-        dpreds = {}
-        for k in self.dims:
-            U = p[f"U_{k}"]
+        live = [k for k in self.dims if preds[k] is not None]
+        for k in self.dims:                        # a zero m_k passes no gradient to f_k
+            ds[..., self.gate_slice(f"f_{k}")] = (dm_scaled * preds[k].m * f[k] * (1.0 - f[k])
+                                                  if k in live else 0.0)
+        grads = {f"U_{k}": np.zeros_like(p[f"U_{k}"]) for k in self.dims if k not in live}
+        dpreds = dict.fromkeys(self.dims)
+        for k in live:
             grads[f"U_{k}"] = _T(preds[k].h) @ ds
-            dpreds[k] = LSTMState(ds @ _T(U), dm_scaled * f[k])
-        return ds @ _T(p["W"]), dpreds, grads
+            dpreds[k] = LSTMState(ds @ _T(p[f"U_{k}"]), dm_scaled * f[k])
+        return ds, dpreds, grads
 
     def forward(self, x, preds, inv_n):
         """Module form: preds is a tuple of LSTMStates in the order of self.dims."""

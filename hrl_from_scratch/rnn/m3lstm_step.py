@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hrl_from_scratch.core.functional import sigmoid
+from hrl_from_scratch.core.functional import sigmoid_into, tanh_into
 from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
 
 
@@ -43,6 +43,16 @@ class StepCache(NamedTuple):
     zC: np.ndarray
     slope: float
     z_free: bool  # True when z came from s_z (not given), so gradient flows into s_z
+
+
+def _sigm(a):
+    """sigm(a) into a new array (core/functional.sigmoid_into; inside np.errstate(over="ignore"))."""
+    return sigmoid_into(a, np.empty(a.shape, a.dtype))
+
+
+def _tanh(a):
+    """tanh(a) into a new array (core/functional.tanh_into; inside np.errstate(over="ignore"))."""
+    return tanh_into(a, np.empty(a.shape, a.dtype))
 
 
 def gate_slices(H):
@@ -75,14 +85,15 @@ def gates(s, m_prev, p, H, slope, gating):
     layer has no indicator). The output gate's sigmoid is applied in hidden_update, because its
     optional peephole reads the new cell m_t (peepholes p_f, p_i read m_{t-1}).
     z is hard_sigm(s_z; slope) itself for gating "soft", and that value thresholded at 0.5 for
-    "discrete".
+    "discrete". Runs inside np.errstate(over="ignore") (layer_step_forward's), as does
+    hidden_update: see core/functional.sigmoid_into.
     """
     sl = gate_slices(H)
     a_f, a_i = s[:, sl["f"]], s[:, sl["i"]]
     if "p_f" in p:
         a_f = a_f + p["p_f"] * m_prev
         a_i = a_i + p["p_i"] * m_prev
-    f, i, g = sigmoid(a_f), sigmoid(a_i), np.tanh(s[:, sl["g"]])
+    f, i, g = _sigm(a_f), _sigm(a_i), _tanh(s[:, sl["g"]])
     s_z = z = None
     if s.shape[1] > 4 * H:
         s_z = s[:, sl["z"]]
@@ -117,7 +128,7 @@ def hidden_update(a_o, m, h_prev, zC, p):
     """
     if "p_o" in p:
         a_o = a_o + p["p_o"] * m
-    o, tanh_m = sigmoid(a_o), np.tanh(m)
+    o, tanh_m = _sigm(a_o), _tanh(m)
     return (1.0 - zC) * o * tanh_m + zC * h_prev, o, tanh_m
 
 
@@ -132,15 +143,16 @@ def layer_step_forward(p, H, h_prev, m_prev, z_prev, h_below, z_below, h_above_p
     Returns (h, m, z, cache).
     """
     s, td, bu = pre_activation(p, h_prev, h_above_prev, z_prev, h_below, z_below)
-    f, i, a_o, g, s_z, z = gates(s, m_prev, p, H, slope, gating)
-    if z is None:
-        z = np.zeros_like(z_prev)
-    z_free = s_z is not None and z_given is None
-    if z_given is not None:
-        z = z_given
-    zF, zU, zC = selectors(z_prev, z_below)
-    m = cell_update(f, i, g, m_prev, zF, zU, zC)
-    h, o, tanh_m = hidden_update(a_o, m, h_prev, zC, p)
+    with np.errstate(over="ignore"):   # sigm and tanh from exp: overflow to inf is the exact limit
+        f, i, a_o, g, s_z, z = gates(s, m_prev, p, H, slope, gating)
+        if z is None:
+            z = np.zeros_like(z_prev)
+        z_free = s_z is not None and z_given is None
+        if z_given is not None:
+            z = z_given
+        zF, zU, zC = selectors(z_prev, z_below)
+        m = cell_update(f, i, g, m_prev, zF, zU, zC)
+        h, o, tanh_m = hidden_update(a_o, m, h_prev, zC, p)
     cache = StepCache(h_prev, m_prev, z_prev, h_below, z_below, h_above_prev, td, bu, s_z,
                       f, i, o, g, m, tanh_m, zF, zU, zC, slope, z_free)
     return h, m, z, cache

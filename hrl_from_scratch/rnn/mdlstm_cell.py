@@ -26,7 +26,7 @@ matmul: x (n_dir, M, D) @ W (n_dir, D, G) -> (n_dir, M, G), M = batch x cells.
 import numpy as np
 
 from hrl_from_scratch.core import init
-from hrl_from_scratch.core.functional import sigmoid
+from hrl_from_scratch.core.functional import sigmoid_into, tanh_into
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import check_array, check_int, check_rng
 from hrl_from_scratch.rnn.lstm import LSTMState
@@ -101,13 +101,15 @@ class MDLSTMCell(Module):
             if preds[k] is not None:
                 s = s + preds[k].h @ p[f"U_{k}"]
         # the sigmoid gates f_<dim>..., i, o come first, g last: one sigmoid call for all of them
-        sig = sigmoid(s[..., :self.gate_slice("g").start])
-        f = {k: sig[..., self.gate_slice(f"f_{k}")] for k in self.dims}
-        i, o = sig[..., self.gate_slice("i")], sig[..., self.gate_slice("o")]
-        g = np.tanh(s[..., self.gate_slice("g")])
-        carry = sum(f[k] * preds[k].m for k in self.dims if preds[k] is not None)
-        m = i * g + inv_n * carry
-        tanh_m = np.tanh(m)
+        n_sig = self.gate_slice("g").start
+        with np.errstate(over="ignore"):   # exp overflows to inf in the saturated tails: exact
+            sig = sigmoid_into(s[..., :n_sig], np.empty(s.shape[:-1] + (n_sig,), s.dtype))
+            g = tanh_into(s[..., n_sig:], np.empty_like(sig[..., :self.hidden_size]))
+            f = {k: sig[..., self.gate_slice(f"f_{k}")] for k in self.dims}
+            i, o = sig[..., self.gate_slice("i")], sig[..., self.gate_slice("o")]
+            carry = sum(f[k] * preds[k].m for k in self.dims if preds[k] is not None)
+            m = i * g + inv_n * carry
+            tanh_m = tanh_into(m, np.empty_like(m))
         h = o * tanh_m
         return LSTMState(h, m), (preds, inv_n, f, i, o, g, tanh_m)
 

@@ -53,23 +53,23 @@ def sequence_forward(p, x, h0, m0, peepholes):
     tanh_m = np.empty((T, B, H), dt)
     hs[0], ms[0] = h0, m0
     p_fi = np.stack([p["p_f"], p["p_i"]])[:, None, :] if peepholes else None
+    sig = Y[:, :2] if peepholes else Y[:, :3]       # the gates whose sigm is taken at once
+    steps = zip(Y, sig, hs[:-1], ms[:-1], ms[1:], tanh_m, hs[1:])
     with np.errstate(over="ignore"):  # exp overflows to inf in the saturated tails, on purpose
-        for t in range(T):
-            y = Y[t]
-            y += np.matmul(hs[t], U4, out=hU)                          # + h_{t-1} U, per gate
+        for y, y_sig, h_prev, m_prev, m, tanh_mt, h in steps:
+            f, i, o, g = y                                              # (B, H) views
+            y += np.matmul(h_prev, U4, out=hU)                          # + h_{t-1} U, per gate
             if peepholes:
-                y[:2] += p_fi * ms[t]
-                sigmoid_into(y[:2], y[:2])                             # f, i
-            else:
-                sigmoid_into(y[:3], y[:3])                             # f, i, o at once
-            tanh_into(y[G], y[G])
-            np.multiply(y[F], ms[t], out=ms[t + 1])
-            ms[t + 1] += y[I] * y[G]                                   # m_t = f m_{t-1} + i g
+                y_sig += p_fi * m_prev
+            sigmoid_into(y_sig, y_sig)                                  # f, i (and o)
+            tanh_into(g, g)
+            np.multiply(f, m_prev, out=m)
+            m += i * g                                                  # m_t = f m_{t-1} + i g
             if peepholes:
-                y[O] += p["p_o"] * ms[t + 1]
-                sigmoid_into(y[O], y[O])
-            tanh_into(ms[t + 1], tanh_m[t])
-            np.multiply(y[O], tanh_m[t], out=hs[t + 1])                # h_t = o tanh(m_t)
+                o += p["p_o"] * m
+                sigmoid_into(o, o)
+            tanh_into(m, tanh_mt)
+            np.multiply(o, tanh_mt, out=h)                              # h_t = o tanh(m_t)
     return hs, (x, hs, ms, Y, tanh_m)
 
 
@@ -100,20 +100,22 @@ def sequence_backward(p, dhs, dh_final, dm_final, cache, truncate, need_dstate0)
     dAg = _gate_major(dA, H).swapaxes(0, 1)                           # (T, 4, B, H) view of dA
     U_T = p["U"].T
     dh_carry, dm = dh_final, dm_final
-    for t in reversed(range(T)):
-        dh = dh_carry if dhs is None else dh_carry + dhs[t]
-        dm = dm + dh * C[t]
+    dhs_r = [None] * T if dhs is None else dhs[::-1]
+    steps = zip(range(T - 1, -1, -1), dhs_r, C[::-1], K[::-1], Y[::-1, F], dA[::-1], dAg[::-1])
+    for t, dh_out, C_t, K_t, f, da, da_g in steps:
+        dh = dh_carry if dh_out is None else dh_carry + dh_out
+        dm = dm + dh * C_t
         if "p_o" in p:
-            dm += dh * K[t, O] * p["p_o"]                              # da_o p_o
-        np.multiply(K[t], dm, out=dAg[t])              # da_f, da_i, da_g; the o slice is set next
-        np.multiply(dh, K[t, O], out=dAg[t, O])        # da_o
-        dm = dm * Y[t, F]                              # dm_{t-1}
+            dm += dh * K_t[O] * p["p_o"]                               # da_o p_o
+        np.multiply(K_t, dm, out=da_g)                 # da_f, da_i, da_g; the o slice is set next
+        np.multiply(dh, K_t[O], out=da_g[O])           # da_o
+        dm = dm * f                                    # dm_{t-1}
         if "p_f" in p:
-            dm += dAg[t, F] * p["p_f"] + dAg[t, I] * p["p_i"]
+            dm += da_g[F] * p["p_f"] + da_g[I] * p["p_i"]
         if truncate is not None and t % truncate == 0:
             dh_carry, dm = np.zeros_like(dh), np.zeros_like(dm)
         elif t > 0 or need_dstate0:
-            dh_carry = dA[t] @ U_T
+            dh_carry = da @ U_T
     dA2 = dA.reshape(T * B, 4 * H)
     grads = {"W": x.reshape(T * B, D).T @ dA2, "U": hs[:-1].reshape(T * B, H).T @ dA2,
              "b": dA2.sum(axis=0)}

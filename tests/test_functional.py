@@ -67,3 +67,21 @@ def test_softmax_backward_matches_finite_differences():
     assert rel_error(F.softmax_backward(R, F.softmax(x)), num).max() < 1e-7
     num = numerical_grad(lambda: float(np.sum(F.log_softmax(x) * R)), x)
     assert rel_error(F.log_softmax_backward(R, x), num).max() < 1e-7
+
+
+@pytest.mark.parametrize("dtype, atol", [(np.float64, 5e-16), (np.float32, 2.5e-7)])
+@pytest.mark.parametrize("n", [40, 4096])   # tanh_into switches to its exp form at 256 entries
+def test_in_place_sigmoid_and_tanh_match_the_reference_forms(dtype, atol, n):
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.normal(scale=6.0, size=n - 8),
+                        [-1e4, -750.0, -40.0, -1e-12, 0.0, 40.0, 400.0, 1e4]]).astype(dtype)
+    with np.errstate(over="ignore"):
+        s = F.sigmoid_into(x, np.empty_like(x))
+        t = F.tanh_into(x, np.empty_like(x))
+        y = x.copy()
+        F.sigmoid_into(y, y)                                      # in place
+    assert s.dtype == t.dtype == dtype
+    np.testing.assert_allclose(s, F.sigmoid(x), rtol=4 * np.finfo(dtype).eps, atol=1e-300)
+    np.testing.assert_allclose(t, np.tanh(x), rtol=0, atol=atol)
+    np.testing.assert_array_equal(y, s)
+    assert t[-1] == 1.0 and t[-8] == -1.0 and s[-1] == 1.0 and s[-8] == 0.0

@@ -14,6 +14,8 @@ so that one step of the loop is
     da_o = dh K_o;   da_f, da_i, da_g = dm K_f, dm K_i, dm K_g
 and the weight gradients are one product each over all T B rows after the loop:
     dW = X^T dA,  dU = H_prev^T dA,  db = sum dA,  dX = dA W^T.
+Without peepholes the four gates come from one tanh per step: sigm(a) = (1 + tanh(a / 2)) / 2,
+and the f, i, o columns of A and U are halved once before the loop (exact: a power of two).
 Layout: the gates are stored gate-major, Y[t, k] (B, H) for k = f, i, o, g, so that every array
 a step touches is contiguous (NumPy's per-call cost on a strided (B, H) view is about three times
 that on a contiguous one, which dominates at 5 units); dA keeps the (T, B, 4H) layout of the
@@ -52,8 +54,15 @@ def sequence_forward(p, x, h0, m0, peepholes):
     hs, ms = np.empty((T + 1, B, H), dt), np.empty((T + 1, B, H), dt)
     tanh_m = np.empty((T, B, H), dt)
     hs[0], ms[0] = h0, m0
-    p_fi = np.stack([p["p_f"], p["p_i"]])[:, None, :] if peepholes else None
-    sig = Y[:, :2] if peepholes else Y[:, :3]       # the gates whose sigm is taken at once
+    if peepholes:
+        p_fi = np.stack([p["p_f"], p["p_i"]])[:, None, :]
+    else:
+        # sigm(a) = (1 + tanh(a / 2)) / 2: with the f, i, o pre-activations halved (exactly, a
+        # power of two), one tanh per step gives all four gates, and f, i, o = (1 + y) / 2
+        Y[:, :3] *= 0.5
+        U4[:3] *= 0.5
+    half, one = np.full((), 0.5, dt), np.ones((), dt)   # 0-d: cheaper operands than 0.5, 1.0
+    sig = Y[:, :2] if peepholes else Y[:, :3]
     steps = zip(Y, sig, hs[:-1], ms[:-1], ms[1:], tanh_m, hs[1:])
     with np.errstate(over="ignore"):  # exp overflows to inf in the saturated tails, on purpose
         for y, y_sig, h_prev, m_prev, m, tanh_mt, h in steps:
@@ -61,8 +70,12 @@ def sequence_forward(p, x, h0, m0, peepholes):
             y += np.matmul(h_prev, U4, out=hU)                          # + h_{t-1} U, per gate
             if peepholes:
                 y_sig += p_fi * m_prev
-            sigmoid_into(y_sig, y_sig)                                  # f, i (and o)
-            tanh_into(g, g)
+                sigmoid_into(y_sig, y_sig)                              # f, i
+                tanh_into(g, g)
+            else:
+                tanh_into(y, y)                                         # g; tanh(a / 2) for f, i, o
+                y_sig += one
+                y_sig *= half                                           # f, i, o
             np.multiply(f, m_prev, out=m)
             m += i * g                                                  # m_t = f m_{t-1} + i g
             if peepholes:

@@ -46,7 +46,7 @@ class StepCache(NamedTuple):
 
 
 def _sigm(a):
-    """sigm(a) into a new array (core/functional.sigmoid_into; inside np.errstate(over="ignore"))."""
+    """sigm(a) into a new array (functional.sigmoid_into; inside np.errstate(over="ignore"))."""
     return sigmoid_into(a, np.empty(a.shape, a.dtype))
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import check_array, check_int
 from hrl_from_scratch.rnn.lstm import LSTMState
-from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell, _T
+from hrl_from_scratch.rnn.mdlstm_cell import _T, MDLSTMCell
 
 # the corner each sublayer starts from, as (flip rows, flip columns) of the top-left sweep
 DIRECTIONS = {"tl": (False, False), "tr": (False, True), "bl": (True, False), "br": (True, True)}

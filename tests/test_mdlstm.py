@@ -118,6 +118,37 @@ def test_sequence_carries_state_across_steps_and_chunks():
     assert ys.shape == (6, B, 2 * 3 * H)
 
 
+@pytest.mark.parametrize("with_state0", [False, True])
+def test_shared_input_path_equals_the_per_cell_path(with_state0):
+    """A (T, B, D) input takes the shared path (x W once per sublayer, dW and dx from the
+    cell-summed gradient); the same input given per cell (T, B, R, C, D) takes the per-cell path.
+    Both must agree in the outputs, the final state and every gradient (to 1e-12: the sums run
+    in another order)."""
+    rng = np.random.default_rng(6)
+    R, C, T = 2, 3, 4
+    seq = randomize_params(MDLSTMSequence(D, H, (R, C), rng), rng)
+    x = rng.normal(size=(T, B, D))
+    x_cells = np.ascontiguousarray(np.broadcast_to(x[:, :, None, None], (T, B, R, C, D)))
+    shape = (4, B, R, C, H)
+    state0 = (LSTMState(rng.normal(size=shape), rng.normal(size=shape)) if with_state0
+              else None)
+    dys = rng.normal(size=(T, B, R * C * H))
+    dfinal = LSTMState(rng.normal(size=shape), rng.normal(size=shape))
+    (ys, fin), c = seq.forward(x, state0)
+    (ys_c, fin_c), c_c = seq.forward(x_cells, state0)
+    (dx, ds0), g = seq.backward((dys, dfinal), c)
+    (dx_c, ds0_c), g_c = seq.backward((dys, dfinal), c_c)
+    assert dx.shape == x.shape and dx_c.shape == x_cells.shape
+    pairs = [(ys, ys_c), (fin.h, fin_c.h), (fin.m, fin_c.m), (dx, dx_c.sum(axis=(2, 3)))]
+    pairs += [(g[k], g_c[k]) for k in g_c]
+    if with_state0:
+        pairs += [(ds0.h, ds0_c.h), (ds0.m, ds0_c.m)]
+    else:
+        assert ds0 is None and ds0_c is None
+    for a, b in pairs:
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
 @pytest.mark.parametrize("make, arg", [
     (lambda: MDLSTM2D(D, H, (0, 3), np.random.default_rng(0)), "grid rows"),
     (lambda: MDLSTM2D(D, H, (3, 0), np.random.default_rng(0)), "grid cols"),

@@ -191,13 +191,15 @@ class MDLSTM2D(Module):
         dh_grid = np.zeros((nd, B, R, C, H), dt)
         if dy is not None:
             dh_grid = dh_grid + dy
-        dm_grid = np.zeros((nd, B, R, C, H), dt)
         if dstate is not None:
-            dh_grid, dm_grid = dh_grid + dstate.h, dm_grid + dstate.m
-        dHs, dMs = self._to_skew(dh_grid, 1), self._to_skew(dm_grid, 1)
+            dh_grid = dh_grid + dstate.h
+        dHs = self._to_skew(dh_grid, 1)
+        dMs = (self._to_skew(dstate.m.astype(dt), 1) if dstate is not None else
+               np.zeros((nd, R + C, R + 1, B, H), dt))
         dX = None if x_shared is not None else np.zeros((nd, R + C - 1, R, B, D), dt)
         ds_sum = np.zeros((nd, B, self.params["b"].shape[1]), dt)   # d s_in summed over cells
-        dP = LSTMState(*(np.zeros((nd, R + C - 1, R, B, H), dt) for _ in range(2)))
+        dP = (LSTMState(*(np.zeros((nd, R + C - 1, R, B, H), dt) for _ in range(2))) if given
+              else None)   # the gradient of state_prev (only when one was given)
         grads = self.cell.zero_grads()
         for k in reversed(range(len(caches))):
             r0, r1, _ = self._diagonals[k]
@@ -218,7 +220,7 @@ class MDLSTM2D(Module):
                 A[:, k, r0:r1] += a.reshape(nd, n, B, H)
             for A, a in ((dHs, dpreds["left"].h), (dMs, dpreds["left"].m)):
                 A[:, k, r0 + 1:r1 + 1] += a.reshape(nd, n, B, H)
-            if self.temporal and dpreds["time"] is not None:
+            if given:
                 dP.h[:, k, r0:r1] = dpreds["time"].h.reshape(nd, n, B, H)
                 dP.m[:, k, r0:r1] = dpreds["time"].m.reshape(nd, n, B, H)
         if x_shared is not None:
@@ -227,8 +229,8 @@ class MDLSTM2D(Module):
             dx = (ds_sum @ _T(self.params["W"])).sum(axis=0)                    # (B, D)
         else:
             dx = self._from_skew(dX, 0).sum(axis=0)
-        dprev = LSTMState(self._from_skew(dP.h, 0), self._from_skew(dP.m, 0))
-        return (dx, dprev if given else None), grads
+        dprev = LSTMState(self._from_skew(dP.h, 0), self._from_skew(dP.m, 0)) if given else None
+        return (dx, dprev), grads
 
 
 def sweep_reference(layer, x, state_prev=None):

@@ -133,14 +133,17 @@ class MDLSTMCell(Module):
         dh, dm_in = dstate
         dm = dm_in + dh * o * (1.0 - tanh_m * tanh_m)
         ds = np.empty(o.shape[:2] + (len(self.gates) * self.hidden_size,), np.result_type(o, dh))
-        ds[..., self.gate_slice("o")] = dh * tanh_m * o * (1.0 - o)
-        ds[..., self.gate_slice("i")] = dm * g * i * (1.0 - i)
-        ds[..., self.gate_slice("g")] = dm * i * (1.0 - g * g)
+        ds_gate = {name: ds[..., self.gate_slice(name)] for name in self.gates}
+        np.multiply(dh * tanh_m, o * (1.0 - o), out=ds_gate["o"])
+        np.multiply(dm * g, i * (1.0 - i), out=ds_gate["i"])
+        np.multiply(dm * i, 1.0 - g * g, out=ds_gate["g"])
         dm_scaled = dm * inv_n
         live = [k for k in self.dims if preds[k] is not None]
         for k in self.dims:                        # a zero m_k passes no gradient to f_k
-            ds[..., self.gate_slice(f"f_{k}")] = (dm_scaled * preds[k].m * f[k] * (1.0 - f[k])
-                                                  if k in live else 0.0)
+            if k in live:
+                np.multiply(dm_scaled * preds[k].m, f[k] * (1.0 - f[k]), out=ds_gate[f"f_{k}"])
+            else:
+                ds_gate[f"f_{k}"][...] = 0.0
         grads = {f"U_{k}": np.zeros_like(p[f"U_{k}"]) for k in self.dims if k not in live}
         dpreds = dict.fromkeys(self.dims)
         for k in live:

@@ -9,6 +9,9 @@ None before each call so that it does no accumulation work we skip. Sizes:
 The M3LSTM has two layers of that many units (Fig. 23's stack) and the top layer's indicator.
 torch counterparts: torch.nn.LSTM (its fused CPU kernel) for the LSTM; for the M3LSTM and the
 MDLSTM the autograd twins of bench/torch_twins.py.
+Work ours skips that the twins do: with the same input vector at every cell (the MDLSTM rows),
+x W is computed once per sublayer, not per cell; without a previous state (the first step, and
+so the whole large MDLSTM row, which has T = 1) the zero time predecessor's products are skipped.
 """
 
 from dataclasses import dataclass

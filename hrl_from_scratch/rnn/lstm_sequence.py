@@ -3,6 +3,7 @@ not lie on the recurrence taken out of the time loop.
 
 Forward (Fig. 6 unrolled; a_t = x_t W + h_{t-1} U + b, split f | i | o | g as in Eq. 9):
     A = X W + b                          all T input projections as one (T B, D) x (D, 4H) product
+                                         (Y in the code, overwritten step by step by the gates)
     for t: a_t = A_t + h_{t-1} U;  f, i, o, g = sigm, sigm, sigm, tanh(a_t) (+ peepholes)
            m_t = f m_{t-1} + i g;  h_t = o tanh(m_t)
 Backward (BPTT): the factors of LSTMCell.step_backward that do not depend on the upstream

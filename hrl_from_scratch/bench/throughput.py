@@ -68,5 +68,5 @@ def actor_critic_update(preset="dissertation", length=6, seed=0):
     return trainer.update
 
 
-AC_PRESETS = (("dissertation", "2x5 M3LSTM, 8 agents"), ("default", "8x8 M3LSTM, 32 agents"))
+AC_PRESETS = (("dissertation", "2x5 M3LSTM, 8 agents"), ("default", "2x8 M3LSTM, 32 agents"))
 AC_LENGTH = 6

@@ -1,36 +1,43 @@
 """Boundary toy for the M3LSTM: do the first layer's indicators find the ends of hidden "words"?
 
-Data. Four fixed words over five symbols, WORDS = (0 1 2), (0 2 1 3), (3 1 0), (3 2 4 1), are
-concatenated without separators. With probability p_rule = 0.8 the next word is the successor
-of the word two back (w_n = w_{n-2} + 1 mod 4, rule "skip"), else a uniformly random word. The
-model reads one-hot symbols and predicts the next one (cross-entropy); nothing names the ends.
+Data. Four fixed words over five symbols, WORDS = (0 1 2), (0 1 3), (2 3 4 0), (2 3 4 1), are
+concatenated without separators. Words come in pairs with a shared prefix, so only a word's last
+symbol tells it from its partner; no word is a prefix of another, so the stream parses uniquely.
+With probability p_rule = 0.8 the next word is w_n = (w_{n-1} + w_{n-2}) mod 4 (rule "sum"), else
+a uniformly random word. The model reads one-hot symbols and predicts the next one
+(cross-entropy); nothing names the ends.
 
-Why the ends are learnable. Without the word-level rule the next symbol is uncertain exactly
-right after an end (which word starts, then which of its two variants), and certain everywhere
-else; the rule makes those two predictions certain too, but only for a memory that holds the last
-two words. Layer 1 follows a word; an end is visible only in context (every last symbol also
-occurs inside or at the start of another word). The readout reads h^1 only, so layer 2 (which
-copies its state exactly between two firings of z^1) can reach the prediction only through the
-top-down term of Eq. (10), z_{t-1}^1 h_{t-1}^2 U_td^1, which is open on the step after z^1 fires.
-Firing at the last symbol of a word is therefore what (a) hands layer 2 the completed word and
-(b) brings the word-level prediction back into layer 1 on the first symbol of the next word,
-when the two uncertain predictions are made. A small cost on firing, z_penalty * mean(z^1),
-removes the alternative of firing everywhere (then layer 2 is an ordinary LSTM layer).
-Departure: neither the dissertation nor the HM-LSTM puts a cost on z; without it the trained
-indicators fire on about two thirds of all steps (layers (4, 8), seed 0, 900 updates: recall
-1.0, precision 0.44).
-Measured (tools/m3lstm_targets.py, seeds 0, 1, 2): exact F1 0.934, 0.000, 0.412, median 0.412,
-below the issue's target of 0.9: where z^1 fires it fires at ends (precision 1.0), but on some
-seeds it dies for some or all words (the straight-through gradient is 0 outside |s_z| < 1/a).
-On seeds 10, 11, 12 the default gives 0.506, 0.000, 0.673; a slope starting at a_0 = 0.25 or 0.5
-(wider straight-through window) or layers (3, 10) do not help (notebook 05 lists the runs): without
-any firing the loss is as low, so the firing cost decides between firing too often and never.
+Why marking the ends is what the 2-layer model needs. The rule makes the next word's first
+symbol (which pair) and its last symbol (which variant) predictable, but only from the two
+previous words, and it needs the last word complete, last symbol included: with index
+w = 2 pair + variant, the variant of w_{n-1} carries into the pair of w_n. The readout reads
+[h^1; h^2] through one tanh layer. Layer 2 copies its state exactly between two firings of z^1,
+so it can hold the word history at no cost to layer 1; it sees a word only through h_t^1 at a
+step where z_t^1 = 1 (bottom-up term of Eq. 10). Firing at a word's last symbol hands layer 2 the
+completed word at the step where the next word's first symbol is predicted; firing one step
+early hands it a word without its identifying symbol, one step late is too late for that
+prediction. Layer 1 is small (3 units): enough to follow a word and spot its end (the previous
+symbol tells an end from a start), too small to carry the two previous words itself, so a lone
+layer 1 (an LSTM of the same size, `hidden_sizes=(3,)`) cannot reach the 2-layer loss; the
+loss without any cross-word memory is 4 ln 2 / 3.5 = 0.40 nats per symbol, the floor with the
+rule known 0.17 (burn-in aside). A cost on firing, z_penalty * mean(z^1), removes the alternative
+of firing everywhere (then layer 2 is an ordinary LSTM layer).
+Departure: neither the dissertation nor the HM-LSTM puts a cost on z.
+The top layer has no indicator here (top_indicator=False, the HM-LSTM): a flush of layer 2 would
+erase the word history, and the toy is about z^1.
+
+Optimisation. The discrete z = 1[s_z > 0] does not depend on the slope a; a only sets the
+straight-through window |s_z| < 1/a outside which z gets no gradient. The slope schedule starts
+at a_0 = 0.2 (window |s_z| < 5) and anneals upward at the HM-LSTM's rate (a = a_0 + 0.04 epoch,
+an epoch = 30 updates), so indicators are not frozen on or off before layer 2 is of use.
 
 Metric: precision, recall and F1 of z^1 (discrete: fired = z > 0.5) against the true word ends,
 exact to the step (z_t^1 = 1 at the last symbol of a word). No tolerance: words are 3-4 symbols
 long, so a +-1 window would count nearly every step as "near an end".
 
     OMP_NUM_THREADS=1 python -m hrl_from_scratch.tasks.boundary_toy --seeds 3
+    OMP_NUM_THREADS=1 python -m hrl_from_scratch.tasks.boundary_toy --seeds 3 --hidden 3
+    (the second: a lone layer 1, for its loss)
 """
 
 import argparse
@@ -47,9 +54,10 @@ from hrl_from_scratch.core.validate import check_choice, check_float, check_int,
 from hrl_from_scratch.rnn.m3lstm import M3LSTM
 from hrl_from_scratch.rnn.slope import SlopeSchedule
 
-WORDS = ((0, 1, 2), (0, 2, 1, 3), (3, 1, 0), (3, 2, 4, 1))
+WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
 VOCAB = 5
-RULES = ("iid", "skip")
+RULES = ("iid", "sum")
+READOUTS = ("all", "h1")
 
 
 class Batch(NamedTuple):
@@ -59,14 +67,14 @@ class Batch(NamedTuple):
 
 
 def next_word(rng, history, n_words, rule, p_rule):
-    """The next word's index: uniform ("iid"), or with probability p_rule the successor of the
-    word two back ("skip": w_n = w_{n-2} + 1 mod K), which needs a memory spanning a whole word."""
-    if rule == "skip" and len(history) >= 2 and rng.random() < p_rule:
-        return (history[-2] + 1) % n_words
+    """The next word's index: uniform ("iid"), or with probability p_rule the sum of the two
+    previous words' indices ("sum": w_n = (w_{n-1} + w_{n-2}) mod K)."""
+    if rule == "sum" and len(history) >= 2 and rng.random() < p_rule:
+        return (history[-1] + history[-2]) % n_words
     return int(rng.integers(n_words))
 
 
-def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="skip", p_rule=0.8):
+def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="sum", p_rule=0.8):
     """`batch` streams of T + 1 symbols from words chosen by next_word, as a Batch."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
@@ -89,24 +97,36 @@ def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="skip", p_rule=0.8)
 
 
 class Readout:
-    """Next-symbol logits y = h^1 W_y + b_y, and the mean cross-entropy with its gradient."""
+    """Next-symbol logits y = tanh(f W_r + b_r) W_y + b_y from features f (n_hidden = 0: the
+    linear y = f W_y + b_y), and the mean cross-entropy with its gradient."""
 
-    def __init__(self, n_in, vocab, rng):
-        self.params = {"W_y": init.xavier_uniform(rng, n_in, vocab), "b_y": np.zeros(vocab)}
+    def __init__(self, n_in, vocab, rng, n_hidden=32):
+        self.n_hidden = check_int("n_hidden", n_hidden, low=0)
+        self.params = {}
+        if self.n_hidden:
+            self.params["W_r"] = init.xavier_uniform(rng, n_in, self.n_hidden)
+            self.params["b_r"] = np.zeros(self.n_hidden)
+        self.params["W_y"] = init.xavier_uniform(rng, self.n_hidden or n_in, vocab)
+        self.params["b_y"] = np.zeros(vocab)
 
     def loss_and_grad(self, feat, target):
         """Mean cross-entropy over (T, B) and its gradient with respect to feat and the params."""
         T, B, F = feat.shape
-        logits = feat @ self.params["W_y"] + self.params["b_y"]
-        logp = log_softmax(logits)
-        loss = -np.mean(np.take_along_axis(logp, target[..., None], axis=-1))
-        dlogits = softmax(logits)
-        np.put_along_axis(dlogits, target[..., None], np.take_along_axis(
-            dlogits, target[..., None], axis=-1) - 1.0, axis=-1)
+        f = feat.reshape(-1, F)
+        a = np.tanh(f @ self.params["W_r"] + self.params["b_r"]) if self.n_hidden else f
+        logp = log_softmax(a @ self.params["W_y"] + self.params["b_y"])
+        rows, y = np.arange(T * B), target.reshape(-1)
+        loss = -np.mean(logp[rows, y])
+        dlogits = np.exp(logp)
+        dlogits[rows, y] -= 1.0
         dlogits /= T * B
-        f2, d2 = feat.reshape(-1, F), dlogits.reshape(-1, dlogits.shape[-1])
-        grads = {"W_y": f2.T @ d2, "b_y": d2.sum(axis=0)}
-        return float(loss), dlogits @ self.params["W_y"].T, grads
+        grads = {"W_y": a.T @ dlogits, "b_y": dlogits.sum(axis=0)}
+        da = dlogits @ self.params["W_y"].T
+        if self.n_hidden:
+            dr = da * (1.0 - a * a)
+            grads["W_r"], grads["b_r"] = f.T @ dr, dr.sum(axis=0)
+            da = dr @ self.params["W_r"].T
+        return float(loss), da.reshape(T, B, F), grads
 
 
 def boundary_f1(z, ends):
@@ -121,50 +141,70 @@ def boundary_f1(z, ends):
     return precision, recall, f1
 
 
-def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(8, 8), gating="discrete",
-          lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.02,
-          rule="skip", z_bias=0.0, penalty_warmup=0, progress=True):
-    """Train an M3LSTM and a readout of h^1 on the toy; returns (model, readout, history).
+def features(model, out, readout):
+    """What the readout reads: [h^1; ...; h^L] ("all") or h^1 alone ("h1")."""
+    return model.concat_h(out.h) if readout == "all" else out.h[0]
 
-    Loss: next-symbol cross-entropy + z_penalty * mean(z^1). Slope annealing (on by default):
-    a = schedule(update / updates_per_epoch), schedule = SlopeSchedule(a_max=5, rate=0.04) (the
-    HM-LSTM's). z_bias: initial bias of the z columns (0: undecided). penalty_warmup: ramp the
-    firing cost linearly over that many updates (0: full cost from the start). history: "loss"
+
+def feature_grads(model, dfeat, readout):
+    """Backward of features: the per-layer tuple of dh (None for layers not read)."""
+    return model.split_h(dfeat) if readout == "all" else (dfeat,) + (None,) * (model.L - 1)
+
+
+def default_schedule():
+    """The toy's slope schedule: a = min(5, 0.2 + 0.04 epoch) (HM-LSTM's rate, a wide start)."""
+    return SlopeSchedule(a_max=5.0, rate=0.04, a_0=0.2)
+
+
+def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
+          lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.05, rule="sum",
+          readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, progress=True):
+    """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
+
+    Loss: next-symbol cross-entropy + z_penalty * mean(z^1) (no cost for L = 1, which has no
+    indicator: hidden_sizes=(H,) is a plain LSTM). Slope annealing (on):
+    a = schedule(update / updates_per_epoch), default_schedule() if None. history: "loss"
     (cross-entropy) and "rate" (mean z^1) per update, and the final "slope".
     """
-    schedule = SlopeSchedule(a_max=5.0, rate=0.04) if schedule is None else schedule
+    schedule = default_schedule() if schedule is None else schedule
     updates = check_int("updates", updates, low=1)
     upe = check_float("updates_per_epoch", updates_per_epoch, low=0.0, low_open=True)
     z_penalty = check_float("z_penalty", z_penalty, low=0.0)
+    readout = check_choice("readout", readout, READOUTS)
     rng = np.random.default_rng(seed)
-    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias)
-    readout = Readout(model.hidden_sizes[0], VOCAB, rng)
-    opt = Adam({**model.params, **readout.params}, lr=lr)
+    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias,
+                   top_indicator=top_indicator)
+    n_feat = sum(model.hidden_sizes) if readout == "all" else model.hidden_sizes[0]
+    head = Readout(n_feat, VOCAB, rng, readout_hidden)
+    opt = Adam({**model.params, **head.params}, lr=lr)
     history = {"loss": [], "rate": []}
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
         data = make_batch(rng, batch, T, rule=rule)
         out, cache = model.forward(data.x, slope=slope)
-        loss, dh1, g_ro = readout.loss_and_grad(out.h[0], data.target)
+        loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
-        lam = z_penalty * min(1.0, (u + 1) / penalty_warmup) if penalty_warmup else z_penalty
-        dz1 = np.full_like(out.z[0], lam / (T * batch))  # d(lam * mean z^1) / dz^1
-        none = (None,) * (model.L - 1)
-        _, g_m = model.backward(out._replace(h=(dh1,) + none, z=(dz1,) + none, final=None), cache)
+        dz = None
+        if model.has_z(1):  # d(z_penalty * mean z^1) / dz^1
+            dz = (np.full_like(out.z[0], z_penalty / (T * batch)),) + (None,) * (model.L - 1)
+        dout = out._replace(h=feature_grads(model, dfeat, readout), z=dz, final=None)
+        _, g_m = model.backward(dout, cache)
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
         opt.step(grads)
         history["loss"].append(loss)
         history["rate"].append(float(out.z[0].mean()))
     history["slope"] = slope
-    return model, readout, history
+    return model, head, history
 
 
-def evaluate(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="skip"):
-    """(precision, recall, F1) of z^1 on fresh sequences, skipping the first burn_in steps."""
+def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all"):
+    """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps, and the
+    next-symbol cross-entropy over all steps."""
     data = make_batch(np.random.default_rng(seed), batch, T, rule=rule)
     out, _ = model.forward(data.x, slope=slope)
-    return boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:])
+    loss = head.loss_and_grad(features(model, out, readout), data.target)[0]
+    return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
 
 
 def main(argv=None):
@@ -173,24 +213,27 @@ def main(argv=None):
     parser.add_argument("--first-seed", type=int, default=0, help="seeds first..first+seeds-1")
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--gating", default="discrete", choices=("soft", "discrete"))
-    parser.add_argument("--a0", type=float, default=1.0, help="initial slope of the schedule")
-    parser.add_argument("--z-penalty", type=float, default=0.02)
-    parser.add_argument("--hidden", type=int, nargs=2, default=(8, 8), metavar=("H1", "H2"))
+    parser.add_argument("--a0", type=float, default=0.2, help="initial slope of the schedule")
+    parser.add_argument("--z-penalty", type=float, default=0.05)
+    parser.add_argument("--hidden", type=int, nargs="+", default=(3, 16),
+                        help="layer sizes; one size: a lone LSTM layer (no indicator)")
+    parser.add_argument("--readout", default="all", choices=READOUTS)
     args = parser.parse_args(argv)
     schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
-    f1s, start = [], time.perf_counter()
+    f1s, losses, start = [], [], time.perf_counter()
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         t0 = time.perf_counter()
-        model, _, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
-                               z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
-                               progress=False)
-        p, r, f1 = evaluate(model, hist["slope"])
+        model, head, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
+                                  z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
+                                  readout=args.readout, progress=False)
+        p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout)
         f1s.append(f1)
-        print(f"seed {seed}: loss {np.mean(hist['loss'][-50:]):.3f}  precision {p:.3f}  "
-              f"recall {r:.3f}  F1 {f1:.3f}  firing rate {hist['rate'][-1]:.3f}  "
-              f"({time.perf_counter() - t0:.0f} s)")
-    print(f"median F1 over {args.seeds} seeds: {np.median(f1s):.3f}   "
-          f"wall time {time.perf_counter() - start:.1f} s")
+        losses.append(loss)
+        print(f"seed {seed}: eval loss {loss:.3f}  precision {p:.3f}  recall {r:.3f}  "
+              f"F1 {f1:.3f}  firing rate {hist['rate'][-1]:.3f}  "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    print(f"median over {args.seeds} seeds: F1 {np.median(f1s):.3f}, eval loss "
+          f"{np.median(losses):.3f}; wall time {time.perf_counter() - start:.1f} s")
     return f1s
 
 

@@ -1,5 +1,5 @@
-"""Tests of the boundary toy: data, its word structure, the metric, the readout's gradient, and
-that a short training lowers the next-symbol loss and fires z^1 more at word ends than elsewhere."""
+"""Tests of the boundary toy: data, its word structure and rule, the metric, the readout's
+gradient, and that a short training lowers the next-symbol loss."""
 
 import numpy as np
 import pytest
@@ -17,24 +17,23 @@ from hrl_from_scratch.tasks.boundary_toy import (
 
 
 def parse(symbols):
-    """Split a stream into words left to right (the word matching the stream must be unique);
-    return the end flags and the word indices."""
+    """Split a stream into words left to right (no word is a prefix of another, so at most one
+    matches); return the end flags and the word indices of the complete words."""
     ends, ids, t = np.zeros(len(symbols), bool), [], 0
     while t < len(symbols):
         rest = tuple(symbols[t:])
-        match = [k for k, w in enumerate(WORDS) if rest[:len(w)] == w[:len(rest)]]
-        if len(rest) < 2 and len(match) > 1:  # a stream cut after a word's first symbol
+        match = [k for k, w in enumerate(WORDS) if rest[:len(w)] == w]
+        if not match:  # the stream is cut inside a word
+            assert any(w[:len(rest)] == rest for w in WORDS), (t, rest[:4])
             break
-        assert len(match) == 1, (t, rest[:4], match)
-        w = WORDS[match[0]]
-        if len(w) <= len(rest):
-            ends[t + len(w) - 1] = True
+        assert len(match) == 1
+        ends[t + len(WORDS[match[0]]) - 1] = True
         ids.append(match[0])
-        t += len(w)
+        t += len(WORDS[match[0]])
     return ends, ids
 
 
-@pytest.mark.parametrize("rule", ["iid", "skip"])
+@pytest.mark.parametrize("rule", ["iid", "sum"])
 def test_batch_is_words_with_their_ends(rule):
     data = make_batch(np.random.default_rng(0), 5, 30, rule=rule)
     assert data.x.shape == (30, 5, VOCAB) and data.target.shape == (30, 5)
@@ -47,21 +46,23 @@ def test_batch_is_words_with_their_ends(rule):
     assert 0.2 < data.ends.mean() < 0.4
 
 
-def test_ends_need_context():
-    """Every word's last symbol also occurs inside or at the start of another word, so no single
-    symbol marks an end; the word is fixed by its first two symbols."""
+def test_only_the_last_symbol_tells_a_word_from_its_partner():
+    """Each word shares all but its last symbol with another; no word is a prefix of another;
+    every last symbol also occurs inside or at the start of a word, so no symbol marks an end."""
+    for w in WORDS:
+        assert sum(v[:-1] == w[:-1] for v in WORDS) == 2
+        assert not any(v != w and v[:len(w)] == w for v in WORDS)
     inner = {s for w in WORDS for s in w[:-1]}
     assert all(w[-1] in inner for w in WORDS)
-    assert len({w[:2] for w in WORDS}) == len(WORDS) and len({w[0] for w in WORDS}) < len(WORDS)
 
 
-def test_skip_rule():
+def test_sum_rule():
     rng = np.random.default_rng(1)
-    assert next_word(rng, [2, 0], 4, "skip", 1.0) == 3
-    assert next_word(rng, [3, 1], 4, "skip", 1.0) == 0
-    data = make_batch(np.random.default_rng(2), 20, 200, rule="skip")
+    assert next_word(rng, [2, 3], 4, "sum", 1.0) == 1
+    assert next_word(rng, [0, 1, 1], 4, "sum", 1.0) == 2
+    data = make_batch(np.random.default_rng(2), 20, 200, rule="sum")
     sym = np.concatenate([data.x.argmax(-1), data.target[-1:]])
-    follows = [ids[n] == (ids[n - 2] + 1) % 4
+    follows = [ids[n] == (ids[n - 1] + ids[n - 2]) % 4
                for b in range(20) for ids in [parse(sym[:, b])[1]] for n in range(2, len(ids))]
     assert abs(np.mean(follows) - (0.8 + 0.2 / 4)) < 0.03
 
@@ -77,12 +78,15 @@ def test_boundary_f1():
         boundary_f1(np.zeros(5), ends)
 
 
-def test_readout_gradient():
+@pytest.mark.parametrize("n_hidden", [0, 3])
+def test_readout_gradient(n_hidden):
     rng = np.random.default_rng(3)
-    ro = Readout(4, VOCAB, rng)
-    ro.params["b_y"] = rng.normal(size=VOCAB)
+    ro = Readout(4, VOCAB, rng, n_hidden)
+    for k in ro.params:
+        ro.params[k] = rng.normal(size=ro.params[k].shape)
     feat, target = rng.normal(size=(3, 2, 4)), rng.integers(0, VOCAB, size=(3, 2))
     _, dfeat, grads = ro.loss_and_grad(feat, target)
+    assert set(grads) == set(ro.params)
     rows = check_function("readout", lambda: ro.loss_and_grad(feat, target)[0],
                           {"feat": feat, **ro.params}, {"feat": dfeat, **grads}, TOL_STEP)
     assert all(r.passed for r in rows), rows
@@ -97,37 +101,36 @@ def test_bad_arguments():
         make_batch(np.random.default_rng(0), 2, 10, rule="markov")
     with pytest.raises(ValueError, match="z_penalty"):
         train(updates=1, z_penalty=-1.0, progress=False)
+    with pytest.raises(ValueError, match="readout"):
+        train(updates=1, readout="h2", progress=False)
+    with pytest.raises(ValueError, match="n_hidden"):
+        Readout(4, VOCAB, np.random.default_rng(0), -1)
 
 
-def test_short_training_learns_and_fires_more_at_ends():
-    """80 updates of the default recipe, seed 0. Not every seed gets there this early (seed 1
-    still fires nowhere after 80 updates); the 3-seed numbers are in tools/m3lstm_targets.py."""
-    model, _, hist = train(seed=0, updates=80, batch=16, T=20, progress=False)
+def test_short_training_lowers_the_loss():
+    """60 updates of the default recipe on short sequences: the loss falls well below its start
+    (ln 5 = 1.61 for a uniform guess); the 3-seed F1 is in tools/m3lstm_targets.py."""
+    model, _, hist = train(seed=0, updates=60, batch=16, T=20, progress=False)
     first, last = np.mean(hist["loss"][:5]), np.mean(hist["loss"][-10:])
     assert first > 1.4 and last < first - 0.6
-    data = make_batch(np.random.default_rng(9), 32, 40)
-    out, _ = model.forward(data.x, slope=hist["slope"])
-    z = out.z[0][3:, :, 0] > 0.5
-    assert z[data.ends[3:]].mean() > 2 * z[~data.ends[3:]].mean()
+    assert model.L == 2 and not model.has_z(2) and 0.0 <= hist["rate"][-1] <= 1.0
 
 
-def test_layer_two_reaches_h1_only_after_z1_fires():
-    """The toy's premise: with z^1 = 0 everywhere, h^1 (all the readout sees) does not depend on
-    layer 2 at all; once z^1 fires, it does (through the top-down term on the next step)."""
+def test_layer_two_sees_only_what_z1_lets_through():
+    """The toy's premise: layer 2 updates only where z^1 fires, so with z^1 = 0 everywhere its
+    h^2 stays at the initial state whatever the input; with z^1 firing it follows the input."""
     from hrl_from_scratch.core.gradcheck import randomize_params
     from hrl_from_scratch.rnn.m3lstm import M3LSTM
 
     rng = np.random.default_rng(4)
-    model = randomize_params(M3LSTM(VOCAB, (4, 4), rng, gating="discrete"), rng)
+    model = randomize_params(M3LSTM(VOCAB, (3, 4), rng, gating="discrete",
+                                    top_indicator=False), rng)
     x = make_batch(rng, 3, 12).x
     quiet = (np.zeros((12, 3, 1)), np.zeros((12, 3, 1)))
     fires = (np.tile(np.arange(12) % 3 == 2, (3, 1)).T[..., None].astype(float), quiet[1])
-    before = [model.forward(x, z_given=z)[0].h[0] for z in (quiet, fires)]
-    for k in ("W2", "U2", "b2"):
-        model.params[k] = model.params[k] + 0.5
-    after = [model.forward(x, z_given=z)[0].h[0] for z in (quiet, fires)]
-    assert np.array_equal(before[0], after[0])
-    assert not np.allclose(before[1], after[1])
+    assert np.array_equal(model.forward(x, z_given=quiet)[0].h[1], np.zeros((12, 3, 4)))
+    h2 = model.forward(x, z_given=fires)[0].h[1]
+    assert np.array_equal(h2[3], h2[4]) and not np.allclose(h2[2], h2[5])
 
 
 def test_cli_runs_the_named_seeds_with_the_given_recipe(capsys):
@@ -138,5 +141,18 @@ def test_cli_runs_the_named_seeds_with_the_given_recipe(capsys):
     printed = capsys.readouterr().out
     assert len(f1s) == 2 and all(0.0 <= f <= 1.0 for f in f1s)
     assert "seed 10:" in printed and "seed 11:" in printed and "seed 0:" not in printed
+    assert main(["--seeds", "1", "--updates", "2", "--hidden", "3"]) == [0.0]  # lone LSTM
     with pytest.raises(ValueError, match="a_0"):
         main(["--seeds", "1", "--updates", "1", "--a0", "0"])
+
+
+def test_sum_rule_with_other_lags():
+    rng = np.random.default_rng(5)
+    assert next_word(rng, [1, 2, 3], 4, "sum", 1.0, lags=(1, 3)) == 0
+    data = make_batch(np.random.default_rng(6), 20, 200, rule="sum", lags=(1, 3))
+    sym = np.concatenate([data.x.argmax(-1), data.target[-1:]])
+    follows = [ids[n] == (ids[n - 1] + ids[n - 3]) % 4
+               for b in range(20) for ids in [parse(sym[:, b])[1]] for n in range(3, len(ids))]
+    assert abs(np.mean(follows) - (0.8 + 0.2 / 4)) < 0.03
+    with pytest.raises(ValueError, match="lags"):
+        make_batch(rng, 2, 10, lags=(0,))

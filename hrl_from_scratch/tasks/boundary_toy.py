@@ -48,7 +48,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from hrl_from_scratch.core import init
-from hrl_from_scratch.core.functional import log_softmax, softmax
+from hrl_from_scratch.core.functional import log_softmax
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rnn.m3lstm import M3LSTM
@@ -66,26 +66,28 @@ class Batch(NamedTuple):
     ends: np.ndarray     # (T, B) True where x_t is the last symbol of a word
 
 
-def next_word(rng, history, n_words, rule, p_rule):
-    """The next word's index: uniform ("iid"), or with probability p_rule the sum of the two
-    previous words' indices ("sum": w_n = (w_{n-1} + w_{n-2}) mod K)."""
-    if rule == "sum" and len(history) >= 2 and rng.random() < p_rule:
-        return (history[-1] + history[-2]) % n_words
+def next_word(rng, history, n_words, rule, p_rule, lags=(1, 2)):
+    """The next word's index: uniform ("iid"), or with probability p_rule the sum of earlier
+    words' indices ("sum": w_n = sum_k w_{n-k} mod K over k in lags)."""
+    if rule == "sum" and len(history) >= max(lags) and rng.random() < p_rule:
+        return sum(history[-k] for k in lags) % n_words
     return int(rng.integers(n_words))
 
 
-def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="sum", p_rule=0.8):
+def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="sum", p_rule=0.8, lags=(1, 2)):
     """`batch` streams of T + 1 symbols from words chosen by next_word, as a Batch."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
     rule = check_choice("rule", rule, RULES)
     p_rule = check_float("p_rule", p_rule, low=0.0, high=1.0)
+    if not lags or any(int(k) != k or k < 1 for k in lags):
+        raise ValueError(f"lags: expected a non-empty tuple of ints >= 1, got {lags!r}")
     sym = np.empty((T + 1, batch), dtype=np.int64)
     ends = np.zeros((T + 1, batch), dtype=bool)
     for b in range(batch):
         t, history = 0, []
         while t < T + 1:
-            history.append(next_word(rng, history, len(words), rule, p_rule))
+            history.append(next_word(rng, history, len(words), rule, p_rule, lags))
             w = words[history[-1]]
             n = min(len(w), T + 1 - t)
             sym[t:t + n, b] = w[:n]
@@ -158,7 +160,8 @@ def default_schedule():
 
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.05, rule="sum",
-          readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, progress=True):
+          readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
+          progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + z_penalty * mean(z^1) (no cost for L = 1, which has no
@@ -180,7 +183,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     history = {"loss": [], "rate": []}
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
-        data = make_batch(rng, batch, T, rule=rule)
+        data = make_batch(rng, batch, T, rule=rule, lags=lags)
         out, cache = model.forward(data.x, slope=slope)
         loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
         if not np.isfinite(loss):
@@ -198,10 +201,11 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     return model, head, history
 
 
-def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all"):
+def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all",
+             lags=(1, 2)):
     """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps, and the
     next-symbol cross-entropy over all steps."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule)
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, lags=lags)
     out, _ = model.forward(data.x, slope=slope)
     loss = head.loss_and_grad(features(model, out, readout), data.target)[0]
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
@@ -214,10 +218,14 @@ def main(argv=None):
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--gating", default="discrete", choices=("soft", "discrete"))
     parser.add_argument("--a0", type=float, default=0.2, help="initial slope of the schedule")
+    parser.add_argument("--updates-per-epoch", type=float, default=30,
+                        help="updates per slope-schedule epoch")
     parser.add_argument("--z-penalty", type=float, default=0.05)
     parser.add_argument("--hidden", type=int, nargs="+", default=(3, 16),
                         help="layer sizes; one size: a lone LSTM layer (no indicator)")
     parser.add_argument("--readout", default="all", choices=READOUTS)
+    parser.add_argument("--lags", type=int, nargs="+", default=(1, 2),
+                        help="rule: w_n = sum of w_{n-k} over these k, mod 4")
     args = parser.parse_args(argv)
     schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
     f1s, losses, start = [], [], time.perf_counter()
@@ -225,8 +233,10 @@ def main(argv=None):
         t0 = time.perf_counter()
         model, head, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
                                   z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
-                                  readout=args.readout, progress=False)
-        p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout)
+                                  readout=args.readout, updates_per_epoch=args.updates_per_epoch,
+                                  lags=tuple(args.lags), progress=False)
+        p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
+                                  lags=tuple(args.lags))
         f1s.append(f1)
         losses.append(loss)
         print(f"seed {seed}: eval loss {loss:.3f}  precision {p:.3f}  recall {r:.3f}  "

@@ -172,38 +172,48 @@ for name in ("m3lstm_straight_through", "m3lstm_straight_through_L2"):
 
 # %% [markdown]
 # ## The boundary toy
-# Four fixed words over five symbols, (0 1 2), (0 2 1 3), (3 1 0), (3 2 4 1), concatenated
-# without separators; the model predicts the next symbol. With probability 0.8 the next word is
-# the successor of the word two back ($w_n = w_{n-2} + 1 \bmod 4$), else random.
+# Four fixed words over five symbols, (0 1 2), (0 1 3), (2 3 4 0), (2 3 4 1), concatenated
+# without separators; the model predicts the next symbol. Words come in pairs that share all but
+# their last symbol. With probability 0.8 the next word is $w_n = (w_{n-1} + w_{n-2}) \bmod 4$
+# (word index = 2 pair + variant), else random.
 #
-# *Where the boundaries show.* Without that rule, the next symbol is uncertain exactly after a
-# word ends (which word starts, then which of its two variants) and certain everywhere else;
-# with it, those two predictions become certain for a memory of the last two words. No single
-# symbol marks an end (every last symbol also occurs inside or at the start of another word).
+# *Where the boundaries show.* Inside a word only its last symbol is uncertain (which variant);
+# after an end, which pair starts. Both are predictable from the two previous words, and the
+# last word is needed complete: its variant carries into the next word's pair. No single symbol
+# marks an end (every last symbol also occurs inside or at the start of another word); the symbol
+# before it does.
 #
-# *Why z^1 should fire there.* The readout reads $h^1$ only. Layer 2 copies its state exactly
-# between two firings of $z^1$, so it can hold the word history; it reaches the prediction only
-# through the top-down term $z^1_{t-1} U_{td} h^2_{t-1}$ of Eq. (10), open on the step after
-# $z^1$ fires. Firing at a word's last symbol hands layer 2 the completed word and brings the
-# word-level prediction into layer 1 right when the uncertain predictions are made. A small cost
-# on firing, $0.02 \cdot \mathrm{mean}(z^1)$, rules out the alternative of firing everywhere.
-# Nothing in the loss names the boundaries. Metric: F1 of $z^1$ against the true word ends,
-# exact to the step (words are 3-4 symbols long, so a +-1 window would be nearly vacuous).
+# *Why z^1 should fire there.* The readout reads $[h^1; h^2]$ through one tanh layer. Layer 2
+# copies its state exactly between two firings of $z^1$ and hears layer 1 only where $z^1_t = 1$
+# (bottom-up term of Eq. 10), so it can hold the word history; firing at a word's last symbol
+# hands it the completed word at the step where the next word's first symbol is predicted. One
+# step early, the word lacks its identifying symbol; one step late is too late for that
+# prediction. Layer 1 has 3 units, enough to follow a word, too few to carry two words itself:
+# a lone 3-unit LSTM is the baseline the hierarchy must beat. A cost on firing,
+# $0.05 \cdot \mathrm{mean}(z^1)$, rules out firing everywhere. Nothing in the loss names the
+# boundaries. Metric: F1 of $z^1$ against the true word ends, exact to the step (words are 3-4
+# symbols long, so a +-1 window would be nearly vacuous).
 #
-# Here both gating modes with the default recipe (slope $a = \min(5, 1 + 0.04\,u/30)$ over
-# update u), shortened under HRL_FAST.
+# *Slope.* The discrete $z = 1[s_z > 0]$ does not depend on $a$; $a$ only sets the
+# straight-through window $|s_z| < 1/a$, outside which an indicator gets no gradient and stays as
+# it is. The toy's schedule starts wide, $a = \min(5, 0.2 + 0.04\,u/30)$ over update u.
+#
+# Here both gating modes with the default recipe, and the lone layer 1, shortened under HRL_FAST.
 
 # %%
 train_kw = {"updates": 40, "batch": 16, "T": 20} if FAST else {}
 start = time.perf_counter()
 runs = {}
 for gating in ("discrete", "soft"):
-    m, _, hist = boundary_toy.train(seed=0, gating=gating, progress=False, **train_kw)
+    m, head, hist = boundary_toy.train(seed=0, gating=gating, progress=False, **train_kw)
     runs[gating] = (m, hist)
-    p, r, f1 = boundary_toy.evaluate(m, hist["slope"])
+    p, r, f1, loss = boundary_toy.evaluate(m, head, hist["slope"])
     print(f"{gating:8s} z^1: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}  "
-          f"firing rate {hist['rate'][-1]:.3f}")
-print(f"trained 2 models in {time.perf_counter() - start:.1f} s")
+          f"firing rate {hist['rate'][-1]:.3f}  eval loss {loss:.3f}")
+lone, head, hist = boundary_toy.train(seed=0, hidden_sizes=(3,), progress=False, **train_kw)
+runs["lone"] = (lone, hist)
+print(f"lone 3-unit LSTM: eval loss {boundary_toy.evaluate(lone, head, hist['slope'])[3]:.3f}")
+print(f"trained 3 models in {time.perf_counter() - start:.1f} s")
 for gating, (_, hist) in runs.items():
     assert np.mean(hist["loss"][-5:]) < np.mean(hist["loss"][:5]) - 0.3, gating
 
@@ -231,7 +241,8 @@ plt.show()
 # %% [markdown]
 # The same discrete model's operations on that sequence (as in the first figure): where $z^1$
 # fires at word ends, layer 2 updates once per word and copies in between, and layer 1 flushes
-# on every word's first symbol, reading layer 2 top-down.
+# on every word's first symbol, reading layer 2 top-down. (Layer 2 has no indicator in the toy,
+# `top_indicator=False`: it never flushes.)
 
 # %%
 m, hist = runs["discrete"]

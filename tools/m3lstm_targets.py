@@ -2,9 +2,11 @@
 
     OMP_NUM_THREADS=1 python tools/m3lstm_targets.py          (3 seeds, a few minutes each)
 
-Discrete gating, slope annealing on (a = min(5, 1 + 0.04 * update / 30)), the default recipe of
-hrl_from_scratch.tasks.boundary_toy.train; F1 exact to the step against the true word ends, on
-64 fresh sequences of 60 symbols (first 5 steps skipped). Target: median over 3 seeds >= 0.9.
+Discrete gating, slope annealing on, the default recipe of hrl_from_scratch.tasks.boundary_toy
+(train's defaults); F1 exact to the step against the true word ends, on 64 fresh sequences of 60
+symbols (first 5 steps skipped). Target: median over 3 seeds >= 0.9. For each seed it also trains
+a lone layer 1 (an LSTM of the same size, same recipe) and prints both next-symbol losses on the
+same fresh sequences: the 2-layer loss below the lone one is what shows the toy needs layer 2.
 """
 
 import os
@@ -17,16 +19,21 @@ from hrl_from_scratch.tasks import boundary_toy
 SEEDS = (0, 1, 2)
 
 
-def boundary_target(seeds=SEEDS):
+def boundary_target(seeds=SEEDS, **train_kw):
     f1s, start = [], time.perf_counter()
     for seed in seeds:
         t0 = time.perf_counter()
-        model, _, hist = boundary_toy.train(seed=seed, progress=False)
-        p, r, f1 = boundary_toy.evaluate(model, hist["slope"])
+        model, head, hist = boundary_toy.train(seed=seed, progress=False, **train_kw)
+        p, r, f1, loss = boundary_toy.evaluate(model, head, hist["slope"])
+        t_m3 = time.perf_counter() - t0
+        lone_kw = {**train_kw, "hidden_sizes": model.hidden_sizes[:1]}
+        lone, lone_head, lone_hist = boundary_toy.train(seed=seed, progress=False, **lone_kw)
+        lone_loss = boundary_toy.evaluate(lone, lone_head, lone_hist["slope"])[3]
         f1s.append(f1)
-        print(f"seed {seed}: precision {p:.3f}  recall {r:.3f}  F1 {f1:.3f}  "
-              f"firing rate {hist['rate'][-1]:.3f}  final loss {np.mean(hist['loss'][-50:]):.3f}"
-              f"  ({time.perf_counter() - t0:.0f} s)")
+        print(f"seed {seed}: precision {p:.3f}  recall {r:.3f}  F1 {f1:.3f}  firing rate "
+              f"{hist['rate'][-1]:.3f}  eval loss {loss:.3f} (lone layer 1 "
+              f"{model.hidden_sizes[0]} units: {lone_loss:.3f})  ({t_m3:.0f} s + "
+              f"{time.perf_counter() - t0 - t_m3:.0f} s)", flush=True)
     print(f"boundary toy, discrete z^1, exact F1: per seed {np.round(f1s, 3)}, median "
           f"{np.median(f1s):.3f} (target >= 0.9); wall time {time.perf_counter() - start:.0f} s "
           f"with OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}")

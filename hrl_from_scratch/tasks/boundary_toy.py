@@ -56,7 +56,7 @@ from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
 VOCAB = 5
-RULES = ("iid", "sum")
+RULES = ("iid", "sum", "pair")
 READOUTS = ("all", "h1")
 
 
@@ -69,8 +69,9 @@ class Batch(NamedTuple):
 def next_word(rng, history, n_words, rule, p_rule, lags=(1, 2)):
     """The next word's index: uniform ("iid"), or with probability p_rule the sum of earlier
     words' indices ("sum": w_n = sum_k w_{n-k} mod K over k in lags)."""
-    if rule == "sum" and len(history) >= max(lags) and rng.random() < p_rule:
-        return sum(history[-k] for k in lags) % n_words
+    if rule != "iid" and len(history) >= max(lags) and rng.random() < p_rule:
+        w = sum(history[-k] for k in lags) % n_words
+        return w if rule == "sum" else w - w % 2 + int(rng.integers(2))
     return int(rng.integers(n_words))
 
 
@@ -161,7 +162,7 @@ def default_schedule():
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
-          progress=True):
+          soft_warmup=0, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + z_penalty * mean(z^1) (no cost for L = 1, which has no
@@ -174,6 +175,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     upe = check_float("updates_per_epoch", updates_per_epoch, low=0.0, low_open=True)
     z_penalty = check_float("z_penalty", z_penalty, low=0.0)
     readout = check_choice("readout", readout, READOUTS)
+    soft_warmup = check_int("soft_warmup", soft_warmup, low=0)
     rng = np.random.default_rng(seed)
     model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias,
                    top_indicator=top_indicator)
@@ -183,6 +185,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     history = {"loss": [], "rate": []}
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
+        model.gating = "soft" if u < soft_warmup else gating
         data = make_batch(rng, batch, T, rule=rule, lags=lags)
         out, cache = model.forward(data.x, slope=slope)
         loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
@@ -197,6 +200,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         opt.step(grads)
         history["loss"].append(loss)
         history["rate"].append(float(out.z[0].mean()))
+    model.gating = gating
     history["slope"] = slope
     return model, head, history
 
@@ -224,6 +228,7 @@ def main(argv=None):
     parser.add_argument("--hidden", type=int, nargs="+", default=(3, 16),
                         help="layer sizes; one size: a lone LSTM layer (no indicator)")
     parser.add_argument("--readout", default="all", choices=READOUTS)
+    parser.add_argument("--rule", default="sum", choices=RULES)
     parser.add_argument("--lags", type=int, nargs="+", default=(1, 2),
                         help="rule: w_n = sum of w_{n-k} over these k, mod 4")
     args = parser.parse_args(argv)
@@ -234,9 +239,9 @@ def main(argv=None):
         model, head, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
                                   z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
                                   readout=args.readout, updates_per_epoch=args.updates_per_epoch,
-                                  lags=tuple(args.lags), progress=False)
+                                  rule=args.rule, lags=tuple(args.lags), progress=False)
         p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
-                                  lags=tuple(args.lags))
+                                  rule=args.rule, lags=tuple(args.lags))
         f1s.append(f1)
         losses.append(loss)
         print(f"seed {seed}: eval loss {loss:.3f}  precision {p:.3f}  recall {r:.3f}  "

@@ -162,7 +162,7 @@ def default_schedule():
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
-          soft_warmup=0, progress=True):
+          soft_warmup=0, penalty_warmup=0, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + z_penalty * mean(z^1) (no cost for L = 1, which has no
@@ -191,9 +191,10 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
-        dz = None
-        if model.has_z(1):  # d(z_penalty * mean z^1) / dz^1
-            dz = (np.full_like(out.z[0], z_penalty / (T * batch)),) + (None,) * (model.L - 1)
+        dz, lam = None, z_penalty * min(1.0, (u + 1) / penalty_warmup) if penalty_warmup \
+            else z_penalty
+        if model.has_z(1):  # d(lam * mean z^1) / dz^1
+            dz = (np.full_like(out.z[0], lam / (T * batch)),) + (None,) * (model.L - 1)
         dout = out._replace(h=feature_grads(model, dfeat, readout), z=dz, final=None)
         _, g_m = model.backward(dout, cache)
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
@@ -228,6 +229,11 @@ def main(argv=None):
     parser.add_argument("--hidden", type=int, nargs="+", default=(3, 16),
                         help="layer sizes; one size: a lone LSTM layer (no indicator)")
     parser.add_argument("--readout", default="all", choices=READOUTS)
+    parser.add_argument("--z-bias", type=float, default=0.0, help="initial bias of s_z")
+    parser.add_argument("--soft-warmup", type=int, default=0,
+                        help="updates with soft gating before discrete (Departure, see train)")
+    parser.add_argument("--penalty-warmup", type=int, default=0,
+                        help="updates over which the firing cost ramps up linearly")
     parser.add_argument("--rule", default="sum", choices=RULES)
     parser.add_argument("--lags", type=int, nargs="+", default=(1, 2),
                         help="rule: w_n = sum of w_{n-k} over these k, mod 4")
@@ -239,7 +245,9 @@ def main(argv=None):
         model, head, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
                                   z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
                                   readout=args.readout, updates_per_epoch=args.updates_per_epoch,
-                                  rule=args.rule, lags=tuple(args.lags), progress=False)
+                                  rule=args.rule, lags=tuple(args.lags), z_bias=args.z_bias,
+                                  soft_warmup=args.soft_warmup,
+                                  penalty_warmup=args.penalty_warmup, progress=False)
         p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
                                   rule=args.rule, lags=tuple(args.lags))
         f1s.append(f1)

@@ -1,6 +1,7 @@
 """Measure the target of issue 5 and print it: boundary F1 of z^1 on the boundary toy.
 
     OMP_NUM_THREADS=1 python tools/m3lstm_targets.py          (3 seeds, a few minutes each)
+    OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 1        (only the seeds named)
 
 Discrete gating, slope annealing on, the default recipe of hrl_from_scratch.tasks.boundary_toy
 (train's defaults); F1 exact to the step against the true word ends, on 64 fresh sequences of 60
@@ -10,6 +11,7 @@ same fresh sequences: the 2-layer loss below the lone one is what shows the toy 
 """
 
 import os
+import sys
 import time
 
 import numpy as np
@@ -41,4 +43,4 @@ def boundary_target(seeds=SEEDS, **train_kw):
 
 
 if __name__ == "__main__":
-    boundary_target()
+    boundary_target(tuple(int(a) for a in sys.argv[1:]) or SEEDS)

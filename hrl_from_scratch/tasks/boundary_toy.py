@@ -160,7 +160,7 @@ def default_schedule():
 
 
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
-          lr=1e-2, schedule=None, updates_per_epoch=30, clip=1.0, z_penalty=0.05, rule="sum",
+          lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
           soft_warmup=0, penalty_warmup=0, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
@@ -223,7 +223,7 @@ def main(argv=None):
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--gating", default="discrete", choices=("soft", "discrete"))
     parser.add_argument("--a0", type=float, default=0.2, help="initial slope of the schedule")
-    parser.add_argument("--updates-per-epoch", type=float, default=30,
+    parser.add_argument("--updates-per-epoch", type=float, default=300,
                         help="updates per slope-schedule epoch")
     parser.add_argument("--z-penalty", type=float, default=0.05)
     parser.add_argument("--hidden", type=int, nargs="+", default=(3, 16),

@@ -27,9 +27,20 @@ The top layer has no indicator here (top_indicator=False, the HM-LSTM): a flush 
 erase the word history, and the toy is about z^1.
 
 Optimisation. The discrete z = 1[s_z > 0] does not depend on the slope a; a only sets the
-straight-through window |s_z| < 1/a outside which z gets no gradient. The slope schedule starts
-at a_0 = 0.2 (window |s_z| < 5) and anneals upward at the HM-LSTM's rate (a = a_0 + 0.04 epoch,
-an epoch = 30 updates), so indicators are not frozen on or off before layer 2 is of use.
+straight-through window |s_z| < 1/a outside which z gets no gradient and stays as it is. The
+schedule starts wide, a_0 = 0.2 (window |s_z| < 5), and anneals upward at the HM-LSTM's rate,
+a = min(5, 0.2 + 0.04 epoch), with an epoch of 300 updates (a = 0.4 after 1,500 updates): with
+30 updates per epoch the window closes before layer 2 is of use and the indicators freeze.
+Options kept for the variants tried (notebook 05): soft_warmup (soft gating for the first
+updates, then discrete), penalty_warmup (ramp the firing cost), z_bias, rule "pair", lags.
+Departure (soft_warmup > 0 only): the text trains with one gating mode throughout.
+
+Measured (tools/m3lstm_targets.py, seeds 0, 1, 2; the design was chosen on seeds 10, 11, 12,
+notebook 05 lists the runs): exact F1 0.554, 0.200, 0.164, median 0.200, far below the issue's
+0.9; next-symbol loss 0.214, 0.243, 0.279 against 0.307, 0.302, 0.299 for a lone layer 1. So the
+toy needs layer 2, but the indicators settle early on a pattern of positions that is nearly as
+good as the ends (fire at an inner symbol, or one step early: what layer 2 misses then reaches
+it at its next update, or layer 1 top-down at its flush, which still reads h_{t-1}^1).
 
 Metric: precision, recall and F1 of z^1 (discrete: fired = z > 0.5) against the true word ends,
 exact to the step (z_t^1 = 1 at the last symbol of a word). No tolerance: words are 3-4 symbols
@@ -68,7 +79,8 @@ class Batch(NamedTuple):
 
 def next_word(rng, history, n_words, rule, p_rule, lags=(1, 2)):
     """The next word's index: uniform ("iid"), or with probability p_rule the sum of earlier
-    words' indices ("sum": w_n = sum_k w_{n-k} mod K over k in lags)."""
+    words' indices ("sum": w_n = sum_k w_{n-k} mod K over k in lags); "pair": the same sum
+    fixes only the pair (w // 2), the variant (w mod 2) is drawn uniformly."""
     if rule != "iid" and len(history) >= max(lags) and rng.random() < p_rule:
         w = sum(history[-k] for k in lags) % n_words
         return w if rule == "sum" else w - w % 2 + int(rng.integers(2))
@@ -155,7 +167,8 @@ def feature_grads(model, dfeat, readout):
 
 
 def default_schedule():
-    """The toy's slope schedule: a = min(5, 0.2 + 0.04 epoch) (HM-LSTM's rate, a wide start)."""
+    """The toy's slope schedule: a = min(5, 0.2 + 0.04 epoch) (HM-LSTM's rate, a wide start;
+    train's epoch is 300 updates)."""
     return SlopeSchedule(a_max=5.0, rate=0.04, a_0=0.2)
 
 
@@ -165,10 +178,12 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
           soft_warmup=0, penalty_warmup=0, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
-    Loss: next-symbol cross-entropy + z_penalty * mean(z^1) (no cost for L = 1, which has no
-    indicator: hidden_sizes=(H,) is a plain LSTM). Slope annealing (on):
-    a = schedule(update / updates_per_epoch), default_schedule() if None. history: "loss"
-    (cross-entropy) and "rate" (mean z^1) per update, and the final "slope".
+    Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
+    the first penalty_warmup updates if > 0); no cost for L = 1, which has no indicator:
+    hidden_sizes=(H,) is a plain LSTM. Slope annealing (on): a = schedule(update /
+    updates_per_epoch), default_schedule() if None. soft_warmup: that many updates with soft
+    gating first (0: `gating` throughout). history: "loss" (cross-entropy) and "rate"
+    (mean z^1) per update, and the final "slope".
     """
     schedule = default_schedule() if schedule is None else schedule
     updates = check_int("updates", updates, low=1)
@@ -229,6 +244,8 @@ def main(argv=None):
     parser.add_argument("--hidden", type=int, nargs="+", default=(3, 16),
                         help="layer sizes; one size: a lone LSTM layer (no indicator)")
     parser.add_argument("--readout", default="all", choices=READOUTS)
+    parser.add_argument("--readout-hidden", type=int, default=32,
+                        help="tanh units of the readout (0: linear)")
     parser.add_argument("--z-bias", type=float, default=0.0, help="initial bias of s_z")
     parser.add_argument("--soft-warmup", type=int, default=0,
                         help="updates with soft gating before discrete (Departure, see train)")
@@ -244,7 +261,8 @@ def main(argv=None):
         t0 = time.perf_counter()
         model, head, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
                                   z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
-                                  readout=args.readout, updates_per_epoch=args.updates_per_epoch,
+                                  readout=args.readout, readout_hidden=args.readout_hidden,
+                                  updates_per_epoch=args.updates_per_epoch,
                                   rule=args.rule, lags=tuple(args.lags), z_bias=args.z_bias,
                                   soft_warmup=args.soft_warmup,
                                   penalty_warmup=args.penalty_warmup, progress=False)

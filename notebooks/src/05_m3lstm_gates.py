@@ -196,7 +196,8 @@ for name in ("m3lstm_straight_through", "m3lstm_straight_through_L2"):
 #
 # *Slope.* The discrete $z = 1[s_z > 0]$ does not depend on $a$; $a$ only sets the
 # straight-through window $|s_z| < 1/a$, outside which an indicator gets no gradient and stays as
-# it is. The toy's schedule starts wide, $a = \min(5, 0.2 + 0.04\,u/30)$ over update u.
+# it is. The toy's schedule starts wide and anneals slowly, $a = \min(5, 0.2 + 0.04\,u/300)$
+# over update u (0.2 to 0.4 in 1,500 updates).
 #
 # Here both gating modes with the default recipe, and the lone layer 1, shortened under HRL_FAST.
 
@@ -260,46 +261,71 @@ ax.set_xticks(range(40), data.x[:, 0].argmax(-1)); ax.set_xlabel("input symbol")
 plt.show()
 
 # %% [markdown]
-# **Measured** (full recipe, discrete gating, 1500 updates of 32 sequences x 40 symbols, seeds
-# 0, 1, 2; one thread on a shared, heavily loaded 2-core machine): exact F1 of $z^1$ per seed
-# 0.934 (precision 1.000, recall 0.876), 0.000 ($z^1$ died: it fires nowhere; the loss, 0.212,
-# is about as low, layer 1 alone carries the history), 0.412 (precision 1.000, recall 0.259:
-# only some words' ends fire). Median 0.412, **below the target of 0.9**; 651 s for the three
-# seeds (a re-run on a less loaded machine gave the same numbers in 181 s). Measured with
-# `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py`.
+# **Measured** (the default recipe: layers (3, 16), discrete gating, slope annealing on,
+# $a = 0.2 + 0.04\,u/300$, firing cost 0.05, 1,500 updates of 32 sequences x 40 symbols; F1 on
+# 64 fresh sequences of 60 symbols; the lone layer 1 is a 3-unit LSTM with the same readout and
+# recipe, its loss on the same sequences), seeds 0, 1, 2, measured with
+# `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 0` (and `1`, `2`, run side by side on the
+# shared, heavily loaded 2-core machine, about 250 s each: 175 s for the M3LSTM, 75 s for the
+# lone LSTM):
 #
-# What this shows: where the discrete indicators fire they fire at word ends (precision 1.0 on
-# the two seeds that fire), but whether they fire at all, and for which words, depends on the
-# seed. Two things make it fragile. The straight-through gradient is zero outside
-# $|s_z| < 1/a$, so an indicator pushed out of that window early stays off (or on) for good,
-# and annealing a narrows the window further. And an 8-unit layer 1 can carry the two-word
-# history by itself, so a model whose $z^1$ never fires reaches nearly the same loss. Variants
-# tried (each on one or two seeds, 900-1500 updates): no firing cost (fires on about two thirds
-# of all steps, F1 about 0.6), costs 0.01-0.1, a cost warm-up, a positive or undecided z bias,
-# slower slope annealing, lr 5e-3, batch 64, layers (4, 8), (3, 12), (4, 16): none reached 0.7 on
-# seed 1 or 2. An earlier design (words told apart only by their last symbol, a readout of
-# $[h^1; h^2]$) gave 0.46-0.58: there layer 2 reaches the prediction whatever $z^1$ does.
+# | seed | precision | recall | F1 | firing rate | loss, M3LSTM | loss, lone layer 1 |
+# |---|---|---|---|---|---|---|
+# | 0 | 0.484 | 0.647 | 0.554 | 0.40 | 0.214 | 0.307 |
+# | 1 | 0.177 | 0.229 | 0.200 | 0.40 | 0.243 | 0.302 |
+# | 2 | 0.153 | 0.176 | 0.164 | 0.36 | 0.279 | 0.299 |
 #
-# A second search, on seeds 10, 11, 12 so that nothing is selected on the reporting seeds (1500
-# updates each, about 60 s per seed, one thread on the shared machine; measured with
-# `OMP_NUM_THREADS=1 python -m hrl_from_scratch.tasks.boundary_toy --first-seed 10` plus the
-# options named): the default recipe gives F1 0.506, 0.000, 0.673 (median 0.506; seeds 10 and
-# 12 fire on more than half of all steps, seed 11 fires on 30% of the steps but never at an
-# end). A wider straight-through window early (`--a0 0.25`, slope starting at 0.25 instead
-# of 1) keeps $z^1$ alive but it fires too often: 0.442, 0.000, 0.603; `--a0 0.5`: 0.495,
-# 0.198, 0.673; `--a0 0.5 --z-penalty 0.05`: $z^1$ dies on all three seeds, and the loss
-# without any firing (0.204-0.212) is as low as with it; a smaller layer 1, `--a0 0.25
-# --hidden 3 10`: 0.431, 0.514, 0.000; `--hidden 2 16` (default slope): 0.229, 0.305,
-# 0.000 (loss 0.31-0.45: two units cannot follow a word). The firing cost alone decides
-# between firing too often and not at all, because the two-word rule does not need layer 2: a
-# task whose dependency is longer than layer 1 can hold is the next thing to try.
+# Median F1 0.200, **far below the target of 0.9** (the earlier toy, words told apart by their
+# first two symbols and the rule "successor of the word two back", gave 0.934, 0.000, 0.412 on
+# the same seeds). What the new toy does show: it needs the hierarchy. The 2-layer loss
+# (0.21-0.28 nats per symbol; floor with the rule known about 0.17, without any cross-word memory
+# 0.40) is below what a lone 3-unit layer 1 reaches (0.30 on every seed), whereas on the earlier
+# toy a model whose $z^1$ never fired did as well as one that fired. What it does not show: that
+# layer 2 is fed at the word ends. The indicators settle within the first ~100 updates on a
+# pattern of positions, mostly by position within a word pair (the firing rate is flat after
+# that), and keep it: fire at the end of one pair but at an inner symbol of the other, or one step
+# before the end. Such patterns are nearly as good for the loss, because what layer 2 does not
+# get at the end it can get at the next firing, or layer 1 gets it top-down when it flushes one
+# step after firing (the flush still reads the recurrent $h^1_{t-1}$, so a firing one step
+# early loses nothing for good). The firing cost only sets how many positions fire, not which.
+#
+# *How the design was chosen* (seeds 10, 11, 12 only, never 0-2; 1,000-1,500 updates, one
+# thread, 100-240 s per run on the loaded machine; F1 per seed, "lone" = a lone layer 1 of the
+# same size; runs with the words above repeatable with `python -m
+# hrl_from_scratch.tasks.boundary_toy --first-seed 10` and the options named; `--a0 1
+# --updates-per-epoch 30` where no slope is named; the first rows with `--z-penalty 0.02`):
+# - the words and rule above, linear readout of $[h^1; h^2]$ (`--readout-hidden 0`), layers
+#   (4, 16): 0.255 (seed 10), lone 4 units loss 0.27-0.33; a scratch variant in which every word
+#   starts with one shared symbol, with a linear readout of $h^1$: 0.10, 0.29, indicators fire
+#   one step before the end (a flush at the end then marks "a new word comes"), lone 4 units
+#   0.40; there with cost 0.1: $z^1$ dies;
+# - a tanh readout of $[h^1; h^2]$, cost 0.05, layers (4, 16): 0.00, 0.25 (lone 4 units: loss 0.226,
+#   as good: a 4-unit layer carries the rule alone); (2, 16): 0.21, 0.54; (3, 16): 0.33, 0.67;
+# - (3, 16) with a wide first window (`--a0 0.2`) and an epoch of 30 updates: 0.45, 0.85, 0.00;
+#   150 updates: 0.61, 0.79, 0.12; **300 updates: 0.62, 0.91, 0.00 (median 0.62, chosen)**;
+#   lone 3 units: loss 0.244, 0.296, 0.264 against 0.21, 0.22, 0.24;
+# - variants of the 150-update recipe: soft gating for the first 300 updates (`--soft-warmup
+#   300`): 0.39, 0.42, 0.50; the cost 0.1 ramped in over 600 updates: 0.00, -, 0.02 (fires one
+#   step before every end); $z$ bias -1 (start silent): 0.13, 0.00, 0.00; layers (2, 16): 0.00,
+#   -, 0.61; `--a0 0.05 --updates-per-epoch 30`: 0.39 (seed 10), with `--lags 1 3`: 0.46; the
+#   rule fixing only the pair (`--rule pair`, variant random): 0.00, 0.56, 0.00 with losses
+#   0.31-0.32 also where $z^1$ is dead (then the model is a lone layer 1; floor 0.29); longer
+#   words (4-5 symbols, a scratch variant not kept): 0.37, 0.16 although the loss gap to the lone
+#   layer was the largest (0.15-0.16 against 0.23).
+#
+# What would close it, untested: a toy in which a firing away from the end costs information for
+# good (a layer 1 that cannot carry a symbol across its own flush), or an estimator that keeps
+# moving the indicators after they settle (the straight-through window is wide here, yet the
+# pattern does not move).
 #
 # ## Exercises
-# 1. Set `top_indicator=False` and check with a trace that layer 2 never flushes.
+# 1. Train the toy with `top_indicator=True` (layer 2 gets an indicator, which can only make it
+#    flush). What does a flush of layer 2 do to the word history it holds?
 # 2. Train with `z_penalty=0`. Where does $z^1$ fire now, and why is that as good for the loss?
 # 3. Train with the rule "iid" (words independent). Does $z^1$ still find the ends? Why would
 #    a model that fires never do just as well there?
-# 4. Let the readout read $[h^1; h^2]$ (edit `train`). Why may $z^1$ now fire one step late?
+# 4. Train with `readout="h1"` (the readout sees layer 2 only top-down, one step after $z^1$
+#    fires). Why does firing one step before the end then serve the next word's first symbol?
 # 5. Replace straight-through by the plain identity (no a/2 factor, no window) and compare.
 # 6. Derive $\partial m_t / \partial z_{t-1}$ from the product form and find it in
 #    `layer_step_backward`.

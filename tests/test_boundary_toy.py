@@ -156,3 +156,19 @@ def test_sum_rule_with_other_lags():
     assert abs(np.mean(follows) - (0.8 + 0.2 / 4)) < 0.03
     with pytest.raises(ValueError, match="lags"):
         make_batch(rng, 2, 10, lags=(0,))
+
+
+def test_firing_by_position_counts_given_indicators():
+    """A model that fires exactly at the ends gives 1.0 at every (first symbol, last position)
+    and 0.0 elsewhere; checked with a 1-layer stand-in whose z^1 is the true end flags."""
+    from hrl_from_scratch.tasks.boundary_toy import firing_by_position
+
+    class Oracle:
+        def forward(self, x, slope):
+            data = make_batch(np.random.default_rng(7), x.shape[1], x.shape[0])
+            assert np.array_equal(data.x, x)
+            return type("Out", (), {"z": (data.ends[..., None].astype(float),)})(), None
+
+    where = firing_by_position(Oracle(), 1.0, seed=7, batch=4, T=30)
+    ends = {(w[0], len(w) - 1) for w in WORDS}
+    assert where and all(v == (1.0 if k in ends else 0.0) for k, v in where.items())

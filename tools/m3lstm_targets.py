@@ -32,6 +32,10 @@ def boundary_target(seeds=SEEDS, **train_kw):
         lone, lone_head, lone_hist = boundary_toy.train(seed=seed, progress=False, **lone_kw)
         lone_loss = boundary_toy.evaluate(lone, lone_head, lone_hist["slope"])[3]
         f1s.append(f1)
+        where = boundary_toy.firing_by_position(model, hist["slope"])
+        ends = {(w[0], len(w) - 1) for w in boundary_toy.WORDS}
+        print(f"seed {seed}: z^1 fires at (word's first symbol, position): " + ", ".join(
+            f"{k}{'*' if k in ends else ''} {v:.2f}" for k, v in where.items()) + "  (*: ends)")
         print(f"seed {seed}: precision {p:.3f}  recall {r:.3f}  F1 {f1:.3f}  firing rate "
               f"{hist['rate'][-1]:.3f}  eval loss {loss:.3f} (lone layer 1 "
               f"{model.hidden_sizes[0]} units: {lone_loss:.3f})  ({t_m3:.0f} s + "

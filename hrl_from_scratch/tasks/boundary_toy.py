@@ -231,6 +231,23 @@ def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum"
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
 
 
+def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum"):
+    """Where z^1 fires: {(word's first symbol, position in the word): fraction of those steps
+    with z^1 = 1}, over fresh sequences after burn_in steps (position 0 = first symbol)."""
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule)
+    z = model.forward(data.x, slope=slope)[0].z[0][..., 0] > 0.5
+    sym, starts = data.x.argmax(-1), np.zeros_like(data.ends)
+    starts[0], starts[1:] = True, data.ends[:-1]
+    fired = {}
+    for b in range(batch):
+        begin = 0
+        for t in range(T):
+            begin = t if starts[t, b] else begin
+            if t >= burn_in:
+                fired.setdefault((int(sym[begin, b]), t - begin), []).append(z[t, b])
+    return {k: float(np.mean(v)) for k, v in sorted(fired.items())}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3, help="how many seeds")

@@ -266,8 +266,8 @@ plt.show()
 # 64 fresh sequences of 60 symbols; the lone layer 1 is a 3-unit LSTM with the same readout and
 # recipe, its loss on the same sequences), seeds 0, 1, 2, measured with
 # `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 0` (and `1`, `2`, run side by side on the
-# shared, heavily loaded 2-core machine, about 250 s each: 175 s for the M3LSTM, 75 s for the
-# lone LSTM):
+# shared, heavily loaded 2-core machine, 250-320 s each, of which 170-215 s for the M3LSTM and
+# 75-110 s for the lone LSTM; two runs gave identical numbers):
 #
 # | seed | precision | recall | F1 | firing rate | loss, M3LSTM | loss, lone layer 1 |
 # |---|---|---|---|---|---|---|
@@ -288,6 +288,11 @@ plt.show()
 # get at the end it can get at the next firing, or layer 1 gets it top-down when it flushes one
 # step after firing (the flush still reads the recurrent $h^1_{t-1}$, so a firing one step
 # early loses nothing for good). The firing cost only sets how many positions fire, not which.
+# Where $z^1$ fires (fraction of the steps at that position; A = words (0 1 .), B = (2 3 4 .);
+# printed by the same command): seed 0, A first symbol 0.70 and end 0.76, B first symbol 0.70
+# and end 0.54; seed 1, A first symbol 0.63 and end 0.46, B second and third symbols 0.72 and
+# 0.78, B end 0.00; seed 2, A second symbol (one before the end) 1.00 and end 0.35, B first
+# symbol (one after the end of the word before) 0.95, B end 0.00.
 #
 # *How the design was chosen* (seeds 10, 11, 12 only, never 0-2; 1,000-1,500 updates, one
 # thread, 100-240 s per run on the loaded machine; F1 per seed, "lone" = a lone layer 1 of the

@@ -183,7 +183,8 @@ for name in ("m3lstm_straight_through", "m3lstm_straight_through_L2"):
 # marks an end (every last symbol also occurs inside or at the start of another word); the symbol
 # before it does.
 #
-# *Why z^1 should fire there.* The readout reads $[h^1; h^2]$ through one tanh layer. Layer 2
+# *Why z^1 should fire there* (the intent; the runs measured below show it does not suffice).
+# The readout reads $[h^1; h^2]$ through one tanh layer. Layer 2
 # copies its state exactly between two firings of $z^1$ and hears layer 1 only where $z^1_t = 1$
 # (bottom-up term of Eq. 10), so it can hold the word history; firing at a word's last symbol
 # hands it the completed word at the step where the next word's first symbol is predicted. One

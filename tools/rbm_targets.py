@@ -3,6 +3,8 @@
     OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 5 CPU minutes on one thread)
     OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-cd   (level 1 trained with CD-1,
                                                   the recipe before crbm_exact.py, for comparison)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-order 3   (level 1 sees 3 frames, the
+                                                  recipe before the longer history, for comparison)
 """
 
 import argparse
@@ -30,9 +32,14 @@ def bas_target():
           f"median {np.median(lls):.3f} nats (target >= -3.0, optimum {-np.log(14):.3f})")
 
 
-def cart_targets(level1_cd=False):
+def cart_targets(level1_cd=False, level1_order=None):
     rng = np.random.default_rng(0)
-    stack = CRBMStack(rng, StackConfig(level1_exact=None) if level1_cd else None)
+    config = StackConfig()
+    if level1_cd:
+        config.level1_exact = None
+    if level1_order is not None:
+        config.order = (level1_order,) + tuple(config.order[1:])
+    stack = CRBMStack(rng, config)
     stack.fit(expert_traces(TRAIN_LENGTHS, 20, rng), rng, progress=False)
     for name, lengths in (("training lengths", list(TRAIN_LENGTHS)), ("length 20", [20])):
         wins = [cart_eval.closed_loop(stack, L, top, 20, rng).success
@@ -40,7 +47,8 @@ def cart_targets(level1_cd=False):
         print(f"closed loop, top label pinned, {name}: {np.mean(np.concatenate(wins)):.3f} "
               f"of episodes complete 4 alternating deliveries in 4 (L + 4) steps")
     acc, aucs, scores = [], [], []
-    sample = expert_traces(HELD_OUT_LENGTHS, 100, np.random.default_rng(1))  # for the tables
+    # for the window tables: enough traces that a window of up to 24 frames is (almost) always met
+    sample = expert_traces(HELD_OUT_LENGTHS, 1000, np.random.default_rng(1))
     for L in HELD_OUT_LENGTHS:
         traces = expert_traces([L], 10, np.random.default_rng(100 + L))
         rep = cart_eval.replay(stack, traces)
@@ -58,13 +66,17 @@ def cart_targets(level1_cd=False):
 def obs_report(scores, n):
     """Next-observation bits (mean over the held-out lengths) beside baselines and ceilings."""
     mean = {k: np.mean([getattr(s, k) for s in scores]) for k in cart_eval.ObsScores._fields}
-    per_length = ", ".join(f"{L}: {s.crbm:.3f}" for L, s in zip(HELD_OUT_LENGTHS, scores))
+    def per_length(key):
+        return ", ".join(f"{L}: {getattr(s, key):.3f}" for L, s in zip(HELD_OUT_LENGTHS, scores))
+
     print(f"next-observation bits correct (p(obs_t | history), all steps): CRBM stack "
-          f"{mean['crbm']:.3f} (per length {per_length}; target >= 0.95)")
+          f"{mean['crbm']:.3f} (per length {per_length('crbm')}; target >= 0.95)")
     print(f"  baselines: copy obs_(t-1) {mean['copy_previous']:.3f}, "
           f"per-bit majority {mean['majority']:.3f}")
     print(f"  Bayes ceilings: last {n} frames (what level 1 sees) {mean['window']:.3f}, "
           f"whole past (exact filter, lengths uniform over 5, 7, 9, 20) {mean['full_past']:.3f}")
+    print(f"  per length: last {n} frames {per_length('window')}; "
+          f"whole past {per_length('full_past')}")
     gain = {k: (mean["crbm"] - mean["majority"]) / (mean[k] - mean["majority"])
             for k in ("window", "full_past")}
     print(f"  CRBM / ceiling: {mean['crbm'] / mean['window']:.3f} of the {n}-frame ceiling "
@@ -81,6 +93,8 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--level1-cd", action="store_true",
                         help="train level 1 of the stack with CD-1 instead of the exact gradient")
+    parser.add_argument("--level1-order", type=int, default=None,
+                        help="frames in level 1's history (default: StackConfig's)")
     args = parser.parse_args()
     bas_target()
-    cart_targets(args.level1_cd)
+    cart_targets(args.level1_cd, args.level1_order)

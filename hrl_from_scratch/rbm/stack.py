@@ -9,6 +9,11 @@ with CD-k, level 1 by default with the exact gradient of log p(v | u) (crbm_exac
 Departure: the text trains every level by CD; level 1 is small enough to enumerate, and CD-1
 left its p(obs_t | history) below the Bayes ceiling of a 3-frame history where the exact gradient
 reaches it (tools/rbm_targets.py, with and without --level1-cd, measures both).
+Level 1's history length is `StackConfig.order[0]`, 3 frames by default (Sec. 3.2.1's "small
+number of past timestamps"). A longer one (19 frames reaches the whole-past Bayes ceiling of the
+next-observation bits, tools/cart_ceilings.py) raises those bits on the training-range lengths
+but meets, on a longer track, edge-free windows it never saw and then fails there (measured with
+tools/rbm_targets.py --level1-order 19), so it stays an option.
 
 Inference at one time step pins what is known (the observation, a label, a past trajectory, the
 histories) and runs up-down passes over the three levels: level 1's free units are summed out
@@ -55,7 +60,7 @@ def level1_frames(trace):
 @dataclass
 class StackConfig:
     hidden: tuple = (32, 16, 8)
-    order: tuple = (3, 3, 3)
+    order: tuple = (3, 3, 3)         # frames of history per level (level 1's: see above)
     cd: CDConfig = field(default_factory=lambda: CDConfig(k=1, lr=0.05, epochs=100,
                                                           batch_size=100))
     # level 1's 256 visible configurations can be enumerated: None trains it with `cd` like the

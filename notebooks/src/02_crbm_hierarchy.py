@@ -82,11 +82,12 @@ assert acc2 >= 0.9 and auc >= 0.9
 # crossed the track and knows its length.
 
 # %%
-sample = expert_traces(lengths, 20 if FAST else 100, np.random.default_rng(6))
+sample = expert_traces(lengths, 20 if FAST else 500, np.random.default_rng(6))
 s = cart_eval.obs_scores(rep, held_out, sample, list(lengths), stack.levels[0].order)
+n = stack.levels[0].order
 print(f"CRBM {s.crbm:.3f} | copy {s.copy_previous:.3f}, majority {s.majority:.3f} | "
-      f"ceilings: last 3 frames {s.window:.3f}, whole past {s.full_past:.3f}")
-print(f"CRBM on the bits the last 3 frames determine ({s.window_predictable:.2f} of all): "
+      f"ceilings: last {n} frames {s.window:.3f}, whole past {s.full_past:.3f}")
+print(f"CRBM on the bits the last {n} frames determine ({s.window_predictable:.2f} of all): "
       f"{s.crbm_window_predictable:.3f}")
 
 # %% [markdown]

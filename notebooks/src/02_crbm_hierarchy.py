@@ -101,6 +101,21 @@ print(f"CRBM on the bits the last {n} frames determine ({s.window_predictable:.2
 # 0.964 of the whole-past ceiling (0.961 on the 0.823 of bits the whole past determines).
 # With level 1 trained by CD-1 (`python tools/rbm_targets.py --level1-cd`) the stack got 0.912:
 # after a pick and one step left it gave the left edge p = 0.59, where the 3-frame table has 0.21.
+#
+# **A longer level-1 history.** Measured with `OMP_NUM_THREADS=1 python tools/cart_ceilings.py`
+# (tables counted on 16000 expert traces; per length 5, 7, 9, 20): the window ceiling is 0.918
+# (0.875, 0.906, 0.925, 0.964) for every window of 1 to 6 frames, rises from 7 frames on
+# (0.934 at 10, 0.946 at 15) and equals the whole-past ceiling 0.952 (0.927, 0.942, 0.960,
+# 0.979) from 19 frames on: a 19-frame window spans two crossings of a length-9 track, so it
+# holds the track length and the distance travelled. A CRBM with a 19-frame level-1 history
+# (`StackConfig(order=(19, 3, 3))`, exact training as above) gets on validation traces 0.931
+# (0.923, 0.937, 0.950, 0.914): better on the training-range lengths, worse on length 20, where
+# it meets long edge-free windows it never saw in training; the pinned top label then completes
+# no episode on length 20. On the test traces (`OMP_NUM_THREADS=1 python tools/rbm_targets.py
+# --level1-order 19`): bits 0.932 (0.926, 0.939, 0.955, 0.909) against a 19-frame ceiling of
+# 0.951, reward AUC 0.916, labels 1.000 and 1.000, closed loop 1.000 on training lengths and
+# 0.000 on length 20. So the default stays at 3 frames; the 0.95 target needs a memory that
+# transfers to longer tracks, which neither a fixed window nor these upper levels provide.
 
 # %% [markdown]
 # ## Results: the figure of Sec. 3.2.1 (action brightness and policy-node activations)

@@ -82,3 +82,23 @@ def test_seeded_length_6_run_learns():
     tr = Trainer(cfg, Schedule.fixed(6), seed=0).train(6144, progress=False)
     report = evaluate_agent(tr.agent, tr.predictor, cfg, 6, 200, seed=11)
     assert report["success_rate"] >= 0.9, report["success_rate"]
+
+
+def test_slope_anneals_linearly_in_every_network_and_survives_resume(tmp_path):
+    cfg = Config.preset("subgoal", **SMALL, gating="discrete", slope_end=3.0,
+                        slope_anneal_episodes=8)
+    tr = Trainer(cfg, Schedule.fixed(6), seed=0)
+    seen = []
+    for _ in range(4):
+        seen.append(tr.slope())
+        tr.update()
+        nets = (tr.agent, tr.predictor, tr.target)
+        assert all(net.base.net.slope == seen[-1] for net in nets)
+    np.testing.assert_allclose(seen, [1.0, 2.0, 3.0, 3.0])
+    assert Trainer(Config.preset("default"), seed=0).slope() == 1.0
+    part = Trainer(cfg, Schedule.fixed(6), seed=0).train(4, out=tmp_path, progress=False)
+    assert part.slope() == 2.0
+    resumed = Trainer.load(checkpoint_path(tmp_path))
+    assert resumed.agent.base.net.slope == 2.0
+    resumed.train(16, progress=False)
+    same_state(tr, resumed)

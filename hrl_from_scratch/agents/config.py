@@ -32,6 +32,8 @@ class Config:
     hidden_sizes: tuple = (5, 5)      # M3LSTM units per layer; for "lstm" one entry
     gating: str = "soft"              # Sec. 3.4.5: the taxi results use gradual (soft) gates
     slope: float = 1.0                # hard sigmoid slope of z
+    slope_end: float = 0.0            # > slope: anneal the slope linearly up to slope_end
+    slope_anneal_episodes: int = 50_000   # episodes (all agents) over which it rises
     peepholes: bool = False
     z_bias: float = 0.0               # initial bias of every indicator's pre-activation
     z_penalty: float = 0.0            # Departure when > 0: L1 cost on the indicators (sparsity)
@@ -94,6 +96,9 @@ class Config:
         check_float("lr_end", self.lr_end, low=0.0)
         check_int("lr_decay_start", self.lr_decay_start, low=0)
         check_int("lr_decay_episodes", self.lr_decay_episodes, low=1)
+        check_float("slope", self.slope, low=0.0, low_open=True)
+        check_float("slope_end", self.slope_end, low=0.0)
+        check_int("slope_anneal_episodes", self.slope_anneal_episodes, low=1)
         check_float("clip_norm", self.clip_norm, low=0.0, low_open=True)
         check_float("eps_start", self.eps_start, low=0.0, high=1.0)
         check_float("eps_end", self.eps_end, low=0.0, high=1.0)

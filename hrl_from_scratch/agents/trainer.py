@@ -34,6 +34,7 @@ from hrl_from_scratch.core.io import (
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
 from hrl_from_scratch.core.validate import check_int
 from hrl_from_scratch.envs.taxi_rules import sample_layout
+from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 EPISODE_KEYS = ("episodes", "steps", "oracle_steps", "success", "length")
 UPDATE_KEYS = ("update_episodes", "q_error_targets", "q_error_qstar", "eps", "loss_critic",
@@ -86,8 +87,26 @@ class Trainer:
         return decayed(c.lr, max(0, self.episodes - c.lr_decay_start), c.lr_decay_episodes,
                        c.lr_end)
 
+    def slope(self):
+        """The indicators' hard-sigmoid slope a: config.slope, or, when slope_end > slope, the
+        annealing a = min(slope_end, slope + rate * episodes) of rnn/slope.py (HM-LSTM Sec. 3.2:
+        a steeper z~ and a narrower straight-through window as training goes on), with the rate
+        that reaches slope_end after slope_anneal_episodes episodes."""
+        c = self.config
+        if c.slope_end <= c.slope:
+            return c.slope
+        rate = (c.slope_end - c.slope) / c.slope_anneal_episodes
+        return SlopeSchedule(a_max=c.slope_end, rate=rate, a_0=c.slope)(self.episodes)
+
+    def _apply_slope(self):
+        nets = [self.agent, self.predictor] + ([self.target] if self.target is not None else [])
+        for net in nets:
+            if hasattr(net.base, "net"):
+                net.base.net.slope = self.slope()
+
     def update(self):
         """One pass of lines 4-19 over B episodes in lockstep; returns the rollout."""
+        self._apply_slope()
         c, rng, k = self.config, self.rng, self.updates
         B = c.num_agents
         lengths = self.schedule.lengths(self.episodes, B, rng)
@@ -249,6 +268,7 @@ class Trainer:
         for k in tr.history:
             v = ck.extra[f"history/{k}"]
             tr.history[k] = [bool(x) for x in v] if k == "success" else v.tolist()
+        tr._apply_slope()  # evaluation runs at the slope training reached
         return tr
 
 

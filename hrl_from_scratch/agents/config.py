@@ -32,7 +32,9 @@ class Config:
     hidden_sizes: tuple = (5, 5)      # M3LSTM units per layer; for "lstm" one entry
     gating: str = "soft"              # Sec. 3.4.5: the taxi results use gradual (soft) gates
     slope: float = 1.0                # hard sigmoid slope of z
-    slope_end: float = 0.0            # > slope: anneal the slope linearly up to slope_end
+    # The text is silent on the slope; slope_end > slope anneals it linearly up to slope_end
+    # (HM-LSTM's slope annealing, rnn/slope.py), off by default.
+    slope_end: float = 0.0
     slope_anneal_episodes: int = 50_000   # episodes (all agents) over which it rises
     peepholes: bool = False
     z_bias: float = 0.0               # initial bias of every indicator's pre-activation
@@ -161,8 +163,10 @@ DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
 # decayed to 0.01 by 30k episodes and the lr annealed from 3e-3 to 3e-4 over episodes 36k-90k.
 # With training seed 1 on schedule 6:16000,6-15 for 90k episodes (280 s, one core) it met both
 # of issue 7's length-10 targets (1.03 x the scripted steps, layer-1 pickup alignment 1.0);
-# seed 0 with the same preset gave 1.02 x but alignment 0.79: whether the subgoal is marked
-# still depends on the training seed.
+# seed 0 with the same preset gave 1.02 x but alignment 0.79 and seed 2 1.036 x but 0.34
+# (evaluation seed 12345): whether the subgoal is marked still depends on the training seed.
+# Variants tried on seeds 0 and 2 (intrinsic_c 0.05, z_penalty 0.003, lr 1e-2 or 6e-3 decayed
+# from 16k, lr 1e-2 -> 1e-3 over 8k-32k) did not make it robust (issue 7's closing runs).
 # Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
 # from 1.075 at 36k while the layer-1 indicator stayed on the pickup.
 SUBGOAL = dict(DEFAULT, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,

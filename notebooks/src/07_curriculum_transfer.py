@@ -116,6 +116,40 @@ for name, row in rows.items():
 assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 
 # %% [markdown]
+# ## Subgoal discovery over training seeds, and discrete gating
+# The `subgoal` preset (the compositional critic, exploration down to 0.01, the lr annealed
+# from 3e-3 to 3e-4 after 36,000 episodes), measured with `hrl-from-scratch train --preset
+# subgoal --schedule 6:16000,6-15 --agents 32 --episodes 90000 --seed S --out DIR` and
+# `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345
+# --json`, all at 100% success:
+#
+# | training seed | mean steps / scripted | boundary alignment, layer 1 / layer 2 |
+# |---|---|---|
+# | 0 | 1.020 | 0.79 / - (best layer 1) |
+# | 1 | 1.029 | **1.00** / 0.11 |
+# | 2 | 1.036 | 0.34 / 0.11 |
+#
+# The steps target holds on every seed; the alignment target (>= 0.9) only on seed 1, so the
+# median over seeds is 0.79. Seed 2's layer-1 indicator codes a level (near 1 at the start and
+# after the pickup, lower while searching) rather than a spike, and its largest departure from
+# the median falls in the search. Variants tried (each a Config field: the predictor's
+# intrinsic reward `intrinsic_c=0.05`, `z_penalty=0.003`, `lr=0.01` decayed from 16,000
+# episodes, `lr=0.006` likewise, `lr=0.01` falling to 1e-3 over episodes 8,000-32,000) did not
+# make the alignment robust: the high learning rate marks the pickup on layer 2 of seed 2
+# (alignment 1.00 at 1.057 x) but collapses seed 0 to 24% success, and seed 0 ends at 0.79 with
+# every variant that trains it to the end (its misses are the episodes with the packet between
+# the base and the first edge, where the agent picks up and drives on to the edge).
+#
+# Discrete gating (`--gating discrete --set slope_end=5.0 --set slope_anneal_episodes=60000`,
+# the same preset, seed 0, evaluated on seed 12345): 100% success, 1.036 x; alignment 0.11 /
+# 0.04; thresholded boundaries against the pickup (tolerance one step) precision 0.056, recall
+# 0.24, F1 0.090 for layer 1 and 0.044 / 0.036 / 0.039 for layer 2. Layer 1 fires at every
+# base pass (rate 1.00), at 19% of edge turns and on 48% of other steps; layer 2 never at edge
+# turns or base passes and on 10% of other steps (mostly the final approach to the base). Both
+# discrete indicators fire at step 0, which is their largest departure from the median. The
+# best single hidden unit of the same agent reaches 0.96.
+
+# %% [markdown]
 # ## Exercises
 # 1. Change the first phase's target from 95% to 50%: does a half-trained length-6 model still
 #    transfer?

@@ -166,7 +166,8 @@ DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
 # seed 0 with the same preset gave 1.02 x but alignment 0.79 and seed 2 1.036 x but 0.34
 # (evaluation seed 12345): whether the subgoal is marked still depends on the training seed.
 # Variants tried on seeds 0 and 2 (intrinsic_c 0.05, z_penalty 0.003, lr 1e-2 or 6e-3 decayed
-# from 16k, lr 1e-2 -> 1e-3 over 8k-32k) did not make it robust (issue 7's closing runs).
+# from 16k, lr 1e-2 -> 1e-3 over 8k-32k, 64 agents with lr 1e-2 decayed from 16k) did not make
+# it robust (issue 7's closing runs; notebook 07 has the numbers).
 # Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
 # from 1.075 at 36k while the layer-1 indicator stayed on the pickup.
 SUBGOAL = dict(DEFAULT, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,

@@ -137,8 +137,14 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # episodes, `lr=0.006` likewise, `lr=0.01` falling to 1e-3 over episodes 8,000-32,000) did not
 # make the alignment robust: the high learning rate marks the pickup on layer 2 of seed 2
 # (alignment 1.00 at 1.057 x) but collapses seed 0 to 24% success, and seed 0 ends at 0.79 with
-# every variant that trains it to the end (its misses are the episodes with the packet between
-# the base and the first edge, where the agent picks up and drives on to the edge).
+# every variant above that trains it to the end (its misses are the episodes with the packet
+# between the base and the first edge, where the agent picks up and drives on to the edge).
+# Closest: 64 agents with `lr=0.01` decayed from 16,000 episodes (`--agents 64 --set lr=0.01
+# --set lr_decay_start=16000 --set lr_decay_episodes=74000`, about 270-315 s of training each,
+# measured on evaluation seeds 777 / 778): seed 0 1.018 x, best layer 0.905 / 0.888 (layer 1);
+# seed 1 1.037 / 1.045 x, 0.12 / 0.11; seed 2 1.037 / 1.045 x, 1.00 / 1.00 (layer 2); seed 3
+# 1.074 / 1.076 x, 0.32 / 0.33. The median over seeds 0-2 sits at the threshold, seed 1 briefly
+# collapsed to 17% training success and seed 3 misses both targets, so it is not adopted.
 #
 # Discrete gating (`--gating discrete --set slope_end=5.0 --set slope_anneal_episodes=60000`,
 # the same preset, seed 0, evaluated on seed 12345): 100% success, 1.036 x; alignment 0.11 /

@@ -145,6 +145,12 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # seed 1 1.037 / 1.045 x, 0.12 / 0.11; seed 2 1.037 / 1.045 x, 1.00 / 1.00 (layer 2); seed 3
 # 1.074 / 1.076 x, 0.32 / 0.33. The median over seeds 0-2 sits at the threshold, seed 1 briefly
 # collapsed to 17% training success and seed 3 misses both targets, so it is not adopted.
+# With 128 agents (the same arguments, `--agents 128`, 150-160 s each): seed 0 1.028 / 1.037 x,
+# 1.00 / 1.00 (layer 1); seed 1 1.037 / 1.045 x, 0.12 / 0.11; seed 2 1.037 / 1.045 x,
+# 0.885 / 0.905 (layer 1): the same pattern, seed 1 fails. With 128 agents and the whole
+# schedule doubled (`--schedule 6:32000,6-15 --episodes 180000 --set lr_decay_start=32000
+# --set lr_decay_episodes=148000 --set eps_decay_episodes=60000`, 275-330 s each): best layer
+# 0.29, 0.22, 0.79 on seeds 0, 1, 2 (evaluation seed 777; 1.020 / 1.055 / 1.055 x), worse.
 #
 # Discrete gating (`--gating discrete --set slope_end=5.0 --set slope_anneal_episodes=60000`,
 # the same preset, seed 0, evaluated on seed 12345): 100% success, 1.036 x; alignment 0.11 /

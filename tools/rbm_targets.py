@@ -3,8 +3,8 @@
     OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 5 CPU minutes on one thread)
     OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-cd   (level 1 trained with CD-1,
                                                   the recipe before crbm_exact.py, for comparison)
-    OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-order 3   (level 1 sees 3 frames, the
-                                                  recipe before the longer history, for comparison)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-order 19   (level 1 sees 19 frames, the
+                                                  window that reaches the whole-past ceiling)
 """
 
 import argparse

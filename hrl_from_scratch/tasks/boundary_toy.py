@@ -206,8 +206,8 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
-        dz, lam = None, z_penalty * min(1.0, (u + 1) / penalty_warmup) if penalty_warmup \
-            else z_penalty
+        lam = z_penalty * (min(1.0, (u + 1) / penalty_warmup) if penalty_warmup else 1.0)
+        dz = None
         if model.has_z(1):  # d(lam * mean z^1) / dz^1
             dz = (np.full_like(out.z[0], lam / (T * batch)),) + (None,) * (model.L - 1)
         dout = out._replace(h=feature_grads(model, dfeat, readout), z=dz, final=None)

@@ -4,6 +4,11 @@ and given the whole past (cart_bayes.belief_filter). Same test traces as tools/r
 
     OMP_NUM_THREADS=1 python tools/cart_ceilings.py            (about 3 CPU minutes)
     OMP_NUM_THREADS=1 python tools/cart_ceilings.py --per-length 200 --max-window 12   (quick)
+    OMP_NUM_THREADS=1 python tools/cart_ceilings.py --lengths 4 5 6 7 8 9 10 --max-window 0
+
+The last one asks what can be reached on the training lengths of tools/rbm_targets.py (4-10):
+the whole-past row is the Bayes optimum for a predictor that knows only that the length is one
+of them; the "length known" row is the optimum when the exact length is told as well.
 
 The window tables are counted on `--per-length` expert traces per length and level-3 policy
 (lengths mixed as in the test); a window the sample never met gets the bits' marginal, and the
@@ -21,15 +26,15 @@ HELD_OUT_LENGTHS = (5, 7, 9, 20)
 
 
 def test_traces(L):
-    """The held-out traces of tools/rbm_targets.py for track length L."""
+    """The held-out traces of tools/rbm_targets.py for track length L (same seeds for any L)."""
     return expert_traces([L], 10, np.random.default_rng(100 + L))
 
 
 def scores(predict, tests):
     """Fraction of next-observation bits correct, per length."""
     return [float(np.mean(cart_bayes.bits_correct(
-        np.stack([predict(tr) for tr in tests[L]], axis=1),
-        np.stack([tr.obs for tr in tests[L]], axis=1)))) for L in HELD_OUT_LENGTHS]
+        np.stack([predict(tr) for tr in traces], axis=1),
+        np.stack([tr.obs for tr in traces], axis=1)))) for traces in tests.values()]
 
 
 def row(name, s, extra=""):
@@ -37,23 +42,29 @@ def row(name, s, extra=""):
     print(f"{name:>12}  {cells}   mean {np.mean(s):.3f}{extra}", flush=True)
 
 
-def main(per_length, max_window):
-    tests = {L: test_traces(L) for L in HELD_OUT_LENGTHS}
-    sample = expert_traces(HELD_OUT_LENGTHS, per_length, np.random.default_rng(1))
-    print(f"next-observation bits correct; columns: track lengths {HELD_OUT_LENGTHS}; "
+def main(lengths, per_length, max_window):
+    tests = {L: test_traces(L) for L in lengths}
+    sample = expert_traces(lengths, per_length, np.random.default_rng(1))
+    print(f"next-observation bits correct; columns: track lengths {tuple(lengths)}; "
           f"tables counted on {len(sample)} traces")
     row("copy", scores(cart_bayes.copy_previous, tests))
     for n in range(max_window + 1):
         table = cart_bayes.WindowTable(sample, n)
         row("majority" if n == 0 else f"window {n}", scores(table.predict, tests),
             f"   (unseen windows: {table.unseen})")
-    row("whole past", scores(lambda tr: cart_bayes.belief_filter(tr, HELD_OUT_LENGTHS), tests))
+    row("whole past", scores(lambda tr: cart_bayes.belief_filter(tr, lengths), tests))
+    row("length known", scores(lambda tr: cart_bayes.belief_filter(tr, [tr.length]), tests))
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lengths", type=int, nargs="+", default=list(HELD_OUT_LENGTHS),
+                        help="track lengths to test on (default: the held-out lengths of "
+                             "tools/rbm_targets.py); the whole-past prior is uniform over them")
     parser.add_argument("--per-length", type=int, default=2000,
                         help="sample traces per length and level-3 policy for the tables")
     parser.add_argument("--max-window", type=int, default=24, help="largest window n (frames)")
     args = parser.parse_args()
-    main(args.per_length, args.max_window)
+    if min(args.lengths) < 3:
+        parser.error(f"--lengths: expected track lengths >= 3, got {args.lengths}")
+    main(args.lengths, args.per_length, args.max_window)

@@ -116,6 +116,14 @@ print(f"CRBM on the bits the last {n} frames determine ({s.window_predictable:.2
 # 0.951, reward AUC 0.916, labels 1.000 and 1.000, closed loop 1.000 on training lengths and
 # 0.000 on length 20. So the default stays at 3 frames; the 0.95 target needs a memory that
 # transfers to longer tracks, which neither a fixed window nor these upper levels provide.
+#
+# **What the training lengths allow.** On the training lengths themselves no predictor reaches
+# 0.95: `OMP_NUM_THREADS=1 python tools/cart_ceilings.py --lengths 4 5 6 7 8 9 10 --max-window 0`
+# gives the whole-past ceiling 0.942 (0.915 on length 4 up to 0.961 on length 9), and 0.953 even
+# when the exact length is told. The packet bit is what cannot be known: a new packet appears
+# at a random cell, so on short tracks a large share of the steps are guesses. On the held-out
+# mix (5, 7, 9, 20) the target is 0.002 below the whole-past ceiling (0.952; told the length,
+# 0.960): it asks for 99.8% of the Bayes optimum, counting included, on a length never trained.
 
 # %% [markdown]
 # ## Results: the figure of Sec. 3.2.1 (action brightness and policy-node activations)

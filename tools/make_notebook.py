@@ -31,6 +31,8 @@ def build(src_text):
         else:
             lines.append(line)
     flush()
+    for i, cell in enumerate(cells):
+        cell["id"] = f"cell-{i:03d}"   # fixed ids, so a rebuild changes only the edited cells
     nb = nbformat.v4.new_notebook(cells=cells)
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                  "language": "python"}

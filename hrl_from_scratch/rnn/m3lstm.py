@@ -44,6 +44,7 @@ from hrl_from_scratch.core.validate import (
     check_int,
     check_rng,
 )
+from hrl_from_scratch.rnn.m3lstm_sequence import sequence_backward, sequence_forward
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices, layer_step_backward, layer_step_forward
 from hrl_from_scratch.rnn.slope import GATINGS
 
@@ -201,8 +202,33 @@ class M3LSTM(Module):
         rnn.slope.SlopeSchedule). z_given: optional tuple over layers of (T, B, 1) indicator
         values that replace the computed ones (z frozen; ignored on a top layer without an
         indicator); backward then also returns their gradient.
-        Returns (M3Output(h, z, final), cache).
+        Returns (M3Output(h, z, final), cache). Runs rnn/m3lstm_sequence.py (the products that
+        are not on the recurrence taken out of the time loop); forward_reference is the plain
+        loop over the step functions that it is tested against. cache["steps"][t][k] holds
+        layer k+1's selectors zF, zU, zC and s_z at step t.
         """
+        state, slope = self._check_forward(x, state0, slope, z_given)
+        h_seq, z_seq, final, cache = sequence_forward(self, x, state, slope, z_given)
+        return M3Output(h_seq, z_seq, M3State(*final)), cache
+
+    def backward(self, dout, cache):
+        """BPTT over the cache of forward (rnn/m3lstm_sequence.py); see backward_reference.
+
+        dout: an M3Output of gradients (any entry may be None for zero), dout.final an M3State.
+        Returns ((dx, dstate0), grads), or ((dx, dstate0, dz_given), grads) after a forward
+        with z_given.
+        """
+        T, B, L = cache["T"], cache["B"], self.L
+        self._check_dout(dout, T, B)
+        dfinal = [[_get(dout.final, field, k) for k in range(L)] for field in ("h", "m", "z")]
+        dx, dstate0, dz_given, grads = sequence_backward(
+            self, _fill(dout.h, L), _fill(dout.z, L), dfinal, cache)
+        dstate0 = M3State(*(tuple(a) for a in dstate0))
+        dinputs = (dx, dstate0) if dz_given is None else (dx, dstate0, tuple(dz_given))
+        return dinputs, grads
+
+    def _check_forward(self, x, state0, slope, z_given):
+        """Validate forward's inputs; returns (state0 or the zero state, slope)."""
         check_array("x", x, shape=(None, None, self.input_size))
         T, B, _ = x.shape
         state = self.initial_state(B) if state0 is None else self._check_state("state0", state0, B)
@@ -213,6 +239,14 @@ class M3LSTM(Module):
                                  f"got {type(z_given).__name__}")
             for k, zg in enumerate(z_given):
                 check_array(f"z_given[{k}]", zg, shape=(T, B, 1))
+        return state, slope
+
+    def forward_reference(self, x, state0=None, slope=None, z_given=None):
+        """forward as a plain loop over time of _step (the layer-step functions of
+        rnn/m3lstm_step.py): the readable reference the fast forward is tested against.
+        cache["steps"][t][k] is layer k+1's StepCache at step t."""
+        state, slope = self._check_forward(x, state0, slope, z_given)
+        T, B, _ = x.shape
         state0, steps = state, []
         h_seq = [np.empty((T, B, H), x.dtype) for H in self.hidden_sizes]
         z_seq = [np.empty((T, B, 1), x.dtype) for _ in self.hidden_sizes]
@@ -225,8 +259,9 @@ class M3LSTM(Module):
         out = M3Output(tuple(h_seq), tuple(z_seq), state)
         return out, {"steps": steps, "z_given": z_given is not None, "T": T, "B": B}
 
-    def backward(self, dout, cache):
-        """BPTT: a reversed loop over time; within a step, layers from top to bottom.
+    def backward_reference(self, dout, cache):
+        """backward over the cache of forward_reference: a reversed loop over time; within a step,
+        layers from top to bottom (layer_step_backward).
 
         dout: an M3Output of gradients (any entry may be None for zero), dout.final an M3State.
         Returns ((dx, dstate0), grads), or ((dx, dstate0, dz_given), grads) after a forward

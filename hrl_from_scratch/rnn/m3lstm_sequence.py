@@ -1,0 +1,296 @@
+"""The M3LSTM of rnn/m3lstm.py over a whole sequence: the same equations (6)-(10) as the step
+functions of rnn/m3lstm_step.py, with every product that is not on the recurrence taken out of the
+time loop and the products that are on it merged, one per layer and step each way.
+
+Shapes: batch rows, `h @ U` for the text's `U h`; sequences time-major (T, B, .).
+
+Forward. The gated inputs of layer l at step t are stacked side by side,
+    r_t^l = [ h_{t-1}^l | z_{t-1}^l h_{t-1}^{l+1} | z_t^{l-1} h_t^{l-1} ]        (B, K_l)
+(no top-down block on the top layer, no bottom-up block on layer 1), and so are its weights,
+    V^l = [ U^l ; U_td^l ; W^l ]                                                (K_l, n_l),
+so that Eq. (10) is one product per layer and step: s_t^l = r_t^l V^l + b^l. Layer 1's bottom-up
+term is z^0 h^0 W^1 = x_t W^1 (z^0 = 1), which does not depend on the recurrence:
+    A = X W^1 + b^1        all T steps as one (T B, D) x (D, n_1) product before the loop.
+One tanh per step gives f, i, o and g: sigm(a) = (1 + tanh(a / 2)) / 2, with the f, i, o columns
+of V, A and b halved once (exact: a power of two; the peepholes are halved too).
+Backward (BPTT). The factors of m3lstm_step.layer_step_backward that do not depend on the
+upstream gradients are computed for all steps at once before the loop (see _factors), so that a
+backward step of layer l is
+    dm = dm_{t+1} + dh C;  ds = [dm K_f | dm K_i | dh K_o | dm K_g | dz D_z]
+    dz_{t-1}^l, dz_t^{l-1} += row sums of [dm | dh] P (the selectors' part)
+    dr = ds V^T = [dh_{t-1} part | e_td | e_bu]                                 one product
+    dh_{t-1}^l = dh zC + dr_rec;  dh_{t-1}^{l+1} += z_{t-1}^l e_td;  dh_t^{l-1} += z_t^{l-1} e_bu
+    dz_{t-1}^l += sum h_{t-1}^{l+1} e_td;  dz_t^{l-1} += sum h_t^{l-1} e_bu
+(the last two are sum ds (h U_td) and sum ds (h W) of the step functions, with the ungated
+products moved to the other side). The weight gradients are one product each after the loop, from
+the stored r_t^l and ds_t^l of all T B rows: dV^l = R^T dS (split into dU, dU_td, dW), db = sum dS,
+dW^1 = X^T dS^1 and dx = dS^1 W^1^T.
+The reference is M3LSTM.forward_reference / backward_reference, the loop over the step functions;
+tests hold this file to it within 1e-12 (sums run in another order, sigm and tanh come from exp).
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from hrl_from_scratch.core.functional import hard_sigmoid_deriv, tanh_into
+from hrl_from_scratch.rnn.m3lstm_step import gate_slices
+from hrl_from_scratch.rnn.slope import indicator
+
+
+class StepView(NamedTuple):
+    """One layer at one step: the selectors (zF, zU, zC) and s_z (None without an indicator),
+    (B, 1) views with the names of m3lstm_step.StepCache (what notebooks read from the cache)."""
+
+    zF: np.ndarray
+    zU: np.ndarray
+    zC: np.ndarray
+    s_z: np.ndarray | None
+
+
+class _Layer:
+    """The arrays of one layer over the sequence (k = l - 1, 0-based).
+
+    R (T+1, B, K): r_t in R[t] (R[t+1, :, :H] is h_t, so R[1:, :, :H] is the output);
+    Y (T, B, n): f, i, o, g after their nonlinearities and s_z; M (T+1, B, H) the cells with
+    M[0] = m_0; TM (T, B, H) tanh(m_t); IG (T, B, H) i g; Z (T+1, B, 1) the indicators with
+    Z[0] = z_0; ZU, ZC (T, B, 1) the update and copy selectors (zF is Z[:-1]).
+    """
+
+    def __init__(self, net, k, T, B, dt):
+        l, sizes = k + 1, net.hidden_sizes
+        self.p = net.layer_params(l)
+        self.H = H = sizes[k]
+        self.Ha = sizes[k + 1] if l < net.L else 0
+        self.Hb = sizes[k - 1] if k > 0 else 0
+        self.has_z = net.has_z(l)
+        self.sl = gate_slices(H)
+        self.td, self.bu = slice(H, H + self.Ha), slice(H + self.Ha, H + self.Ha + self.Hb)
+        blocks = [self.p["U"]] + ([self.p["U_td"]] if self.Ha else []) \
+            + ([self.p["W"]] if self.Hb else [])
+        self.V = np.concatenate(blocks, axis=0).astype(dt, copy=False)
+        self.V_half = _halve_fio(self.V, H)
+        self.b_half = _halve_fio(self.p["b"], H).astype(dt, copy=False)
+        n, K = self.V.shape[1], self.V.shape[0]
+        self.R, self.Y = np.empty((T + 1, B, K), dt), np.empty((T, B, n), dt)
+        self.M, self.TM, self.IG = (np.empty((T + 1, B, H), dt), np.empty((T, B, H), dt),
+                                    np.empty((T, B, H), dt))
+        self.Z, self.ZU, self.ZC = (np.empty((T + 1, B, 1), dt), np.empty((T, B, 1), dt),
+                                    np.empty((T, B, 1), dt))
+        if "p_f" in self.p:
+            self.p_half = {k_: 0.5 * self.p[k_] for k_ in ("p_f", "p_i", "p_o")}
+
+
+def _halve_fio(a, H):
+    """A copy of a (..., n) with the f, i, o columns (the first 3H) halved."""
+    a = np.array(a)
+    a[..., :3 * H] *= 0.5
+    return a
+
+
+def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
+    """Eqs. (10), (9), (7), (8) for one layer at step t; writes Y[t], M[t+1], TM[t], IG[t],
+    Z[t+1], ZU[t], ZC[t] and h_t into R[t+1, :, :H]. a_in: A[t] (layer 1) or the halved bias."""
+    H, sl = ly.H, ly.sl
+    y = np.matmul(ly.R[t], ly.V_half, out=ly.Y[t])          # s / 2 in the f, i, o columns
+    y += a_in
+    f, i, o, g = y[:, sl["f"]], y[:, sl["i"]], y[:, sl["o"]], y[:, sl["g"]]
+    m_prev, m, tanh_m, ig = ly.M[t], ly.M[t + 1], ly.TM[t], ly.IG[t]
+    h_prev, h, z_prev = ly.R[t, :, :H], ly.R[t + 1, :, :H], ly.Z[t]
+    if "p_f" in ly.p:
+        f += ly.p_half["p_f"] * m_prev
+        i += ly.p_half["p_i"] * m_prev
+        sig = y[:, :2 * H]
+        tanh_into(sig, sig)
+        tanh_into(g, g)
+    else:
+        sig = y[:, :3 * H]
+        tanh_into(y[:, :4 * H], y[:, :4 * H])
+    sig += 1.0
+    sig *= 0.5                                               # f, i (and o): (1 + tanh(a/2)) / 2
+    if ly.has_z:
+        ly.Z[t + 1] = indicator(y[:, sl["z"]], slope, gating)[1] if z_given is None else z_given
+    else:
+        ly.Z[t + 1] = 0.0
+    zF, zU, zC = z_prev, ly.ZU[t], ly.ZC[t]
+    np.multiply(1.0 - z_prev, z_below, out=zU)
+    np.multiply(1.0 - z_prev, 1.0 - z_below, out=zC)
+    np.multiply(i, g, out=ig)
+    np.multiply(f, m_prev, out=m)
+    m += ig
+    m *= zU
+    m += zF * ig
+    m += zC * m_prev                             # m = zF (i g) + zU (f m_prev + i g) + zC m_prev
+    if "p_o" in ly.p:
+        o += ly.p_half["p_o"] * m
+        tanh_into(o, o)
+        o += 1.0
+        o *= 0.5
+    tanh_into(m, tanh_m)
+    np.multiply(o, tanh_m, out=h)
+    h *= 1.0 - zC
+    h += zC * h_prev                             # h = (1 - zC) o tanh(m) + zC h_prev
+    return ly.Z[t + 1]
+
+
+def sequence_forward(net, x, state0, slope, z_given):
+    """Eqs. (6)-(10) over x (T, B, D) from state0 (an M3State); z_given None or a tuple over
+    layers of (T, B, 1). Returns (h tuple (T, B, H_l), z tuple (T, B, 1), final (h, m, z) tuples,
+    cache)."""
+    T, B, D = x.shape
+    dt = np.result_type(x, net.params["W1"])
+    layers = [_Layer(net, k, T, B, dt) for k in range(net.L)]
+    for k, ly in enumerate(layers):
+        ly.R[0, :, :ly.H], ly.M[0], ly.Z[0] = state0.h[k], state0.m[k], state0.z[k]
+        if ly.Ha:
+            np.multiply(state0.z[k], state0.h[k + 1], out=ly.R[0, :, ly.td])
+    p1, H1 = layers[0].p, layers[0].H
+    A = x.reshape(T * B, D) @ p1["W"]
+    A += p1["b"]
+    A[:, :3 * H1] *= 0.5
+    A = A.reshape(T, B, -1)
+    one = np.ones((B, 1), dt)
+    with np.errstate(over="ignore"):     # sigm and tanh from exp: overflow to inf is the limit
+        for t in range(T):
+            z_below = one                                        # z_t^0 = 1
+            for k, ly in enumerate(layers):
+                zg = z_given[k][t] if (z_given is not None and ly.has_z) else None
+                a_in = A[t] if k == 0 else ly.b_half
+                z = _layer_forward(ly, t, a_in, z_below, zg, slope, net.gating)
+                h = ly.R[t + 1, :, :ly.H]
+                if k + 1 < net.L:                                # z_t^l h_t^l, up
+                    above = layers[k + 1]
+                    np.multiply(z, h, out=above.R[t, :, above.bu])
+                if k > 0:                                        # z_t^{l-1} h_t^l, down, at t+1
+                    below = layers[k - 1]
+                    np.multiply(below.Z[t + 1], h, out=below.R[t + 1, :, below.td])
+                z_below = z
+    h_seq = tuple(np.ascontiguousarray(ly.R[1:, :, :ly.H]) for ly in layers)
+    z_seq = tuple(ly.Z[1:].copy() for ly in layers)
+    final = (tuple(h[-1] for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
+             tuple(z[-1] for z in z_seq))
+    steps = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
+                            ly.Y[t, :, ly.sl["z"]] if ly.has_z else None) for ly in layers)
+             for t in range(T)]
+    cache = {"steps": steps, "layers": layers, "x": x, "slope": slope,
+             "z_free": z_given is None, "z_given": z_given is not None, "T": T, "B": B}
+    return h_seq, z_seq, final, cache
+
+
+def _factors(ly, z_below, slope, z_free, with_below):
+    """The backward factors of one layer for all T steps (T, B, .), from m3lstm_step's lines:
+    da_o = dh K_o, dm = dm_next + dh C, da_f, da_i, ds_g = dm (K_f, K_i, K_g),
+    dm_prev = dm K_m, ds_z = dz D_z, and P (T, B, 1 or 2, 2H) with
+    [dz_prev, dz_below] (selector part) = P [dm | dh]."""
+    H, sl, p = ly.H, ly.sl, ly.p
+    f, i, o, g = (ly.Y[:, :, sl[c]] for c in ("f", "i", "o", "g"))
+    m_prev, m, tanh_m, ig = ly.M[:-1], ly.M[1:], ly.TM, ly.IG
+    h_prev, zF, zU, zC = ly.R[:-1, :, :H], ly.Z[:-1], ly.ZU, ly.ZC
+    zFU = zF + zU
+    K = {"o": (1.0 - zC) * tanh_m * o * (1.0 - o),
+         "f": zU * m_prev * f * (1.0 - f),
+         "i": zFU * g * i * (1.0 - i),
+         "g": zFU * i * (1.0 - g * g)}
+    C = (1.0 - zC) * o * (1.0 - tanh_m * tanh_m)
+    Km = zU * f + zC
+    if "p_f" in p:
+        C += K["o"] * p["p_o"]
+        Km += K["f"] * p["p_f"] + K["i"] * p["p_i"]
+    fm_ig = f * m_prev + ig
+    q = h_prev - o * tanh_m
+    rows = 2 if with_below else 1
+    P = np.empty((ly.Y.shape[0], ly.Y.shape[1], rows, 2 * H), ly.Y.dtype)
+    # dz_prev = dzF - dzU z_below - dzC (1 - z_below); dz_below = (dzU - dzC)(1 - z_prev), with
+    # dzF = sum dm ig, dzU = sum dm (f m_prev + ig), dzC = sum dm m_prev + sum dh q
+    P[:, :, 0, :H] = ig - z_below * fm_ig - (1.0 - z_below) * m_prev
+    P[:, :, 0, H:] = -(1.0 - z_below) * q
+    if with_below:
+        P[:, :, 1, :H] = (1.0 - zF) * (fm_ig - m_prev)
+        P[:, :, 1, H:] = -(1.0 - zF) * q
+    Dz = None
+    if ly.has_z:
+        Dz = np.zeros_like(zF)
+        if z_free:
+            Dz[...] = hard_sigmoid_deriv(ly.Y[:, :, sl["z"]], slope)
+    return K, C, Km, P, Dz
+
+
+def _layer_backward(ly, t, fac, dH, dM, dZ, dS, dR, G, zz):
+    """One backward step of one layer. dH[k], dM[k], dZ[k] hold the total gradients on h_t, m_t,
+    z_t (dout added); they are overwritten with those on h_{t-1}, m_{t-1}, z_{t-1} (selector
+    and recurrent parts). Returns (e_td, e_bu, zz) for the neighbours."""
+    K, C, Km, P, Dz = fac
+    H, sl = ly.H, ly.sl
+    dm, dh = G[:, :H], G[:, H:]
+    dh[...] = dH
+    np.multiply(dh, C[t], out=dm)
+    dm += dM
+    ds = dS[t]
+    np.multiply(dm, K["f"][t], out=ds[:, sl["f"]])
+    np.multiply(dm, K["i"][t], out=ds[:, sl["i"]])
+    np.multiply(dh, K["o"][t], out=ds[:, sl["o"]])
+    np.multiply(dm, K["g"][t], out=ds[:, sl["g"]])
+    if Dz is not None:
+        np.multiply(dZ, Dz[t], out=ds[:, sl["z"]])
+    np.matmul(P[t], G[:, :, None], out=zz)               # selector parts of dz_prev, dz_below
+    np.multiply(dm, Km[t], out=dM)                        # dm_{t-1}
+    np.matmul(ds, ly.V.T, out=dR)
+    np.multiply(dh, ly.ZC[t], out=dH)
+    dH += dR[:, :H]                                       # dh_{t-1} = dh zC + ds U^T
+    dZ[...] = zz[:, 0]
+    return dR[:, ly.td], dR[:, ly.bu]
+
+
+def sequence_backward(net, dh_out, dz_out, dfinal, cache):
+    """BPTT over the cache of sequence_forward. dh_out, dz_out: lists over layers of (T, B, .)
+    arrays or None; dfinal: lists (h, m, z) over layers of (B, .) arrays or None.
+    Returns (dx (T, B, D), dstate0 (h, m, z) lists, dz_given list or None, grads)."""
+    layers, x, T, B = cache["layers"], cache["x"], cache["T"], cache["B"]
+    L, dt = len(layers), layers[0].Y.dtype
+    ones = np.ones((T, B, 1), dt)
+    facs = [_factors(ly, layers[k - 1].Z[1:] if k else ones, cache["slope"], cache["z_free"],
+                     k > 0) for k, ly in enumerate(layers)]
+    dH = [np.zeros((B, ly.H), dt) if d is None else np.array(d, dt)
+          for ly, d in zip(layers, dfinal[0])]
+    dM = [np.zeros((B, ly.H), dt) if d is None else np.array(d, dt)
+          for ly, d in zip(layers, dfinal[1])]
+    dZ = [np.zeros((B, 1), dt) if d is None else np.array(d, dt) for d in dfinal[2]]
+    dS = [np.empty(ly.Y.shape, dt) for ly in layers]
+    dR = [np.empty(ly.R.shape[1:], dt) for ly in layers]
+    G = [np.empty((B, 2 * ly.H), dt) for ly in layers]
+    zz = [np.empty((B, 2 if k else 1, 1), dt) for k in range(L)]
+    dz_given = [np.zeros((T, B, 1), dt) for _ in layers] if cache["z_given"] else None
+    for t in reversed(range(T)):
+        for k in reversed(range(L)):
+            ly = layers[k]
+            if dh_out[k] is not None:
+                dH[k] += dh_out[k][t]
+            if dz_out[k] is not None:
+                dZ[k] += dz_out[k][t]
+            if dz_given is not None and ly.has_z:
+                dz_given[k][t] = dZ[k]
+            e_td, e_bu = _layer_backward(ly, t, facs[k], dH[k], dM[k], dZ[k], dS[k], dR[k],
+                                         G[k], zz[k])
+            if ly.Ha:                                    # into h_{t-1}^{l+1} and z_{t-1}^l
+                dH[k + 1] += ly.Z[t] * e_td
+                dZ[k] += np.sum(layers[k + 1].R[t, :, :ly.Ha] * e_td, axis=1, keepdims=True)
+            if k > 0:                                    # into h_t^{l-1} and z_t^{l-1}
+                below = layers[k - 1]
+                dH[k - 1] += below.Z[t + 1] * e_bu
+                dZ[k - 1] += zz[k][:, 1]
+                dZ[k - 1] += np.sum(below.R[t + 1, :, :ly.Hb] * e_bu, axis=1, keepdims=True)
+    grads = {}
+    for k, ly in enumerate(layers):
+        l, dS2 = k + 1, dS[k].reshape(T * B, -1)
+        dV = ly.R[:T].reshape(T * B, -1).T @ dS2
+        grads[f"U{l}"], grads[f"b{l}"] = dV[:ly.H], dS2.sum(axis=0)
+        if ly.Ha:
+            grads[f"U_td{l}"] = dV[ly.td]
+        grads[f"W{l}"] = dV[ly.bu] if k else x.reshape(T * B, -1).T @ dS2
+        if "p_f" in ly.p:
+            sl = ly.sl
+            grads[f"p_f{l}"] = np.sum(dS[k][:, :, sl["f"]] * ly.M[:-1], axis=(0, 1))
+            grads[f"p_i{l}"] = np.sum(dS[k][:, :, sl["i"]] * ly.M[:-1], axis=(0, 1))
+            grads[f"p_o{l}"] = np.sum(dS[k][:, :, sl["o"]] * ly.M[1:], axis=(0, 1))
+    dx = (dS[0].reshape(T * B, -1) @ layers[0].p["W"].T).reshape(x.shape)
+    return dx, (dH, dM, dZ), dz_given, grads

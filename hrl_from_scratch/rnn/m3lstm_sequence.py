@@ -184,7 +184,7 @@ def _factors(ly, z_below, slope, z_free, with_below):
     [dz_prev, dz_below] (selector part) = P [dm | dh]."""
     H, sl, p = ly.H, ly.sl, ly.p
     f, i, o, g = (ly.Y[:, :, sl[c]] for c in ("f", "i", "o", "g"))
-    m_prev, m, tanh_m, ig = ly.M[:-1], ly.M[1:], ly.TM, ly.IG
+    m_prev, tanh_m, ig = ly.M[:-1], ly.TM, ly.IG
     h_prev, zF, zU, zC = ly.R[:-1, :, :H], ly.Z[:-1], ly.ZU, ly.ZC
     zFU = zF + zU
     K = {"o": (1.0 - zC) * tanh_m * o * (1.0 - o),

@@ -120,8 +120,9 @@ def test_straight_through_reaches_the_z_bias():
 def test_straight_through_check_catches_a_wrong_estimator(monkeypatch):
     """The model-level check fails when backward drops the hard sigmoid's factor (plain identity):
     so it really tests the definition, not just that the code runs."""
-    from hrl_from_scratch.rnn import m3lstm_step
-    monkeypatch.setattr(m3lstm_step, "straight_through_backward", lambda dz, s_z, a: dz)
+    from hrl_from_scratch.rnn import m3lstm_sequence, m3lstm_step
+    for module in (m3lstm_step, m3lstm_sequence):
+        monkeypatch.setattr(module, "straight_through_backward", lambda dz, s_z, a: dz)
     rows = m3lstm_cases.straight_through_model_case("st_identity", 2, False, True)
     assert not all(r.passed for r in rows)
 
@@ -137,15 +138,20 @@ def test_surrogate_forward_equals_the_discrete_forward():
 
 
 def test_step_matches_forward_exactly():
+    """step runs the same layer-step functions as forward_reference: bit-identical. forward over
+    T > 1 (rnn/m3lstm_sequence.py) sums in another order: within 1e-12, the same indicators."""
     model, rng = make(L=3, gating="discrete", peepholes=True)
     x = rng.normal(size=(6, 2, 3))
+    ref, _ = model.forward_reference(x, slope=1.7)
     out, _ = model.forward(x, slope=1.7)
     state = model.initial_state(2)
     for t in range(6):
         h, z, state = model.step(x[t], state, slope=1.7)
         for k in range(3):
-            assert np.array_equal(h[k], out.h[k][t]) and np.array_equal(z[k], out.z[k][t])
-    assert all(np.array_equal(a, b) for a, b in zip(flatten(state), flatten(out.final)))
+            assert np.array_equal(h[k], ref.h[k][t]) and np.array_equal(z[k], ref.z[k][t])
+            np.testing.assert_allclose(h[k], out.h[k][t], rtol=0, atol=1e-12)
+            assert np.array_equal(z[k], out.z[k][t])
+    assert all(np.array_equal(a, b) for a, b in zip(flatten(state), flatten(ref.final)))
 
 
 def test_concat_and_split():

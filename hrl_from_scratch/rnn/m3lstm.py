@@ -202,22 +202,31 @@ class M3LSTM(Module):
         rnn.slope.SlopeSchedule). z_given: optional tuple over layers of (T, B, 1) indicator
         values that replace the computed ones (z frozen; ignored on a top layer without an
         indicator); backward then also returns their gradient.
-        Returns (M3Output(h, z, final), cache). Runs rnn/m3lstm_sequence.py (the products that
-        are not on the recurrence taken out of the time loop); forward_reference is the plain
-        loop over the step functions that it is tested against. cache["steps"][t][k] holds
-        layer k+1's selectors zF, zU, zC and s_z at step t.
+        Returns (M3Output(h, z, final), cache). For T > 1 this runs rnn/m3lstm_sequence.py (the
+        products that are not on the recurrence taken out of the time loop), tested against
+        forward_reference, the plain loop over the step functions; cache["steps"][t][k] then
+        holds layer k+1's selectors zF, zU, zC and s_z at step t. A single step (T = 1) has
+        nothing to take out of a loop and runs forward_reference, whose cache["steps"][0] is the
+        list of StepCaches that stepping callers (agents.networks.M3Base) collect and hand back
+        to backward.
         """
         state, slope = self._check_forward(x, state0, slope, z_given)
+        if x.shape[0] == 1:
+            return self._forward_steps(x, state, slope, z_given)
         h_seq, z_seq, final, cache = sequence_forward(self, x, state, slope, z_given)
         return M3Output(h_seq, z_seq, M3State(*final)), cache
 
     def backward(self, dout, cache):
-        """BPTT over the cache of forward (rnn/m3lstm_sequence.py); see backward_reference.
+        """BPTT over the cache of forward (rnn/m3lstm_sequence.py); a cache made of step caches
+        (forward_reference, a T = 1 forward, or step caches gathered by a stepping caller) goes
+        through backward_reference.
 
         dout: an M3Output of gradients (any entry may be None for zero), dout.final an M3State.
         Returns ((dx, dstate0), grads), or ((dx, dstate0, dz_given), grads) after a forward
         with z_given.
         """
+        if "layers" not in cache:
+            return self.backward_reference(dout, cache)
         T, B, L = cache["T"], cache["B"], self.L
         self._check_dout(dout, T, B)
         dfinal = [[_get(dout.final, field, k) for k in range(L)] for field in ("h", "m", "z")]
@@ -246,8 +255,11 @@ class M3LSTM(Module):
         rnn/m3lstm_step.py): the readable reference the fast forward is tested against.
         cache["steps"][t][k] is layer k+1's StepCache at step t."""
         state, slope = self._check_forward(x, state0, slope, z_given)
+        return self._forward_steps(x, state, slope, z_given)
+
+    def _forward_steps(self, x, state, slope, z_given):
         T, B, _ = x.shape
-        state0, steps = state, []
+        steps = []
         h_seq = [np.empty((T, B, H), x.dtype) for H in self.hidden_sizes]
         z_seq = [np.empty((T, B, 1), x.dtype) for _ in self.hidden_sizes]
         for t in range(T):

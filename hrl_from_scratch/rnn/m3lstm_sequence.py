@@ -33,19 +33,21 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hrl_from_scratch.core.functional import hard_sigmoid_deriv, tanh_into
+from hrl_from_scratch.core.functional import tanh_into
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices
-from hrl_from_scratch.rnn.slope import indicator
+from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
 
 
 class StepView(NamedTuple):
-    """One layer at one step: the selectors (zF, zU, zC) and s_z (None without an indicator),
-    (B, 1) views with the names of m3lstm_step.StepCache (what notebooks read from the cache)."""
+    """One layer at one step: the selectors (zF, zU, zC), s_z (None without an indicator), all
+    (B, 1) views, and the slope; named like m3lstm_step.StepCache's fields (notebooks and the
+    gradient-check cases read them from cache["steps"])."""
 
     zF: np.ndarray
     zU: np.ndarray
     zC: np.ndarray
     s_z: np.ndarray | None
+    slope: float
 
 
 class _Layer:
@@ -170,7 +172,8 @@ def sequence_forward(net, x, state0, slope, z_given):
     final = (tuple(h[-1] for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
              tuple(z[-1] for z in z_seq))
     steps = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
-                            ly.Y[t, :, ly.sl["z"]] if ly.has_z else None) for ly in layers)
+                            ly.Y[t, :, ly.sl["z"]] if ly.has_z else None, slope)
+                   for ly in layers)
              for t in range(T)]
     cache = {"steps": steps, "layers": layers, "x": x, "slope": slope,
              "z_free": z_given is None, "z_given": z_given is not None, "T": T, "B": B}
@@ -208,10 +211,10 @@ def _factors(ly, z_below, slope, z_free, with_below):
         P[:, :, 1, :H] = (1.0 - zF) * (fm_ig - m_prev)
         P[:, :, 1, H:] = -(1.0 - zF) * q
     Dz = None
-    if ly.has_z:
+    if ly.has_z:                  # ds_z = dz D_z: the straight-through rule with dz = 1
         Dz = np.zeros_like(zF)
         if z_free:
-            Dz[...] = hard_sigmoid_deriv(ly.Y[:, :, sl["z"]], slope)
+            Dz[...] = straight_through_backward(np.ones_like(zF), ly.Y[:, :, sl["z"]], slope)
     return K, C, Km, P, Dz
 
 

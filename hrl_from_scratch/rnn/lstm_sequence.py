@@ -34,8 +34,9 @@ F, I, O, G = range(4)  # gate index in the gate-major arrays (the order of Eq. 9
 
 
 def _gate_major(a, H):
-    """(..., 4H) -> a (4, ..., H) view, gate first."""
-    return np.moveaxis(a.reshape(a.shape[:-1] + (4, H)), -2, 0)
+    """(..., 4H) -> a (4, ..., H) view, gate first (np.moveaxis, written out: it costs ~10 us)."""
+    a = a.reshape(a.shape[:-1] + (4, H))
+    return a.transpose((a.ndim - 2,) + tuple(range(a.ndim - 2)) + (a.ndim - 1,))
 
 
 def sequence_forward(p, x, h0, m0, peepholes):
@@ -48,8 +49,9 @@ def sequence_forward(p, x, h0, m0, peepholes):
     H = p["U"].shape[0]
     dt = np.result_type(x, p["W"], h0, m0)
     Y = np.empty((T, 4, B, H), dt)
-    xW = (x.reshape(T * B, D) @ p["W"]).reshape(T, B, 4, H)
-    np.add(xW.transpose(0, 2, 1, 3), p["b"].reshape(4, 1, H), out=Y)
+    xW = x.reshape(T * B, D) @ p["W"]
+    xW += p["b"]
+    Y[...] = xW.reshape(T, B, 4, H).transpose(0, 2, 1, 3)
     U4 = np.ascontiguousarray(_gate_major(p["U"], H))                 # (4, H, H)
     hU = np.empty((4, B, H), dt)
     hs, ms = np.empty((T + 1, B, H), dt), np.empty((T + 1, B, H), dt)
@@ -64,9 +66,10 @@ def sequence_forward(p, x, h0, m0, peepholes):
         U4[:3] *= 0.5
     half, one = np.full((), 0.5, dt), np.ones((), dt)   # 0-d: cheaper operands than 0.5, 1.0
     sig = Y[:, :2] if peepholes else Y[:, :3]
-    steps = zip(Y, sig, hs[:-1], ms[:-1], ms[1:], tanh_m, hs[1:])
+    steps = zip(Y, sig, ms[1:], tanh_m, hs[1:])
+    h_prev, m_prev = hs[0], ms[0]
     with np.errstate(over="ignore"):  # exp overflows to inf in the saturated tails, on purpose
-        for y, y_sig, h_prev, m_prev, m, tanh_mt, h in steps:
+        for y, y_sig, m, tanh_mt, h in steps:
             f, i, o, g = y                                              # (B, H) views
             y += np.matmul(h_prev, U4, out=hU)                          # + h_{t-1} U, per gate
             if peepholes:
@@ -84,6 +87,7 @@ def sequence_forward(p, x, h0, m0, peepholes):
                 sigmoid_into(o, o)
             tanh_into(m, tanh_mt)
             np.multiply(o, tanh_mt, out=h)                              # h_t = o tanh(m_t)
+            h_prev, m_prev = h, m
     return hs, (x, hs, ms, Y, tanh_m)
 
 
@@ -129,7 +133,7 @@ def sequence_backward(p, dhs, dh_final, dm_final, cache, truncate, need_dstate0)
         if truncate is not None and t % truncate == 0:
             dh_carry, dm = np.zeros_like(dh), np.zeros_like(dm)
         elif t > 0 or need_dstate0:
-            dh_carry = da @ U_T
+            dh_carry = np.dot(da, U_T)                 # np.dot: ~0.7 us less per call than @
     dA2 = dA.reshape(T * B, 4 * H)
     grads = {"W": x.reshape(T * B, D).T @ dA2, "U": hs[:-1].reshape(T * B, H).T @ dA2,
              "b": dA2.sum(axis=0)}

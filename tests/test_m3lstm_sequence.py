@@ -120,3 +120,26 @@ def test_backward_does_not_write_into_its_arguments():
     for ly, ly_b in zip(cache["layers"], before[1]["layers"]):
         for name in ("R", "Y", "M", "TM", "IG", "Z", "ZU", "ZC"):
             assert np.array_equal(getattr(ly, name), getattr(ly_b, name), equal_nan=True)
+
+
+@pytest.mark.parametrize("steps_per_block", [1, 2, 3])
+def test_factor_blocks_do_not_change_the_result(monkeypatch, steps_per_block):
+    """backward's factors computed for blocks of 1, 2 or 3 steps (as at 128 units) equal the
+    step loop's gradients just as the whole-sequence block does."""
+    from hrl_from_scratch.rnn import m3lstm_sequence
+    net, rng = make((4, 5), "soft", True, True, seed=4)
+    monkeypatch.setattr(m3lstm_sequence, "FACTOR_BLOCK", steps_per_block * B * 5)
+    x = rng.normal(size=(T, B, D))
+    state0 = random_state(rng, (4, 5))
+    out, cache = net.forward(x, state0)
+    ref, cache_ref = net.forward_reference(x, state0)
+    dout = M3Output(tuple(rng.normal(size=h.shape) for h in out.h),
+                    tuple(rng.normal(size=z.shape) for z in out.z), None)
+    (dx, ds0), grads = net.backward(dout, cache)
+    (dx_ref, ds0_ref), grads_ref = net.backward_reference(dout, cache_ref)
+    assert_close(dx, dx_ref, "dx")
+    for name in grads_ref:
+        assert_close(grads[name], grads_ref[name], name)
+    for a_part, b_part in zip(ds0, ds0_ref):
+        for a, b in zip(a_part, b_part):
+            assert_close(a, b, "dstate0")

@@ -37,6 +37,10 @@ from hrl_from_scratch.core.functional import tanh_into
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices
 from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
 
+# backward computes its step-independent factors for blocks of steps of about this many entries
+# per (B, H) array (the whole sequence at 5 units; a few steps at 128, so that they stay in cache)
+FACTOR_BLOCK = 32768
+
 
 class StepView(NamedTuple):
     """One layer at one step: the selectors (zF, zU, zC), s_z (None without an indicator), all
@@ -180,29 +184,29 @@ def sequence_forward(net, x, state0, slope, z_given):
     return h_seq, z_seq, final, cache
 
 
-def _factors(ly, z_below, slope, z_free, with_below):
-    """The backward factors of one layer for all T steps (T, B, .), from m3lstm_step's lines:
-    da_o = dh K_o, dm = dm_next + dh C, da_f, da_i, ds_g = dm (K_f, K_i, K_g),
-    dm_prev = dm K_m, ds_z = dz D_z, and P (T, B, 1 or 2, 2H) with
-    [dz_prev, dz_below] (selector part) = P [dm | dh]."""
+def _factors(ly, ts, z_below, slope, z_free, with_below):
+    """The backward factors of one layer for the steps ts (a slice), a dict of (len, B, .) arrays
+    from m3lstm_step's lines: da_o = dh K_o, dm = dm_next + dh C, da_f, da_i, ds_g = dm (K_f, K_i,
+    K_g), dm_prev = dm K_m, ds_z = dz D_z (only with an indicator), and P (len, B, 1 or 2, 2H)
+    with [dz_prev, dz_below] (selector part) = P [dm | dh]."""
     H, sl, p = ly.H, ly.sl, ly.p
-    f, i, o, g = (ly.Y[:, :, sl[c]] for c in ("f", "i", "o", "g"))
-    m_prev, tanh_m, ig = ly.M[:-1], ly.TM, ly.IG
-    h_prev, zF, zU, zC = ly.R[:-1, :, :H], ly.Z[:-1], ly.ZU, ly.ZC
+    f, i, o, g = (ly.Y[ts, :, sl[c]] for c in ("f", "i", "o", "g"))
+    m_prev, tanh_m, ig = ly.M[:-1][ts], ly.TM[ts], ly.IG[ts]
+    h_prev, zF, zU, zC = ly.R[:-1][ts, :, :H], ly.Z[:-1][ts], ly.ZU[ts], ly.ZC[ts]
     zFU = zF + zU
     K = {"o": (1.0 - zC) * tanh_m * o * (1.0 - o),
          "f": zU * m_prev * f * (1.0 - f),
          "i": zFU * g * i * (1.0 - i),
          "g": zFU * i * (1.0 - g * g)}
-    C = (1.0 - zC) * o * (1.0 - tanh_m * tanh_m)
-    Km = zU * f + zC
+    K["C"] = (1.0 - zC) * o * (1.0 - tanh_m * tanh_m)
+    K["Km"] = zU * f + zC
     if "p_f" in p:
-        C += K["o"] * p["p_o"]
-        Km += K["f"] * p["p_f"] + K["i"] * p["p_i"]
+        K["C"] += K["o"] * p["p_o"]
+        K["Km"] += K["f"] * p["p_f"] + K["i"] * p["p_i"]
     fm_ig = f * m_prev + ig
     q = h_prev - o * tanh_m
     rows = 2 if with_below else 1
-    P = np.empty((ly.Y.shape[0], ly.Y.shape[1], rows, 2 * H), ly.Y.dtype)
+    K["P"] = P = np.empty(zF.shape[:2] + (rows, 2 * H), ly.Y.dtype)
     # dz_prev = dzF - dzU z_below - dzC (1 - z_below); dz_below = (dzU - dzC)(1 - z_prev), with
     # dzF = sum dm ig, dzU = sum dm (f m_prev + ig), dzC = sum dm m_prev + sum dh q
     P[:, :, 0, :H] = ig - z_below * fm_ig - (1.0 - z_below) * m_prev
@@ -210,33 +214,33 @@ def _factors(ly, z_below, slope, z_free, with_below):
     if with_below:
         P[:, :, 1, :H] = (1.0 - zF) * (fm_ig - m_prev)
         P[:, :, 1, H:] = -(1.0 - zF) * q
-    Dz = None
     if ly.has_z:                  # ds_z = dz D_z: the straight-through rule with dz = 1
-        Dz = np.zeros_like(zF)
+        K["Dz"] = np.zeros_like(zF)
         if z_free:
-            Dz[...] = straight_through_backward(np.ones_like(zF), ly.Y[:, :, sl["z"]], slope)
-    return K, C, Km, P, Dz
+            K["Dz"][...] = straight_through_backward(np.ones_like(zF), ly.Y[ts, :, sl["z"]],
+                                                     slope)
+    return K
 
 
-def _layer_backward(ly, t, fac, dH, dM, dZ, dS, dR, G, zz):
-    """One backward step of one layer. dH[k], dM[k], dZ[k] hold the total gradients on h_t, m_t,
-    z_t (dout added); they are overwritten with those on h_{t-1}, m_{t-1}, z_{t-1} (selector
-    and recurrent parts). Returns (e_td, e_bu, zz) for the neighbours."""
-    K, C, Km, P, Dz = fac
+def _layer_backward(ly, t, fac, j, dH, dM, dZ, dS, dR, G, zz):
+    """One backward step of one layer at step t, whose factors are fac[...][j]. dH, dM, dZ hold
+    the total gradients on h_t, m_t, z_t (dout added); they are overwritten with those on h_{t-1},
+    m_{t-1}, z_{t-1} (selector and recurrent parts). Returns (e_td, e_bu) for the neighbours."""
+    K = {name: a[j] for name, a in fac.items()}
     H, sl = ly.H, ly.sl
     dm, dh = G[:, :H], G[:, H:]
     dh[...] = dH
-    np.multiply(dh, C[t], out=dm)
+    np.multiply(dh, K["C"], out=dm)
     dm += dM
     ds = dS[t]
-    np.multiply(dm, K["f"][t], out=ds[:, sl["f"]])
-    np.multiply(dm, K["i"][t], out=ds[:, sl["i"]])
-    np.multiply(dh, K["o"][t], out=ds[:, sl["o"]])
-    np.multiply(dm, K["g"][t], out=ds[:, sl["g"]])
-    if Dz is not None:
-        np.multiply(dZ, Dz[t], out=ds[:, sl["z"]])
-    np.matmul(P[t], G[:, :, None], out=zz)               # selector parts of dz_prev, dz_below
-    np.multiply(dm, Km[t], out=dM)                        # dm_{t-1}
+    np.multiply(dm, K["f"], out=ds[:, sl["f"]])
+    np.multiply(dm, K["i"], out=ds[:, sl["i"]])
+    np.multiply(dh, K["o"], out=ds[:, sl["o"]])
+    np.multiply(dm, K["g"], out=ds[:, sl["g"]])
+    if "Dz" in K:
+        np.multiply(dZ, K["Dz"], out=ds[:, sl["z"]])
+    np.matmul(K["P"], G[:, :, None], out=zz)               # selector parts of dz_prev, dz_below
+    np.multiply(dm, K["Km"], out=dM)                        # dm_{t-1}
     np.matmul(ds, ly.V.T, out=dR)
     np.multiply(dh, ly.ZC[t], out=dH)
     dH += dR[:, :H]                                       # dh_{t-1} = dh zC + ds U^T
@@ -251,8 +255,7 @@ def sequence_backward(net, dh_out, dz_out, dfinal, cache):
     layers, x, T, B = cache["layers"], cache["x"], cache["T"], cache["B"]
     L, dt = len(layers), layers[0].Y.dtype
     ones = np.ones((T, B, 1), dt)
-    facs = [_factors(ly, layers[k - 1].Z[1:] if k else ones, cache["slope"], cache["z_free"],
-                     k > 0) for k, ly in enumerate(layers)]
+    block = max(1, FACTOR_BLOCK // (B * max(ly.H for ly in layers)))
     dH = [np.zeros((B, ly.H), dt) if d is None else np.array(d, dt)
           for ly, d in zip(layers, dfinal[0])]
     dM = [np.zeros((B, ly.H), dt) if d is None else np.array(d, dt)
@@ -264,6 +267,12 @@ def sequence_backward(net, dh_out, dz_out, dfinal, cache):
     zz = [np.empty((B, 2 if k else 1, 1), dt) for k in range(L)]
     dz_given = [np.zeros((T, B, 1), dt) for _ in layers] if cache["z_given"] else None
     for t in reversed(range(T)):
+        j = t % block                     # the factors of steps [t - j, t - j + block) at once
+        if t == T - 1 or j == block - 1:
+            ts = slice(t - j, t + 1)
+            facs = [_factors(ly, ts, layers[k - 1].Z[1:][ts] if k else ones[ts],
+                             cache["slope"], cache["z_free"], k > 0)
+                    for k, ly in enumerate(layers)]
         for k in reversed(range(L)):
             ly = layers[k]
             if dh_out[k] is not None:
@@ -272,7 +281,7 @@ def sequence_backward(net, dh_out, dz_out, dfinal, cache):
                 dZ[k] += dz_out[k][t]
             if dz_given is not None and ly.has_z:
                 dz_given[k][t] = dZ[k]
-            e_td, e_bu = _layer_backward(ly, t, facs[k], dH[k], dM[k], dZ[k], dS[k], dR[k],
+            e_td, e_bu = _layer_backward(ly, t, facs[k], j, dH[k], dM[k], dZ[k], dS[k], dR[k],
                                          G[k], zz[k])
             if ly.Ha:                                    # into h_{t-1}^{l+1} and z_{t-1}^l
                 dH[k + 1] += ly.Z[t] * e_td

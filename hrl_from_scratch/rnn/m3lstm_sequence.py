@@ -173,8 +173,8 @@ def sequence_forward(net, x, state0, slope, z_given):
                 z_below = z
     h_seq = tuple(np.ascontiguousarray(ly.R[1:, :, :ly.H]) for ly in layers)
     z_seq = tuple(ly.Z[1:].copy() for ly in layers)
-    final = (tuple(h[-1] for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
-             tuple(z[-1] for z in z_seq))
+    final = (tuple(h[-1].copy() for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
+             tuple(z[-1].copy() for z in z_seq))
     steps = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
                             ly.Y[t, :, ly.sl["z"]] if ly.has_z else None, slope)
                    for ly in layers)

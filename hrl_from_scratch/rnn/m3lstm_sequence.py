@@ -83,8 +83,15 @@ class _Layer:
                                     np.empty((T, B, H), dt))
         self.Z, self.ZU, self.ZC = (np.empty((T + 1, B, 1), dt), np.empty((T, B, 1), dt),
                                     np.empty((T, B, 1), dt))
+        self.tmp = np.empty((B, H), dt)          # scratch for the forward step's products
         if "p_f" in self.p:
             self.p_half = {k_: 0.5 * self.p[k_] for k_ in ("p_f", "p_i", "p_o")}
+
+
+def _rowdot(a, b):
+    """sum(a * b, axis=1, keepdims=True) for (B, n) arrays, as B dot products (np.matmul of
+    (B, 1, n) by (B, n, 1)): a third of np.sum's time here, and no (B, n) temporary."""
+    return np.matmul(a[:, None, :], b[:, :, None])[:, 0]
 
 
 def _halve_fio(a, H):
@@ -125,8 +132,8 @@ def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
     np.multiply(f, m_prev, out=m)
     m += ig
     m *= zU
-    m += zF * ig
-    m += zC * m_prev                             # m = zF (i g) + zU (f m_prev + i g) + zC m_prev
+    m += np.multiply(zF, ig, out=ly.tmp)
+    m += np.multiply(zC, m_prev, out=ly.tmp)     # m = zF (i g) + zU (f m_prev + i g) + zC m_prev
     if "p_o" in ly.p:
         o += ly.p_half["p_o"] * m
         tanh_into(o, o)
@@ -135,7 +142,7 @@ def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
     tanh_into(m, tanh_m)
     np.multiply(o, tanh_m, out=h)
     h *= 1.0 - zC
-    h += zC * h_prev                             # h = (1 - zC) o tanh(m) + zC h_prev
+    h += np.multiply(zC, h_prev, out=ly.tmp)     # h = (1 - zC) o tanh(m) + zC h_prev
     return ly.Z[t + 1]
 
 
@@ -285,12 +292,12 @@ def sequence_backward(net, dh_out, dz_out, dfinal, cache):
                                          G[k], zz[k])
             if ly.Ha:                                    # into h_{t-1}^{l+1} and z_{t-1}^l
                 dH[k + 1] += ly.Z[t] * e_td
-                dZ[k] += np.sum(layers[k + 1].R[t, :, :ly.Ha] * e_td, axis=1, keepdims=True)
+                dZ[k] += _rowdot(layers[k + 1].R[t, :, :ly.Ha], e_td)
             if k > 0:                                    # into h_t^{l-1} and z_t^{l-1}
                 below = layers[k - 1]
                 dH[k - 1] += below.Z[t + 1] * e_bu
                 dZ[k - 1] += zz[k][:, 1]
-                dZ[k - 1] += np.sum(below.R[t + 1, :, :ly.Hb] * e_bu, axis=1, keepdims=True)
+                dZ[k - 1] += _rowdot(below.R[t + 1, :, :ly.Hb], e_bu)
     grads = {}
     for k, ly in enumerate(layers):
         l, dS2 = k + 1, dS[k].reshape(T * B, -1)

@@ -14,8 +14,9 @@ term is z^0 h^0 W^1 = x_t W^1 (z^0 = 1), which does not depend on the recurrence
 One tanh per step gives f, i, o and g: sigm(a) = (1 + tanh(a / 2)) / 2, with the f, i, o columns
 of V, A and b halved once (exact: a power of two; the peepholes are halved too).
 Backward (BPTT). The factors of m3lstm_step.layer_step_backward that do not depend on the
-upstream gradients are computed for all steps at once before the loop (see _factors), so that a
-backward step of layer l is
+upstream gradients are computed for many steps at once (see _factors: the whole sequence at small
+sizes, blocks of a few steps at 128 units so that they stay in cache), so that a backward step of
+layer l is
     dm = dm_{t+1} + dh C;  ds = [dm K_f | dm K_i | dh K_o | dm K_g | dz D_z]
     dz_{t-1}^l, dz_t^{l-1} += row sums of [dm | dh] P (the selectors' part)
     dr = ds V^T = [dh_{t-1} part | e_td | e_bu]                                 one product
@@ -24,7 +25,8 @@ backward step of layer l is
 (the last two are sum ds (h U_td) and sum ds (h W) of the step functions, with the ungated
 products moved to the other side). The weight gradients are one product each after the loop, from
 the stored r_t^l and ds_t^l of all T B rows: dV^l = R^T dS (split into dU, dU_td, dW), db = sum dS,
-dW^1 = X^T dS^1 and dx = dS^1 W^1^T.
+dW^1 = X^T dS^1 and dx = dS^1 W^1^T (at 128 units one product over the T B rows takes about 0.7x
+the time of T per-step products with inner dimension B = 32).
 The reference is M3LSTM.forward_reference / backward_reference, the loop over the step functions;
 tests hold this file to it within 1e-12 (sums run in another order, sigm and tanh come from exp).
 """

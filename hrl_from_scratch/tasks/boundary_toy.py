@@ -66,8 +66,11 @@ from hrl_from_scratch.rnn.m3lstm import M3LSTM
 from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
+# rule "head": word (h, c[, 4], e), index 4 h + 2 (c - 2) + e; head h and end e in {0, 1}
+HEAD_WORDS = tuple((h, c) + ((4,) if h else ()) + (e,) for h in (0, 1) for c in (2, 3)
+                   for e in (0, 1))
 VOCAB = 5
-RULES = ("iid", "sum", "pair")
+RULES = ("iid", "sum", "pair", "head")
 READOUTS = ("all", "h1")
 
 
@@ -87,20 +90,42 @@ def next_word(rng, history, n_words, rule, p_rule, lags=(1, 2)):
     return int(rng.integers(n_words))
 
 
-def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="sum", p_rule=0.8, lags=(1, 2)):
-    """`batch` streams of T + 1 symbols from words chosen by next_word, as a Batch."""
+def next_head_word(rng, history, p_rule, lags=(2,)):
+    """Rule "head": the next word of HEAD_WORDS. Head h and end e are uniform; with
+    probability p_rule the second symbol is c = 2 + (h + sum_k e_{n-k}) mod 2 over k in lags
+    (e_{n-k}: the last symbol of the word k back), else uniform."""
+    h, e = int(rng.integers(2)), int(rng.integers(2))
+    if len(history) >= max(lags) and rng.random() < p_rule:
+        c = (h + sum(history[-k] % 2 for k in lags)) % 2
+    else:
+        c = int(rng.integers(2))
+    return 4 * h + 2 * c + e
+
+
+def words_of(rule):
+    """The word list a rule draws from: HEAD_WORDS for "head", else WORDS."""
+    return HEAD_WORDS if rule == "head" else WORDS
+
+
+def make_batch(rng, batch, T, words=None, vocab=VOCAB, rule="sum", p_rule=0.8, lags=(1, 2)):
+    """`batch` streams of T + 1 symbols from words chosen by next_word (next_head_word for
+    rule "head"), as a Batch; words defaults to words_of(rule)."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
     rule = check_choice("rule", rule, RULES)
     p_rule = check_float("p_rule", p_rule, low=0.0, high=1.0)
     if not lags or any(int(k) != k or k < 1 for k in lags):
         raise ValueError(f"lags: expected a non-empty tuple of ints >= 1, got {lags!r}")
+    words = words_of(rule) if words is None else words
     sym = np.empty((T + 1, batch), dtype=np.int64)
     ends = np.zeros((T + 1, batch), dtype=bool)
     for b in range(batch):
         t, history = 0, []
         while t < T + 1:
-            history.append(next_word(rng, history, len(words), rule, p_rule, lags))
+            if rule == "head":
+                history.append(next_head_word(rng, history, p_rule, lags))
+            else:
+                history.append(next_word(rng, history, len(words), rule, p_rule, lags))
             w = words[history[-1]]
             n = min(len(w), T + 1 - t)
             sym[t:t + n, b] = w[:n]
@@ -175,7 +200,8 @@ def default_schedule():
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
-          soft_warmup=0, penalty_warmup=0, progress=True):
+          soft_warmup=0, penalty_warmup=0, p_rule=0.8, penalty_start=0, random_z_warmup=0,
+          progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
@@ -201,12 +227,17 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
         model.gating = "soft" if u < soft_warmup else gating
-        data = make_batch(rng, batch, T, rule=rule, lags=lags)
-        out, cache = model.forward(data.x, slope=slope)
+        data = make_batch(rng, batch, T, rule=rule, p_rule=p_rule, lags=lags)
+        z_given = None
+        if u < random_z_warmup and model.has_z(1):
+            z_given = ((rng.random((T, batch, 1)) < 0.5).astype(float),)
+            z_given += tuple(np.zeros((T, batch, 1)) for _ in range(model.L - 1))
+        out, cache = model.forward(data.x, slope=slope, z_given=z_given)
         loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
-        lam = z_penalty * (min(1.0, (u + 1) / penalty_warmup) if penalty_warmup else 1.0)
+        ramp = min(1.0, (u + 1 - penalty_start) / penalty_warmup) if penalty_warmup else 1.0
+        lam = 0.0 if u < penalty_start else z_penalty * ramp
         dz = None
         if model.has_z(1):  # d(lam * mean z^1) / dz^1
             dz = (np.full_like(out.z[0], lam / (T * batch)),) + (None,) * (model.L - 1)
@@ -222,19 +253,20 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
 
 
 def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all",
-             lags=(1, 2)):
+             lags=(1, 2), p_rule=0.8):
     """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps, and the
     next-symbol cross-entropy over all steps."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, lags=lags)
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
     out, _ = model.forward(data.x, slope=slope)
     loss = head.loss_and_grad(features(model, out, readout), data.target)[0]
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
 
 
-def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum"):
+def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum",
+                       lags=(1, 2), p_rule=0.8):
     """Where z^1 fires: {(word's first symbol, position in the word): fraction of those steps
     with z^1 = 1}, over fresh sequences after burn_in steps (position 0 = first symbol)."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule)
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
     z = model.forward(data.x, slope=slope)[0].z[0][..., 0] > 0.5
     sym, starts = data.x.argmax(-1), np.zeros_like(data.ends)
     starts[0], starts[1:] = True, data.ends[:-1]
@@ -271,6 +303,7 @@ def main(argv=None):
     parser.add_argument("--rule", default="sum", choices=RULES)
     parser.add_argument("--lags", type=int, nargs="+", default=(1, 2),
                         help="rule: w_n = sum of w_{n-k} over these k, mod 4")
+    parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
     args = parser.parse_args(argv)
     schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
     f1s, losses, start = [], [], time.perf_counter()
@@ -282,11 +315,17 @@ def main(argv=None):
                                   updates_per_epoch=args.updates_per_epoch,
                                   rule=args.rule, lags=tuple(args.lags), z_bias=args.z_bias,
                                   soft_warmup=args.soft_warmup,
-                                  penalty_warmup=args.penalty_warmup, progress=False)
+                                  penalty_warmup=args.penalty_warmup, p_rule=args.p_rule,
+                                  progress=False)
         p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
-                                  rule=args.rule, lags=tuple(args.lags))
+                                  rule=args.rule, lags=tuple(args.lags), p_rule=args.p_rule)
         f1s.append(f1)
         losses.append(loss)
+        if model.has_z(1):
+            where = firing_by_position(model, hist["slope"], rule=args.rule,
+                                       lags=tuple(args.lags), p_rule=args.p_rule)
+            print(f"seed {seed}: z^1 fires at (first symbol, position): "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in where.items()))
         print(f"seed {seed}: eval loss {loss:.3f}  precision {p:.3f}  recall {r:.3f}  "
               f"F1 {f1:.3f}  firing rate {hist['rate'][-1]:.3f}  "
               f"({time.perf_counter() - t0:.0f} s)", flush=True)

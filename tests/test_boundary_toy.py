@@ -172,3 +172,59 @@ def test_firing_by_position_counts_given_indicators():
     where = firing_by_position(Oracle(), 1.0, seed=7, batch=4, T=30)
     ends = {(w[0], len(w) - 1) for w in WORDS}
     assert where and all(v == (1.0 if k in ends else 0.0) for k, v in where.items())
+
+
+@pytest.mark.parametrize("rule, n", [("head", 2), ("head4", 4)])
+def test_head_rule_words_and_second_symbol(rule, n):
+    """Rules "head"/"head4": words (h, c[, filler], e), the length fixed by the head h; with
+    p_rule = 1 the second symbol is 2 + (h + e_{n-2}) mod n, e_{n-2} the end two words back."""
+    from hrl_from_scratch.tasks.boundary_toy import head_words, vocab_of, words_of
+
+    words = words_of(rule)
+    assert words == head_words(n) and len(words) == 2 * n * n and vocab_of(rule) == n + 3
+    assert all(len(w) == (4 if w[0] else 3) for w in words)
+    assert {w[-1] for w in words} <= {w[0] for w in words} | {w[1] for w in words}
+    data = make_batch(np.random.default_rng(8), 6, 80, rule=rule, p_rule=1.0, lags=(2,))
+    assert data.x.shape == (80, 6, n + 3)
+    sym = np.concatenate([data.x.argmax(-1), data.target[-1:]])
+    for b in range(6):
+        t, seen, ends = 0, [], np.zeros(81, bool)
+        while t < 81 and t + (4 if sym[t, b] else 3) <= 81:
+            w = tuple(sym[t:t + (4 if sym[t, b] else 3), b])
+            assert w in words
+            if len(seen) >= 2:
+                assert w[1] == 2 + (w[0] + seen[-2][-1]) % n
+            seen.append(w)
+            t += len(w)
+            ends[t - 1] = True
+        assert np.array_equal(ends[:t - 1], data.ends[:t - 1, b])
+
+
+def test_z_noise_input_is_fixed_and_absent_at_evaluation():
+    """z_noise: an extra input whose weight row feeds only s_z^1, fixed during training;
+    evaluation pads it with zeros (no noise)."""
+    from hrl_from_scratch.tasks.boundary_toy import evaluate, model_input
+
+    model, head, hist = train(seed=0, updates=3, batch=4, T=10, z_noise=0.7, progress=False)
+    row = model.params["W1"][VOCAB]
+    assert model.input_size == VOCAB + 1 and row[-1] == 0.7 and not np.any(row[:-1])
+    x = make_batch(np.random.default_rng(0), 2, 5).x
+    assert np.array_equal(model_input(model, x)[..., :VOCAB], x)
+    assert not np.any(model_input(model, x)[..., VOCAB:])
+    assert 0.0 <= evaluate(model, head, hist["slope"], batch=4, T=12)[2] <= 1.0
+
+
+def test_penalty_start_and_random_z_warmup():
+    """Before penalty_start the firing cost is off (so with z frozen by random_z_warmup the
+    indicator row gets no gradient at all and stays at its initial value); random_z_warmup
+    fires z^1 at random (rate about 0.5) whatever the weights."""
+    from hrl_from_scratch.rnn.m3lstm import M3LSTM
+
+    init = M3LSTM(VOCAB, (3, 16), np.random.default_rng(0), gating="discrete",
+                  top_indicator=False, z_bias=-50.0).params["W1"][:, -1]
+    model, _, hist = train(seed=0, updates=4, batch=8, T=10, z_bias=-50.0, random_z_warmup=4,
+                           penalty_start=4, progress=False)
+    assert np.array_equal(model.params["W1"][:, -1], init)
+    assert all(0.3 < r < 0.7 for r in hist["rate"])
+    _, _, silent = train(seed=0, updates=2, batch=8, T=10, z_bias=-50.0, progress=False)
+    assert silent["rate"] == [0.0, 0.0]

@@ -66,11 +66,20 @@ from hrl_from_scratch.rnn.m3lstm import M3LSTM
 from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
-# rule "head": word (h, c[, 4], e), index 4 h + 2 (c - 2) + e; head h and end e in {0, 1}
-HEAD_WORDS = tuple((h, c) + ((4,) if h else ()) + (e,) for h in (0, 1) for c in (2, 3)
-                   for e in (0, 1))
 VOCAB = 5
-RULES = ("iid", "sum", "pair", "head")
+RULES = ("iid", "sum", "pair", "head", "head4")
+
+
+def head_words(n):
+    """Words (h, 2 + c[, n + 2], e) for head h in {0, 1} (h = 1 adds the filler n + 2) and
+    c, e in 0..n-1; index n^2 h + n c + e. Symbols 0..n+2."""
+    return tuple((h, 2 + c) + ((n + 2,) if h else ()) + (e,) for h in (0, 1) for c in range(n)
+                 for e in range(n))
+
+
+HEAD_WORDS = head_words(2)    # rule "head": 8 words over the 5 symbols of WORDS
+HEAD4_WORDS = head_words(4)   # rule "head4": 32 words over 7 symbols
+N_ENDS = {"head": 2, "head4": 4}
 READOUTS = ("all", "h1")
 
 
@@ -90,24 +99,30 @@ def next_word(rng, history, n_words, rule, p_rule, lags=(1, 2)):
     return int(rng.integers(n_words))
 
 
-def next_head_word(rng, history, p_rule, lags=(2,)):
-    """Rule "head": the next word of HEAD_WORDS. Head h and end e are uniform; with
-    probability p_rule the second symbol is c = 2 + (h + sum_k e_{n-k}) mod 2 over k in lags
-    (e_{n-k}: the last symbol of the word k back), else uniform."""
-    h, e = int(rng.integers(2)), int(rng.integers(2))
+def next_head_word(rng, history, p_rule, lags=(2,), n=2):
+    """Rules "head" (n = 2) and "head4" (n = 4): the index of the next word of head_words(n).
+    Head h and end e are uniform; with probability p_rule the second symbol is
+    2 + c, c = (h + sum_k e_{n-k}) mod n over k in lags (e_{n-k}: the last symbol of the word
+    k back), else c is uniform."""
+    h, e = int(rng.integers(2)), int(rng.integers(n))
     if len(history) >= max(lags) and rng.random() < p_rule:
-        c = (h + sum(history[-k] % 2 for k in lags)) % 2
+        c = (h + sum(history[-k] % n for k in lags)) % n
     else:
-        c = int(rng.integers(2))
-    return 4 * h + 2 * c + e
+        c = int(rng.integers(n))
+    return n * n * h + n * c + e
 
 
 def words_of(rule):
-    """The word list a rule draws from: HEAD_WORDS for "head", else WORDS."""
-    return HEAD_WORDS if rule == "head" else WORDS
+    """The word list a rule draws from: head_words(n) for "head" and "head4", else WORDS."""
+    return head_words(N_ENDS[rule]) if rule in N_ENDS else WORDS
 
 
-def make_batch(rng, batch, T, words=None, vocab=VOCAB, rule="sum", p_rule=0.8, lags=(1, 2)):
+def vocab_of(rule):
+    """The number of symbols of a rule's words."""
+    return 1 + max(max(w) for w in words_of(rule))
+
+
+def make_batch(rng, batch, T, words=None, vocab=None, rule="sum", p_rule=0.8, lags=(1, 2)):
     """`batch` streams of T + 1 symbols from words chosen by next_word (next_head_word for
     rule "head"), as a Batch; words defaults to words_of(rule)."""
     check_rng("rng", rng)
@@ -117,13 +132,14 @@ def make_batch(rng, batch, T, words=None, vocab=VOCAB, rule="sum", p_rule=0.8, l
     if not lags or any(int(k) != k or k < 1 for k in lags):
         raise ValueError(f"lags: expected a non-empty tuple of ints >= 1, got {lags!r}")
     words = words_of(rule) if words is None else words
+    vocab = vocab_of(rule) if vocab is None else vocab
     sym = np.empty((T + 1, batch), dtype=np.int64)
     ends = np.zeros((T + 1, batch), dtype=bool)
     for b in range(batch):
         t, history = 0, []
         while t < T + 1:
-            if rule == "head":
-                history.append(next_head_word(rng, history, p_rule, lags))
+            if rule in N_ENDS:
+                history.append(next_head_word(rng, history, p_rule, lags, N_ENDS[rule]))
             else:
                 history.append(next_word(rng, history, len(words), rule, p_rule, lags))
             w = words[history[-1]]
@@ -201,7 +217,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
           soft_warmup=0, penalty_warmup=0, p_rule=0.8, penalty_start=0, random_z_warmup=0,
-          progress=True):
+          z_noise=0.0, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
@@ -218,10 +234,14 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     readout = check_choice("readout", readout, READOUTS)
     soft_warmup = check_int("soft_warmup", soft_warmup, low=0)
     rng = np.random.default_rng(seed)
-    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias,
+    V = vocab_of(rule)
+    model = M3LSTM(V + (1 if z_noise else 0), hidden_sizes, rng, gating=gating, z_bias=z_bias,
                    top_indicator=top_indicator)
+    if z_noise:  # the extra input feeds noise into s_z^1 only, with a fixed weight
+        model.params["W1"][V] = 0.0
+        model.params["W1"][V, -1] = z_noise
     n_feat = sum(model.hidden_sizes) if readout == "all" else model.hidden_sizes[0]
-    head = Readout(n_feat, VOCAB, rng, readout_hidden)
+    head = Readout(n_feat, vocab_of(rule), rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     history = {"loss": [], "rate": []}
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
@@ -232,7 +252,10 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         if u < random_z_warmup and model.has_z(1):
             z_given = ((rng.random((T, batch, 1)) < 0.5).astype(float),)
             z_given += tuple(np.zeros((T, batch, 1)) for _ in range(model.L - 1))
-        out, cache = model.forward(data.x, slope=slope, z_given=z_given)
+        x = data.x
+        if z_noise:
+            x = np.concatenate([x, rng.normal(size=(T, batch, 1))], axis=-1)
+        out, cache = model.forward(x, slope=slope, z_given=z_given)
         loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
@@ -243,6 +266,8 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
             dz = (np.full_like(out.z[0], lam / (T * batch)),) + (None,) * (model.L - 1)
         dout = out._replace(h=feature_grads(model, dfeat, readout), z=dz, final=None)
         _, g_m = model.backward(dout, cache)
+        if z_noise:
+            g_m["W1"][V] = 0.0
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
         opt.step(grads)
         history["loss"].append(loss)
@@ -252,12 +277,18 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     return model, head, history
 
 
+def model_input(model, x):
+    """x, padded with zeros for a model trained with z_noise (its extra input is the noise)."""
+    pad = getattr(model, "input_size", x.shape[-1]) - x.shape[-1]
+    return np.concatenate([x, np.zeros(x.shape[:-1] + (pad,))], axis=-1) if pad else x
+
+
 def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all",
              lags=(1, 2), p_rule=0.8):
     """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps, and the
     next-symbol cross-entropy over all steps."""
     data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
-    out, _ = model.forward(data.x, slope=slope)
+    out, _ = model.forward(model_input(model, data.x), slope=slope)
     loss = head.loss_and_grad(features(model, out, readout), data.target)[0]
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
 
@@ -267,7 +298,7 @@ def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="
     """Where z^1 fires: {(word's first symbol, position in the word): fraction of those steps
     with z^1 = 1}, over fresh sequences after burn_in steps (position 0 = first symbol)."""
     data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
-    z = model.forward(data.x, slope=slope)[0].z[0][..., 0] > 0.5
+    z = model.forward(model_input(model, data.x), slope=slope)[0].z[0][..., 0] > 0.5
     sym, starts = data.x.argmax(-1), np.zeros_like(data.ends)
     starts[0], starts[1:] = True, data.ends[:-1]
     fired = {}

@@ -26,14 +26,16 @@ def boundary_target(seeds=SEEDS, **train_kw):
     for seed in seeds:
         t0 = time.perf_counter()
         model, head, hist = boundary_toy.train(seed=seed, progress=False, **train_kw)
-        p, r, f1, loss = boundary_toy.evaluate(model, head, hist["slope"])
+        ev = {k: train_kw[k] for k in ("rule", "lags", "p_rule", "readout") if k in train_kw}
+        p, r, f1, loss = boundary_toy.evaluate(model, head, hist["slope"], **ev)
         t_m3 = time.perf_counter() - t0
         lone_kw = {**train_kw, "hidden_sizes": model.hidden_sizes[:1]}
         lone, lone_head, lone_hist = boundary_toy.train(seed=seed, progress=False, **lone_kw)
-        lone_loss = boundary_toy.evaluate(lone, lone_head, lone_hist["slope"])[3]
+        lone_loss = boundary_toy.evaluate(lone, lone_head, lone_hist["slope"], **ev)[3]
         f1s.append(f1)
-        where = boundary_toy.firing_by_position(model, hist["slope"])
-        ends = {(w[0], len(w) - 1) for w in boundary_toy.WORDS}
+        where = boundary_toy.firing_by_position(
+            model, hist["slope"], **{k: v for k, v in ev.items() if k != "readout"})
+        ends = {(w[0], len(w) - 1) for w in boundary_toy.words_of(ev.get("rule", "sum"))}
         print(f"seed {seed}: z^1 fires at (word's first symbol, position): " + ", ".join(
             f"{k}{'*' if k in ends else ''} {v:.2f}" for k, v in where.items()) + "  (*: ends)")
         print(f"seed {seed}: precision {p:.3f}  recall {r:.3f}  F1 {f1:.3f}  firing rate "

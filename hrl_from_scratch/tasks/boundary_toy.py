@@ -217,7 +217,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
           soft_warmup=0, penalty_warmup=0, p_rule=0.8, penalty_start=0, random_z_warmup=0,
-          z_noise=0.0, progress=True):
+          z_noise=0.0, z_lr_scale=1.0, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
@@ -244,6 +244,8 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     head = Readout(n_feat, vocab_of(rule), rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     history = {"loss": [], "rate": []}
+    z_rows = [k for k in ("W1", "U1", "U_td1", "b1") if k in model.params and model.has_z(1)]
+    z_rows = z_rows if z_lr_scale != 1.0 else []
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
         model.gating = "soft" if u < soft_warmup else gating
@@ -269,7 +271,10 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         if z_noise:
             g_m["W1"][V] = 0.0
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
+        before = {k: model.params[k][..., -1].copy() for k in z_rows}
         opt.step(grads)
+        for k, old in before.items():  # the indicator's column moves z_lr_scale times as far
+            model.params[k][..., -1] = old + z_lr_scale * (model.params[k][..., -1] - old)
         history["loss"].append(loss)
         history["rate"].append(float(out.z[0].mean()))
     model.gating = gating

@@ -226,6 +226,13 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     updates_per_epoch), default_schedule() if None. soft_warmup: that many updates with soft
     gating first (0: `gating` throughout). history: "loss" (cross-entropy) and "rate"
     (mean z^1) per update, and the final "slope".
+    Variants kept from the design search (notebook 05): penalty_start, no cost before that
+    update; random_z_warmup, that many updates with z^1 drawn at random (rate 0.5, given to the
+    cell as z_given, so the indicator's weights get no gradient); z_noise, Gaussian noise of
+    that std added to s_z^1 in training only, through one extra input whose weight row is fixed
+    (0 except z_noise into the z column), evaluation feeds 0 (model_input); z_lr_scale, the
+    indicator's columns of W1, U1, U_td1, b1 move z_lr_scale times Adam's step.
+    Departure (z_noise > 0 only): the text's indicators are deterministic.
     """
     schedule = default_schedule() if schedule is None else schedule
     updates = check_int("updates", updates, low=1)
@@ -233,6 +240,10 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     z_penalty = check_float("z_penalty", z_penalty, low=0.0)
     readout = check_choice("readout", readout, READOUTS)
     soft_warmup = check_int("soft_warmup", soft_warmup, low=0)
+    penalty_start = check_int("penalty_start", penalty_start, low=0)
+    random_z_warmup = check_int("random_z_warmup", random_z_warmup, low=0)
+    z_noise = check_float("z_noise", z_noise, low=0.0)
+    z_lr_scale = check_float("z_lr_scale", z_lr_scale, low=0.0)
     rng = np.random.default_rng(seed)
     V = vocab_of(rule)
     model = M3LSTM(V + (1 if z_noise else 0), hidden_sizes, rng, gating=gating, z_bias=z_bias,
@@ -340,6 +351,14 @@ def main(argv=None):
     parser.add_argument("--lags", type=int, nargs="+", default=(1, 2),
                         help="rule: w_n = sum of w_{n-k} over these k, mod 4")
     parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
+    parser.add_argument("--penalty-start", type=int, default=0,
+                        help="no firing cost before this update")
+    parser.add_argument("--random-z-warmup", type=int, default=0,
+                        help="updates with z^1 drawn at random (rate 0.5) instead of computed")
+    parser.add_argument("--z-noise", type=float, default=0.0,
+                        help="std of Gaussian noise added to s_z^1 in training (Departure)")
+    parser.add_argument("--z-lr-scale", type=float, default=1.0,
+                        help="the indicator's weight column moves this times as far per update")
     args = parser.parse_args(argv)
     schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
     f1s, losses, start = [], [], time.perf_counter()
@@ -352,7 +371,9 @@ def main(argv=None):
                                   rule=args.rule, lags=tuple(args.lags), z_bias=args.z_bias,
                                   soft_warmup=args.soft_warmup,
                                   penalty_warmup=args.penalty_warmup, p_rule=args.p_rule,
-                                  progress=False)
+                                  penalty_start=args.penalty_start,
+                                  random_z_warmup=args.random_z_warmup, z_noise=args.z_noise,
+                                  z_lr_scale=args.z_lr_scale, progress=False)
         p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
                                   rule=args.rule, lags=tuple(args.lags), p_rule=args.p_rule)
         f1s.append(f1)

@@ -228,3 +228,27 @@ def test_penalty_start_and_random_z_warmup():
     assert all(0.3 < r < 0.7 for r in hist["rate"])
     _, _, silent = train(seed=0, updates=2, batch=8, T=10, z_bias=-50.0, progress=False)
     assert silent["rate"] == [0.0, 0.0]
+
+
+def test_fresh_rule_first_symbol_from_the_two_last_ends():
+    """Rule "fresh": words (0 2 e) and (1 3 2 e), e uniform; with p_rule = 1 the first symbol
+    is ((e_{n-1} + e_{n-2}) mod 4) // 2; no symbol occurs only at ends."""
+    from hrl_from_scratch.tasks.boundary_toy import FRESH_WORDS, vocab_of
+
+    assert vocab_of("fresh") == 4 and len(FRESH_WORDS) == 8
+    assert {w[-1] for w in FRESH_WORDS} <= {s for w in FRESH_WORDS for s in w[:-1]}
+    data = make_batch(np.random.default_rng(9), 6, 80, rule="fresh", p_rule=1.0)
+    sym = np.concatenate([data.x.argmax(-1), data.target[-1:]])
+    ends_seen = []
+    for b in range(6):
+        t, seen = 0, []
+        while t < 81 and t + (4 if sym[t, b] else 3) <= 81:
+            w = tuple(sym[t:t + (4 if sym[t, b] else 3), b])
+            assert w in FRESH_WORDS
+            if len(seen) >= 2:
+                assert w[0] == ((seen[-1][-1] + seen[-2][-1]) % 4) // 2
+            seen.append(w)
+            t += len(w)
+            assert data.ends[t - 1, b] if t - 1 < 80 else True
+        ends_seen += [w[-1] for w in seen]
+    assert set(ends_seen) == {0, 1, 2, 3}

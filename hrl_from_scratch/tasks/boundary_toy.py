@@ -67,7 +67,7 @@ from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
 VOCAB = 5
-RULES = ("iid", "sum", "pair", "head", "head4")
+RULES = ("iid", "sum", "pair", "head", "head4", "fresh")
 
 
 def head_words(n):
@@ -80,6 +80,8 @@ def head_words(n):
 HEAD_WORDS = head_words(2)    # rule "head": 8 words over the 5 symbols of WORDS
 HEAD4_WORDS = head_words(4)   # rule "head4": 32 words over 7 symbols
 N_ENDS = {"head": 2, "head4": 4}
+# rule "fresh": (0 2 e) and (1 3 2 e), e in 0..3; index 4 a + e for the first symbol a
+FRESH_WORDS = tuple(((0, 2) if a == 0 else (1, 3, 2)) + (e,) for a in (0, 1) for e in range(4))
 READOUTS = ("all", "h1")
 
 
@@ -112,8 +114,23 @@ def next_head_word(rng, history, p_rule, lags=(2,), n=2):
     return n * n * h + n * c + e
 
 
+def next_fresh_word(rng, history, p_rule, lags=(1, 2)):
+    """Rule "fresh": the index of the next word of FRESH_WORDS. Its end e is uniform (fresh);
+    with probability p_rule its first symbol is a = ((sum_k e_{n-k}) mod 4) // 2 over k in
+    lags (e_{n-k}: the end k words back), else uniform."""
+    e = int(rng.integers(4))
+    if len(history) >= max(lags) and rng.random() < p_rule:
+        a = (sum(history[-k] % 4 for k in lags) % 4) // 2
+    else:
+        a = int(rng.integers(2))
+    return 4 * a + e
+
+
 def words_of(rule):
-    """The word list a rule draws from: head_words(n) for "head" and "head4", else WORDS."""
+    """The word list a rule draws from: head_words(n) for "head" and "head4", FRESH_WORDS for
+    "fresh", else WORDS."""
+    if rule == "fresh":
+        return FRESH_WORDS
     return head_words(N_ENDS[rule]) if rule in N_ENDS else WORDS
 
 
@@ -138,7 +155,9 @@ def make_batch(rng, batch, T, words=None, vocab=None, rule="sum", p_rule=0.8, la
     for b in range(batch):
         t, history = 0, []
         while t < T + 1:
-            if rule in N_ENDS:
+            if rule == "fresh":
+                history.append(next_fresh_word(rng, history, p_rule, lags))
+            elif rule in N_ENDS:
                 history.append(next_head_word(rng, history, p_rule, lags, N_ENDS[rule]))
             else:
                 history.append(next_word(rng, history, len(words), rule, p_rule, lags))

@@ -34,6 +34,19 @@ a = min(5, 0.2 + 0.04 epoch), with an epoch of 300 updates (a = 0.4 after 1,500 
 Options kept for the variants tried (notebook 05): soft_warmup (soft gating for the first
 updates, then discrete), penalty_warmup (ramp the firing cost), z_bias, rule "pair", lags.
 Departure (soft_warmup > 0 only): the text trains with one gating mode throughout.
+Also kept, from the search for a toy whose unique optimum is the ends (notebook 05): rules
+"head" and "head4" (HEAD_WORDS, head_words: a random head, a second symbol set by the ends of
+earlier words, a fresh random end), "fresh" (FRESH_WORDS: a fresh 2-bit end, the next word's
+first symbol set by the last two ends), p_rule, and the training variants penalty_start,
+random_z_warmup, z_noise and z_lr_scale (see train). None beat the default recipe on seeds
+10-12. Why the ends are not the unique optimum of this cell on such toys: layer 2 hears h_t^1
+at a step with z_t^1 = 1 and layer 1 hears layer 2 back one step later (its flush), while the
+recurrent h_{t-1}^1 is never gated. With the readout on [h^1; h^2], firing at the next word's
+first symbol loses nothing (at the end step the readout has the finished word in h^1 and the
+older words in h^2); with a readout of h^1 alone, firing one step early makes layer 1 flush
+exactly when it reads the last symbol, with the history top-down. The end wins only by what
+layer 1 would otherwise carry itself over about one word, and a 3-unit layer 1 carries two
+bits that far (rule "head": a lone layer 1 reaches the floor).
 
 Measured (tools/m3lstm_targets.py, seeds 0, 1, 2; the design was chosen on seeds 10, 11, 12,
 notebook 05 lists the runs): exact F1 0.554, 0.200, 0.164, median 0.200, far below the issue's

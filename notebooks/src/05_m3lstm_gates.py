@@ -319,10 +319,57 @@ plt.show()
 #   words (4-5 symbols, a scratch variant not kept): 0.37, 0.16 although the loss gap to the lone
 #   layer was the largest (0.15-0.16 against 0.23).
 #
-# What would close it, untested: a toy in which a firing away from the end costs information for
-# good (a layer 1 that cannot carry a symbol across its own flush), or an estimator that keeps
-# moving the indicators after they settle (the straight-through window is wide here, yet the
-# pattern does not move).
+# *A second search: a toy whose unique optimum is the ends* (seeds 10-12 only, 1,500 updates
+# unless named, cost 0.05 and the slope above unless named; the runs were made with a scratch
+# script calling `boundary_toy.train` and `evaluate` with the keyword arguments named, which is
+# what `python -m hrl_from_scratch.tasks.boundary_toy --first-seed 10 --seeds 1` does with the
+# flags of the same names; 120-220 s per run on the loaded machine). The argument first. In
+# Eq. (10) layer 2 hears $h^1_t$ at a step where $z^1_t = 1$, and layer 1 hears $h^2$ back one
+# step later, at its flush; the recurrent $h^1_{t-1}$ is never gated. So a firing one step off the
+# end costs only what layer 1 must then carry itself:
+# - readout of $[h^1; h^2]$ through a tanh layer (the recipe above): firing at the next word's
+#   first symbol loses nothing. At the end step the readout has the finished word in $h^1$ and
+#   the older words in $h^2$; from the next step on $h^2$ has everything. The F1 is then 0 at the
+#   same loss (seed 2 above does this on word pair B).
+# - readout of $h^1$ alone: firing one step early makes layer 1 flush exactly at the last
+#   symbol, with the history top-down, so layer 1 has everything at the end step; the last symbol
+#   must then be carried by layer 1 to the next firing (one word), and only where it is not
+#   predictable from the history anyway (80 % of the time on this toy).
+# - linear readout of $[h^1; h^2]$: firing at the first symbol now needs a product of an $h^1$
+#   feature and an $h^2$ feature, which a linear readout cannot form, but firing one step early
+#   still works as for $h^1$ alone.
+#
+# So the end wins only by what layer 1 would carry over about one word. Toys built to make that
+# margin large either let a lone 3-unit layer 1 do the job or left layer 2 unlearned:
+# - rule "head" (words (h, c[, 4], e): random head h, random end e, second symbol
+#   $c = 2 + (h + e_{n-2}) \bmod 2$, `p_rule=1`, `readout="h1"`): $z^1$ falls silent on seeds
+#   10 and 11, loss 0.420, 0.418, at the floor (0.40; no cross-word memory 0.59): a lone layer 1
+#   carries the two 1-bit ends itself; so it does with layers (2, 16) (seed 10: loss 0.419);
+#   `lags=(3,)`: silent, loss 0.593 (no memory learned); there with cost 0: F1 0.00, rate 0.59,
+#   loss 0.593; with `z_bias=1`: silent after 400 updates, loss 0.593;
+# - rule "head4" (4 ends, 2 bits each, `lags=(2,)`, `readout="h1"`): F1 0.00, 0.00, loss 0.71,
+#   0.79 (floor 0.59, no memory 0.99), $z^1$ fires at the second symbol;
+# - rule "fresh" (words (0 2 e), (1 3 2 e), a fresh 2-bit end, the next first symbol
+#   $((e_{n-1} + e_{n-2}) \bmod 4) // 2$, `p_rule=1`): silent, loss 0.59 (no memory) on seeds 10
+#   and 11 with the tanh readout and with a linear one; cost 0: F1 0.56, loss 0.457 (memory
+#   learned only after 1,300 updates); no cost before update 500: F1 **0.998** on seed 11, but at
+#   loss 0.607, no better than no memory (it fires everywhere until update 1,400, then at the
+#   ends, and layer 2 is not used); 2,500 updates with no cost before update 1,000: seed 10 silent
+#   at loss 0.422 (a lone layer 1 learned the rule), seed 12 F1 0.35 at loss 0.412.
+#
+# And the toy above with the variants of training (F1 on seeds 10, 11, 12 in that order, - where
+# not run; `readout_hidden=0` is the linear readout):
+# - linear readout: F1 0.58, 0.73, 0.00 (seed 12 fires one step before every end), losses 0.232,
+#   0.220, 0.266; with cost 0.1: silent (seed 11); cost 0.15 from update 500, ramped over 300:
+#   0.45 (fires everywhere), 0.00 (all firing stops at once near update 1,000); z^1 drawn at
+#   random for the first 300 updates (`random_z_warmup=300`): 0.00, 0.49; with `p_rule=0.5`:
+#   silent (seed 12);
+# - noise of std 1 on $s_z^1$ in training (`z_noise=1`, linear readout): 0.31, -, 0.12;
+# - the indicator's weights moving at a tenth of Adam's step (`z_lr_scale=0.1`): linear readout
+#   0.49 (fires on 87 % of the steps), -, 0.26; tanh readout, seed 12: 0.05 (one step before
+#   every end, at loss 0.210, below the default recipe's losses: the early firing is as good).
+#
+# None beats the recipe above (median 0.62 on seeds 10-12), so it stays the default.
 #
 # ## Exercises
 # 1. Train the toy with `top_indicator=True` (layer 2 gets an indicator, which can only make it

@@ -268,7 +268,8 @@ plt.show()
 # recipe, its loss on the same sequences), seeds 0, 1, 2, measured with
 # `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 0` (and `1`, `2`, run side by side on the
 # shared, heavily loaded 2-core machine, 250-320 s each, of which 170-215 s for the M3LSTM and
-# 75-110 s for the lone LSTM; two runs gave identical numbers):
+# 75-110 s for the lone LSTM; two runs gave identical numbers, and a third after the second
+# search below added its options, under `nice -n 10`: 195, 195, 150 s per seed):
 #
 # | seed | precision | recall | F1 | firing rate | loss, M3LSTM | loss, lone layer 1 |
 # |---|---|---|---|---|---|---|
@@ -323,7 +324,9 @@ plt.show()
 # unless named, cost 0.05 and the slope above unless named; the runs were made with a scratch
 # script calling `boundary_toy.train` and `evaluate` with the keyword arguments named, which is
 # what `python -m hrl_from_scratch.tasks.boundary_toy --first-seed 10 --seeds 1` does with the
-# flags of the same names; 120-220 s per run on the loaded machine). The argument first. In
+# flags of the same names (checked on one run: `--first-seed 10 --seeds 1 --readout-hidden 0`
+# gives the same F1 0.582 and loss 0.232); 120-220 s per run on the loaded machine, under
+# `nice -n 10`). The argument first. In
 # Eq. (10) layer 2 hears $h^1_t$ at a step where $z^1_t = 1$, and layer 1 hears $h^2$ back one
 # step later, at its flush; the recurrent $h^1_{t-1}$ is never gated. So a firing one step off the
 # end costs only what layer 1 must then carry itself:
@@ -334,7 +337,7 @@ plt.show()
 # - readout of $h^1$ alone: firing one step early makes layer 1 flush exactly at the last
 #   symbol, with the history top-down, so layer 1 has everything at the end step; the last symbol
 #   must then be carried by layer 1 to the next firing (one word), and only where it is not
-#   predictable from the history anyway (80 % of the time on this toy).
+#   predictable from the history anyway (the rule holds 80 % of the time on this toy).
 # - linear readout of $[h^1; h^2]$: firing at the first symbol now needs a product of an $h^1$
 #   feature and an $h^2$ feature, which a linear readout cannot form, but firing one step early
 #   still works as for $h^1$ alone.
@@ -345,14 +348,14 @@ plt.show()
 #   $c = 2 + (h + e_{n-2}) \bmod 2$, `p_rule=1`, `readout="h1"`): $z^1$ falls silent on seeds
 #   10 and 11, loss 0.420, 0.418, at the floor (0.40; no cross-word memory 0.59): a lone layer 1
 #   carries the two 1-bit ends itself; so it does with layers (2, 16) (seed 10: loss 0.419);
-#   `lags=(3,)`: silent, loss 0.593 (no memory learned); there with cost 0: F1 0.00, rate 0.59,
-#   loss 0.593; with `z_bias=1`: silent after 400 updates, loss 0.593;
+#   `lags=(3,)` (seed 10): silent, loss 0.593 (no memory learned); there with cost 0: F1
+#   0.00, rate 0.59, loss 0.593; with `z_bias=1`: silent after 400 updates, loss 0.593;
 # - rule "head4" (4 ends, 2 bits each, `lags=(2,)`, `readout="h1"`): F1 0.00, 0.00, loss 0.71,
 #   0.79 (floor 0.59, no memory 0.99), $z^1$ fires at the second symbol;
 # - rule "fresh" (words (0 2 e), (1 3 2 e), a fresh 2-bit end, the next first symbol
 #   $((e_{n-1} + e_{n-2}) \bmod 4) // 2$, `p_rule=1`): silent, loss 0.59 (no memory) on seeds 10
-#   and 11 with the tanh readout and with a linear one; cost 0: F1 0.56, loss 0.457 (memory
-#   learned only after 1,300 updates); no cost before update 500: F1 **0.998** on seed 11, but at
+#   and 11 with the tanh readout and with a linear one; cost 0 (seed 10): F1 0.56, loss 0.457
+#   (memory learned only after 1,300 updates); no cost before update 500: F1 **0.998** on seed 11, but at
 #   loss 0.607, no better than no memory (it fires everywhere until update 1,400, then at the
 #   ends, and layer 2 is not used); 2,500 updates with no cost before update 1,000: seed 10 silent
 #   at loss 0.422 (a lone layer 1 learned the rule), seed 12 F1 0.35 at loss 0.412.
@@ -367,7 +370,12 @@ plt.show()
 # - noise of std 1 on $s_z^1$ in training (`z_noise=1`, linear readout): 0.31, -, 0.12;
 # - the indicator's weights moving at a tenth of Adam's step (`z_lr_scale=0.1`): linear readout
 #   0.49 (fires on 87 % of the steps), -, 0.26; tanh readout, seed 12: 0.05 (one step before
-#   every end, at loss 0.210, below the default recipe's losses: the early firing is as good).
+#   every end, at loss 0.210, below the default recipe's losses: the early firing is as good);
+# - fire everywhere first (`z_bias=2`, no cost before update 500): the toy above keeps firing
+#   at every step (seed 10: F1 0.45, loss 0.209); rule "fresh", 2,000 updates, no cost before
+#   update 600: all firing stops near update 1,800 (seed 10: F1 0.00, loss 0.488);
+#   the toy above with `z_bias=2`, cost 0.15 from update 500: pruned from every step to 0.34
+#   of the steps, F1 0.35 at loss 0.219 (seed 10), or to none (seed 12: F1 0.00, loss 0.383).
 #
 # None beats the recipe above (median 0.62 on seeds 10-12), so it stays the default.
 #

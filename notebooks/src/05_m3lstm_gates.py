@@ -355,10 +355,11 @@ plt.show()
 # - rule "fresh" (words (0 2 e), (1 3 2 e), a fresh 2-bit end, the next first symbol
 #   $((e_{n-1} + e_{n-2}) \bmod 4) // 2$, `p_rule=1`): silent, loss 0.59 (no memory) on seeds 10
 #   and 11 with the tanh readout and with a linear one; cost 0 (seed 10): F1 0.56, loss 0.457
-#   (memory learned only after 1,300 updates); no cost before update 500: F1 **0.998** on seed 11, but at
-#   loss 0.607, no better than no memory (it fires everywhere until update 1,400, then at the
-#   ends, and layer 2 is not used); 2,500 updates with no cost before update 1,000: seed 10 silent
-#   at loss 0.422 (a lone layer 1 learned the rule), seed 12 F1 0.35 at loss 0.412.
+#   (memory learned only after 1,300 updates); no cost before update 500: F1 **0.998** on seed
+#   11, but at loss 0.607, no better than no memory (it fires everywhere until update 1,400,
+#   then at the ends, and layer 2 is not used); 2,500 updates with no cost before update
+#   1,000: seed 10 silent at loss 0.422 (a lone layer 1 learned the rule), seed 12 F1 0.35 at
+#   loss 0.412.
 #
 # And the toy above with the variants of training (F1 on seeds 10, 11, 12 in that order, - where
 # not run; `readout_hidden=0` is the linear readout):

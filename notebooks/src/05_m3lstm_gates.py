@@ -376,7 +376,9 @@ plt.show()
 #   at every step (seed 10: F1 0.45, loss 0.209); rule "fresh", 2,000 updates, no cost before
 #   update 600: all firing stops near update 1,800 (seed 10: F1 0.00, loss 0.488);
 #   the toy above with `z_bias=2`, cost 0.15 from update 500: pruned from every step to 0.34
-#   of the steps, F1 0.35 at loss 0.219 (seed 10), or to none (seed 12: F1 0.00, loss 0.383).
+#   of the steps, F1 0.35 at loss 0.219 (seed 10), or to none (seed 12: F1 0.00, loss 0.383);
+#   rule "fresh" with layers (2, 16), `z_bias=2`, no cost before update 500: F1 0.15 at loss
+#   0.752 (seed 10, still pruning when training ends), 0.00 at loss 0.595 (seed 11).
 #
 # None beats the recipe above (median 0.62 on seeds 10-12), so it stays the default.
 #

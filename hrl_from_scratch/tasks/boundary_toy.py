@@ -34,6 +34,19 @@ a = min(5, 0.2 + 0.04 epoch), with an epoch of 300 updates (a = 0.4 after 1,500 
 Options kept for the variants tried (notebook 05): soft_warmup (soft gating for the first
 updates, then discrete), penalty_warmup (ramp the firing cost), z_bias, rule "pair", lags.
 Departure (soft_warmup > 0 only): the text trains with one gating mode throughout.
+Also kept, from the search for a toy whose unique optimum is the ends (notebook 05): rules
+"head" and "head4" (HEAD_WORDS, head_words: a random head, a second symbol set by the ends of
+earlier words, a fresh random end), "fresh" (FRESH_WORDS: a fresh 2-bit end, the next word's
+first symbol set by the last two ends), p_rule, and the training variants penalty_start,
+random_z_warmup, z_noise and z_lr_scale (see train). None beat the default recipe on seeds
+10-12. Why the ends are not the unique optimum of this cell on such toys: layer 2 hears h_t^1
+at a step with z_t^1 = 1 and layer 1 hears layer 2 back one step later (its flush), while the
+recurrent h_{t-1}^1 is never gated. With the readout on [h^1; h^2], firing at the next word's
+first symbol loses nothing (at the end step the readout has the finished word in h^1 and the
+older words in h^2); with a readout of h^1 alone, firing one step early makes layer 1 flush
+exactly when it reads the last symbol, with the history top-down. The end wins only by what
+layer 1 would otherwise carry itself over about one word, and a 3-unit layer 1 carries two
+bits that far (rule "head": a lone layer 1 reaches the floor).
 
 Measured (tools/m3lstm_targets.py, seeds 0, 1, 2; the design was chosen on seeds 10, 11, 12,
 notebook 05 lists the runs): exact F1 0.554, 0.200, 0.164, median 0.200, far below the issue's
@@ -67,7 +80,21 @@ from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
 VOCAB = 5
-RULES = ("iid", "sum", "pair")
+RULES = ("iid", "sum", "pair", "head", "head4", "fresh")
+
+
+def head_words(n):
+    """Words (h, 2 + c[, n + 2], e) for head h in {0, 1} (h = 1 adds the filler n + 2) and
+    c, e in 0..n-1; index n^2 h + n c + e. Symbols 0..n+2."""
+    return tuple((h, 2 + c) + ((n + 2,) if h else ()) + (e,) for h in (0, 1) for c in range(n)
+                 for e in range(n))
+
+
+HEAD_WORDS = head_words(2)    # rule "head": 8 words over the 5 symbols of WORDS
+HEAD4_WORDS = head_words(4)   # rule "head4": 32 words over 7 symbols
+N_ENDS = {"head": 2, "head4": 4}
+# rule "fresh": (0 2 e) and (1 3 2 e), e in 0..3; index 4 a + e for the first symbol a
+FRESH_WORDS = tuple(((0, 2) if a == 0 else (1, 3, 2)) + (e,) for a in (0, 1) for e in range(4))
 READOUTS = ("all", "h1")
 
 
@@ -87,20 +114,66 @@ def next_word(rng, history, n_words, rule, p_rule, lags=(1, 2)):
     return int(rng.integers(n_words))
 
 
-def make_batch(rng, batch, T, words=WORDS, vocab=VOCAB, rule="sum", p_rule=0.8, lags=(1, 2)):
-    """`batch` streams of T + 1 symbols from words chosen by next_word, as a Batch."""
+def next_head_word(rng, history, p_rule, lags=(2,), n=2):
+    """Rules "head" (n = 2) and "head4" (n = 4): the index of the next word of head_words(n).
+    Head h and end e are uniform; with probability p_rule the second symbol is
+    2 + c, c = (h + sum_k e_{n-k}) mod n over k in lags (e_{n-k}: the last symbol of the word
+    k back), else c is uniform."""
+    h, e = int(rng.integers(2)), int(rng.integers(n))
+    if len(history) >= max(lags) and rng.random() < p_rule:
+        c = (h + sum(history[-k] % n for k in lags)) % n
+    else:
+        c = int(rng.integers(n))
+    return n * n * h + n * c + e
+
+
+def next_fresh_word(rng, history, p_rule, lags=(1, 2)):
+    """Rule "fresh": the index of the next word of FRESH_WORDS. Its end e is uniform (fresh);
+    with probability p_rule its first symbol is a = ((sum_k e_{n-k}) mod 4) // 2 over k in
+    lags (e_{n-k}: the end k words back), else uniform."""
+    e = int(rng.integers(4))
+    if len(history) >= max(lags) and rng.random() < p_rule:
+        a = (sum(history[-k] % 4 for k in lags) % 4) // 2
+    else:
+        a = int(rng.integers(2))
+    return 4 * a + e
+
+
+def words_of(rule):
+    """The word list a rule draws from: head_words(n) for "head" and "head4", FRESH_WORDS for
+    "fresh", else WORDS."""
+    if rule == "fresh":
+        return FRESH_WORDS
+    return head_words(N_ENDS[rule]) if rule in N_ENDS else WORDS
+
+
+def vocab_of(rule):
+    """The number of symbols of a rule's words."""
+    return 1 + max(max(w) for w in words_of(rule))
+
+
+def make_batch(rng, batch, T, words=None, vocab=None, rule="sum", p_rule=0.8, lags=(1, 2)):
+    """`batch` streams of T + 1 symbols from words chosen by next_word (next_head_word for
+    rule "head"), as a Batch; words defaults to words_of(rule)."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
     rule = check_choice("rule", rule, RULES)
     p_rule = check_float("p_rule", p_rule, low=0.0, high=1.0)
     if not lags or any(int(k) != k or k < 1 for k in lags):
         raise ValueError(f"lags: expected a non-empty tuple of ints >= 1, got {lags!r}")
+    words = words_of(rule) if words is None else words
+    vocab = vocab_of(rule) if vocab is None else vocab
     sym = np.empty((T + 1, batch), dtype=np.int64)
     ends = np.zeros((T + 1, batch), dtype=bool)
     for b in range(batch):
         t, history = 0, []
         while t < T + 1:
-            history.append(next_word(rng, history, len(words), rule, p_rule, lags))
+            if rule == "fresh":
+                history.append(next_fresh_word(rng, history, p_rule, lags))
+            elif rule in N_ENDS:
+                history.append(next_head_word(rng, history, p_rule, lags, N_ENDS[rule]))
+            else:
+                history.append(next_word(rng, history, len(words), rule, p_rule, lags))
             w = words[history[-1]]
             n = min(len(w), T + 1 - t)
             sym[t:t + n, b] = w[:n]
@@ -175,7 +248,8 @@ def default_schedule():
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
-          soft_warmup=0, penalty_warmup=0, progress=True):
+          soft_warmup=0, penalty_warmup=0, p_rule=0.8, penalty_start=0, random_z_warmup=0,
+          z_noise=0.0, z_lr_scale=1.0, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
@@ -184,6 +258,13 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     updates_per_epoch), default_schedule() if None. soft_warmup: that many updates with soft
     gating first (0: `gating` throughout). history: "loss" (cross-entropy) and "rate"
     (mean z^1) per update, and the final "slope".
+    Variants kept from the design search (notebook 05): penalty_start, no cost before that
+    update; random_z_warmup, that many updates with z^1 drawn at random (rate 0.5, given to the
+    cell as z_given, so the indicator's weights get no gradient); z_noise, Gaussian noise of
+    that std added to s_z^1 in training only, through one extra input whose weight row is fixed
+    (0 except z_noise into the z column), evaluation feeds 0 (model_input); z_lr_scale, the
+    indicator's columns of W1, U1, U_td1, b1 move z_lr_scale times Adam's step.
+    Departure (z_noise > 0 only): the text's indicators are deterministic.
     """
     schedule = default_schedule() if schedule is None else schedule
     updates = check_int("updates", updates, low=1)
@@ -191,29 +272,52 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     z_penalty = check_float("z_penalty", z_penalty, low=0.0)
     readout = check_choice("readout", readout, READOUTS)
     soft_warmup = check_int("soft_warmup", soft_warmup, low=0)
+    penalty_start = check_int("penalty_start", penalty_start, low=0)
+    random_z_warmup = check_int("random_z_warmup", random_z_warmup, low=0)
+    z_noise = check_float("z_noise", z_noise, low=0.0)
+    z_lr_scale = check_float("z_lr_scale", z_lr_scale, low=0.0)
     rng = np.random.default_rng(seed)
-    model = M3LSTM(VOCAB, hidden_sizes, rng, gating=gating, z_bias=z_bias,
+    V = vocab_of(rule)
+    model = M3LSTM(V + (1 if z_noise else 0), hidden_sizes, rng, gating=gating, z_bias=z_bias,
                    top_indicator=top_indicator)
+    if z_noise:  # the extra input feeds noise into s_z^1 only, with a fixed weight
+        model.params["W1"][V] = 0.0
+        model.params["W1"][V, -1] = z_noise
     n_feat = sum(model.hidden_sizes) if readout == "all" else model.hidden_sizes[0]
-    head = Readout(n_feat, VOCAB, rng, readout_hidden)
+    head = Readout(n_feat, vocab_of(rule), rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     history = {"loss": [], "rate": []}
+    z_rows = [k for k in ("W1", "U1", "U_td1", "b1") if k in model.params and model.has_z(1)]
+    z_rows = z_rows if z_lr_scale != 1.0 else []
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
         model.gating = "soft" if u < soft_warmup else gating
-        data = make_batch(rng, batch, T, rule=rule, lags=lags)
-        out, cache = model.forward(data.x, slope=slope)
+        data = make_batch(rng, batch, T, rule=rule, p_rule=p_rule, lags=lags)
+        z_given = None
+        if u < random_z_warmup and model.has_z(1):
+            z_given = ((rng.random((T, batch, 1)) < 0.5).astype(float),)
+            z_given += tuple(np.zeros((T, batch, 1)) for _ in range(model.L - 1))
+        x = data.x
+        if z_noise:
+            x = np.concatenate([x, rng.normal(size=(T, batch, 1))], axis=-1)
+        out, cache = model.forward(x, slope=slope, z_given=z_given)
         loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
-        lam = z_penalty * (min(1.0, (u + 1) / penalty_warmup) if penalty_warmup else 1.0)
+        ramp = min(1.0, (u + 1 - penalty_start) / penalty_warmup) if penalty_warmup else 1.0
+        lam = 0.0 if u < penalty_start else z_penalty * ramp
         dz = None
         if model.has_z(1):  # d(lam * mean z^1) / dz^1
             dz = (np.full_like(out.z[0], lam / (T * batch)),) + (None,) * (model.L - 1)
         dout = out._replace(h=feature_grads(model, dfeat, readout), z=dz, final=None)
         _, g_m = model.backward(dout, cache)
+        if z_noise:
+            g_m["W1"][V] = 0.0
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
+        before = {k: model.params[k][..., -1].copy() for k in z_rows}
         opt.step(grads)
+        for k, old in before.items():  # the indicator's column moves z_lr_scale times as far
+            model.params[k][..., -1] = old + z_lr_scale * (model.params[k][..., -1] - old)
         history["loss"].append(loss)
         history["rate"].append(float(out.z[0].mean()))
     model.gating = gating
@@ -221,21 +325,28 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     return model, head, history
 
 
+def model_input(model, x):
+    """x, padded with zeros for a model trained with z_noise (its extra input is the noise)."""
+    pad = getattr(model, "input_size", x.shape[-1]) - x.shape[-1]
+    return np.concatenate([x, np.zeros(x.shape[:-1] + (pad,))], axis=-1) if pad else x
+
+
 def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all",
-             lags=(1, 2)):
+             lags=(1, 2), p_rule=0.8):
     """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps, and the
     next-symbol cross-entropy over all steps."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, lags=lags)
-    out, _ = model.forward(data.x, slope=slope)
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
+    out, _ = model.forward(model_input(model, data.x), slope=slope)
     loss = head.loss_and_grad(features(model, out, readout), data.target)[0]
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
 
 
-def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum"):
+def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum",
+                       lags=(1, 2), p_rule=0.8):
     """Where z^1 fires: {(word's first symbol, position in the word): fraction of those steps
     with z^1 = 1}, over fresh sequences after burn_in steps (position 0 = first symbol)."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule)
-    z = model.forward(data.x, slope=slope)[0].z[0][..., 0] > 0.5
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
+    z = model.forward(model_input(model, data.x), slope=slope)[0].z[0][..., 0] > 0.5
     sym, starts = data.x.argmax(-1), np.zeros_like(data.ends)
     starts[0], starts[1:] = True, data.ends[:-1]
     fired = {}
@@ -271,6 +382,15 @@ def main(argv=None):
     parser.add_argument("--rule", default="sum", choices=RULES)
     parser.add_argument("--lags", type=int, nargs="+", default=(1, 2),
                         help="rule: w_n = sum of w_{n-k} over these k, mod 4")
+    parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
+    parser.add_argument("--penalty-start", type=int, default=0,
+                        help="no firing cost before this update")
+    parser.add_argument("--random-z-warmup", type=int, default=0,
+                        help="updates with z^1 drawn at random (rate 0.5) instead of computed")
+    parser.add_argument("--z-noise", type=float, default=0.0,
+                        help="std of Gaussian noise added to s_z^1 in training (Departure)")
+    parser.add_argument("--z-lr-scale", type=float, default=1.0,
+                        help="the indicator's weight column moves this times as far per update")
     args = parser.parse_args(argv)
     schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
     f1s, losses, start = [], [], time.perf_counter()
@@ -282,11 +402,19 @@ def main(argv=None):
                                   updates_per_epoch=args.updates_per_epoch,
                                   rule=args.rule, lags=tuple(args.lags), z_bias=args.z_bias,
                                   soft_warmup=args.soft_warmup,
-                                  penalty_warmup=args.penalty_warmup, progress=False)
+                                  penalty_warmup=args.penalty_warmup, p_rule=args.p_rule,
+                                  penalty_start=args.penalty_start,
+                                  random_z_warmup=args.random_z_warmup, z_noise=args.z_noise,
+                                  z_lr_scale=args.z_lr_scale, progress=False)
         p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
-                                  rule=args.rule, lags=tuple(args.lags))
+                                  rule=args.rule, lags=tuple(args.lags), p_rule=args.p_rule)
         f1s.append(f1)
         losses.append(loss)
+        if model.has_z(1):
+            where = firing_by_position(model, hist["slope"], rule=args.rule,
+                                       lags=tuple(args.lags), p_rule=args.p_rule)
+            print(f"seed {seed}: z^1 fires at (first symbol, position): "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in where.items()))
         print(f"seed {seed}: eval loss {loss:.3f}  precision {p:.3f}  recall {r:.3f}  "
               f"F1 {f1:.3f}  firing rate {hist['rate'][-1]:.3f}  "
               f"({time.perf_counter() - t0:.0f} s)", flush=True)

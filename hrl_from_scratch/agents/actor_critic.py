@@ -119,13 +119,17 @@ def losses_and_grads(agent, ro, config, r_prime, y, adv, heads=None):
 
 def segment_value_grads(agent, ro, config, r_prime, n):
     """Eq. (13): each layer's value V_l regressed on the discounted reward inside the segments
-    its own indicator delimits (z^l > 0.5 starts a segment). Returns (dV_l rows, loss)."""
+    its own indicator delimits (z^l > 0.5 starts a segment). Returns (dV_l rows, loss).
+    Departure: a network without indicators (the flat LSTM) has one layer and one segment per
+    episode, so its V_1 is regressed on the discounted return of the whole episode; this keeps
+    the flat baseline on the default preset's critic, minus the indicators."""
     T1, B, F = ro.feats.shape
     V_l = agent.critic.layer_values(ro.feats.reshape(T1 * B, F)).reshape(T1, B, -1)
     dV = np.zeros_like(V_l)
     loss = 0.0
     for k in range(V_l.shape[-1]):
-        boundary = (ro.z[..., k] > 0.5).astype(float)
+        z = np.zeros((T1, B)) if ro.z is None else ro.z[..., k]
+        boundary = (z > 0.5).astype(float)
         G = segment_returns(r_prime, boundary, ro.end, ro.mask, config.gamma)
         err = np.where(ro.mask, V_l[:-1, :, k] - G, 0.0)
         loss += config.value_coef * 0.5 * float(np.sum(err ** 2)) / n

@@ -100,6 +100,8 @@ CASES = {
     "agent_m3lstm_z_penalty": Config(**SMALL, z_penalty=0.3, actor_loss="policy_gradient"),
     "agent_lstm_pg": Config(**{**SMALL, "hidden_sizes": (4,)}, arch="lstm",
                             actor_loss="policy_gradient"),
+    "agent_lstm_compositional": Config(**{**SMALL, "hidden_sizes": (4,)}, arch="lstm",
+                                       critic="compositional", actor_loss="policy_gradient"),
 }
 
 for _name, _config in CASES.items():

@@ -6,10 +6,11 @@ one indicator per layer and 4 inputs (Sec. 3.4.2, Fig. 23), the predictor with 8
 Read literally, the critic is trained on the reverse max-Q targets of line 14 from a target
 network, and the actor on "a(t) - argmax A(t)" (line 16).
 
-The `default` preset is the M3LSTM agent that came closest to issue 7's targets in the time
-available (2 x 8 soft gates; 100% greedy success on length 10 at 1.05 x the scripted policy's
-mean steps, but its indicators do not mark the pickup); each of its differences from the literal
-reading is a field below with a `Departure:` line.
+The `default` preset is the smallest M3LSTM found that meets issue 7's steps target within the
+demo's budget (2 x 8 soft gates, the compositional critic of Eq. 13; 100% greedy success on
+length 10 at 1.03-1.04 x the scripted policy's mean steps on three training seeds); its layer-1
+indicator marks the pickup on some training seeds only. Each of its differences from the
+literal reading is a field below with a `Departure:` line.
 """
 
 import dataclasses
@@ -38,10 +39,14 @@ class Config:
     slope_anneal_episodes: int = 50_000   # episodes (all agents) over which it rises
     peepholes: bool = False
     z_bias: float = 0.0               # initial bias of every indicator's pre-activation
+    # Fig. 23 gives every layer an indicator; False drops the top layer's (the HM-LSTM's choice:
+    # the top layer then only updates when the layer below fires, or copies).
+    top_indicator: bool = True
     z_penalty: float = 0.0            # Departure when > 0: L1 cost on the indicators (sparsity)
     prev_action_input: bool = False   # Departure (default preset): feed a_{t-1} one-hot, see below
     prev_reward_input: bool = False   # Departure (default preset): feed r_{t-1}
     critic: str = "dueling"           # "compositional": Eq. (13), one value head per layer
+    # (for arch "lstm", which has no indicator, Eq. 13 with one layer and one segment per episode)
     # ---- rewards and targets (Algorithm 1 lines 2, 11, 13-14)
     gamma: float = 0.95
     step_penalty: float = -0.05
@@ -87,8 +92,6 @@ class Config:
         if self.arch == "lstm" and len(self.hidden_sizes) != 1:
             raise ValueError(f"hidden_sizes: expected one size for arch 'lstm', got "
                              f"{self.hidden_sizes}")
-        if self.arch == "lstm" and self.critic == "compositional":
-            raise ValueError("critic: 'compositional' needs indicator layers, got arch 'lstm'")
         check_int("num_agents", self.num_agents, low=1)
         check_int("target_every", self.target_every, low=1)
         check_int("max_steps_factor", self.max_steps_factor, low=1)
@@ -130,8 +133,8 @@ class Config:
 
     @classmethod
     def preset(cls, name, **overrides):
-        """'dissertation' (literal 2x5 M3LSTM), 'default' or 'subgoal' (see DEFAULT and SUBGOAL
-        below); overrides win."""
+        """'dissertation' (literal 2x5 M3LSTM), 'default', 'subgoal' or 'dueling' (see DEFAULT,
+        SUBGOAL and DUELING below); overrides win."""
         check_choice("preset", name, tuple(PRESETS))
         return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
 
@@ -140,7 +143,8 @@ class Config:
 # the dissertation preset turns both on with these choices.
 DISSERTATION = dict(replay_start=0.25, intrinsic_c=0.05)
 
-# The default preset; each entry below differs from the literal reading.
+# The dueling preset: the default agent up to the 28,000-episode demo (dueling critic, fixed lr,
+# exploration down to 0 by 40k episodes); each entry below differs from the literal reading.
 # Departure: prev_action_input / prev_reward_input. With exploration noise the network cannot
 # know which action was taken unless it is told; the 4-input actor of Fig. 23 then learns from
 # actions it cannot see. Feeding a_{t-1} and r_{t-1} (as most recurrent agents do) fixes it.
@@ -154,23 +158,35 @@ DISSERTATION = dict(replay_start=0.25, intrinsic_c=0.05)
 # Departure: lr 3e-3 (Algorithm 1 line 2: 1e-3) and eps from 0.1: faster on this task.
 # Departure: replay_start 0 and intrinsic_c 0 (fields left at their off values): the advantage
 # actor-critic learns without them; the dissertation preset has them on.
-DEFAULT = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=True,
+# With the demo's old budget (6:16000,6-15 to 28,000 episodes, seed 0) it reached 100% success
+# on length 10 at 1.054 x the scripted mean steps, layer alignments 0.11 / 0.11.
+DUELING = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=True,
                critic_target="lambda_return", actor_loss="policy_gradient", target_every=1,
                entropy_coef=0.01, num_agents=32, eps_start=0.1, eps_end=0.0,
                eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3)
 
-# The subgoal preset: the default agent with the Eq. (13) compositional critic, exploration
-# decayed to 0.01 by 30k episodes and the lr annealed from 3e-3 to 3e-4 over episodes 36k-90k.
-# With training seed 1 on schedule 6:16000,6-15 for 90k episodes (280 s, one core) it met both
-# of issue 7's length-10 targets (1.03 x the scripted steps, layer-1 pickup alignment 1.0);
-# seed 0 with the same preset gave 1.02 x but alignment 0.79 and seed 2 1.036 x but 0.34
-# (evaluation seed 12345): whether the subgoal is marked still depends on the training seed.
+# The default preset (what `hrl-from-scratch demo` trains, 6:16000,6-15 to 72,000 episodes):
+# the dueling preset with the Eq. (13) compositional critic, exploration decayed to 0.01 by 30k
+# episodes and the lr annealed from 3e-3 to 3e-4 over episodes 30k-72k.
+# Measured with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --episodes 72000
+# --seed S --out DIR` and `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes
+# 1000 --seed 12345 --json` (100% success on every seed): mean steps over the scripted policy's
+# 1.036 / 1.027 / 1.033 on training seeds 0 / 1 / 2 (issue 7's <= 1.05 met), layer-1 pickup
+# alignment 0.88 / 1.00 / 0.22 (>= 0.9 on seed 1 only); 191-286 s of CPU each (loaded machine).
+# Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
+# while the layer-1 indicator stayed on the pickup (the subgoal search of issue 7).
+DEFAULT = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,
+               lr_end=3e-4, lr_decay_start=30_000, lr_decay_episodes=42_000)
+
+# The subgoal preset: the default recipe on a longer budget, the lr annealed over episodes
+# 36k-90k (schedule 6:16000,6-15 to 90,000 episodes, 280 s on one idle core).
+# With training seed 1 it met both of issue 7's length-10 targets (1.03 x the scripted steps,
+# layer-1 pickup alignment 1.0); seed 0 gave 1.02 x but alignment 0.79 and seed 2 1.036 x but
+# 0.34 (evaluation seed 12345): whether the subgoal is marked still depends on the training seed.
 # Variants tried on seeds 0 and 2 (intrinsic_c 0.05, z_penalty 0.003, lr 1e-2 or 6e-3 decayed
 # from 16k, lr 1e-2 -> 1e-3 over 8k-32k, 64 agents with lr 1e-2 decayed from 16k) did not make
 # it robust (issue 7's closing runs; notebook 07 has the numbers).
-# Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
-# from 1.075 at 36k while the layer-1 indicator stayed on the pickup.
-SUBGOAL = dict(DEFAULT, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,
-               lr_end=3e-4, lr_decay_start=36_000, lr_decay_episodes=54_000)
+SUBGOAL = dict(DEFAULT, lr_decay_start=36_000, lr_decay_episodes=54_000)
 
-PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "subgoal": SUBGOAL}
+PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "subgoal": SUBGOAL,
+           "dueling": DUELING}

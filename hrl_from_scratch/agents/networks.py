@@ -27,9 +27,9 @@ class M3Base:
     """The M3LSTM of Sec. 3.4.1.1 as a stepping feature extractor (features = concat of h^l)."""
 
     def __init__(self, input_size, hidden_sizes, rng, gating="soft", slope=1.0, peepholes=False,
-                 z_bias=0.0):
+                 z_bias=0.0, top_indicator=True):
         self.net = M3LSTM(input_size, tuple(hidden_sizes), rng, gating=gating, slope=slope,
-                          peepholes=peepholes, z_bias=z_bias)
+                          peepholes=peepholes, z_bias=z_bias, top_indicator=top_indicator)
         self.params = self.net.params
         self.n_features = int(sum(hidden_sizes))
         self.n_layers = len(hidden_sizes)
@@ -93,7 +93,8 @@ class LSTMBase:
 def make_base(config, input_size, rng):
     cls = M3Base if config.arch == "m3lstm" else LSTMBase
     return cls(input_size, config.hidden_sizes, rng, gating=config.gating, slope=config.slope,
-               peepholes=config.peepholes, z_bias=config.z_bias)
+               peepholes=config.peepholes, z_bias=config.z_bias,
+               top_indicator=config.top_indicator)
 
 
 class CompositionalCritic:

@@ -30,6 +30,7 @@ from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent, greedy_traces
 from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.core.gradcheck import run_case
+from hrl_from_scratch.demo import FULL
 from hrl_from_scratch.envs.taxi_rules import TABLE2_LAYOUT, TABLE4_LAYOUT
 from hrl_from_scratch.viz.agent_figures import plot_indicators, plot_predictor, plot_q_values
 from hrl_from_scratch.viz.tables import trace_table
@@ -40,14 +41,16 @@ FAST = bool(os.environ.get("HRL_FAST"))
 # %% [markdown]
 # ## The presets
 # `dissertation` is the literal reading: 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target
-# network refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here;
-# every difference is a config field with a `Departure:` line in `agents/config.py`.
+# network refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here
+# (2 x 8, the advantage actor-critic with the compositional critic of Eq. 13 and an annealed lr;
+# `dueling` is the same without Eq. 13 and the annealing); every difference is a config field
+# with a `Departure:` line in `agents/config.py`.
 
 # %%
-for name in ("dissertation", "default"):
+for name in ("dissertation", "dueling", "default"):
     c = Config.preset(name)
-    print(f"{name:12s} hidden {c.hidden_sizes} inputs {c.input_size} target {c.critic_target} "
-          f"actor {c.actor_loss} agents {c.num_agents} lr {c.lr}")
+    print(f"{name:12s} hidden {c.hidden_sizes} inputs {c.input_size} critic {c.critic} target "
+          f"{c.critic_target} actor {c.actor_loss} agents {c.num_agents} lr {c.lr} -> {c.lr_end}")
 
 # %% [markdown]
 # ## Every new network piece has a gradient check
@@ -62,10 +65,11 @@ assert all(v < 1e-5 for v in worst.values())
 
 # %% [markdown]
 # ## Train with the curriculum (length 6, then random lengths 6-15)
-# Under `HRL_FAST=1` this is a few updates only; the full run is `hrl-from-scratch demo`.
+# Under `HRL_FAST=1` this is a few updates only; the full run is the budget of
+# `hrl-from-scratch demo` (16,000 episodes on length 6, then lengths 6-15 to 72,000).
 
 # %%
-first, total = (64, 128) if FAST else (16_000, 28_000)
+first, total = (64, 128) if FAST else (FULL["first"], FULL["total"])
 config = Config.preset("default")
 trainer = Trainer(config, Schedule.curriculum(first, 6, 15), seed=0)
 trainer.train(total)

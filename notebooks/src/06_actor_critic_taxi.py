@@ -119,11 +119,13 @@ plot_length_ratio({k: h[k] for k in ("episodes", "steps", "oracle_steps")},
 # ## Greedy evaluation on fresh episodes
 # Against the scripted policy (Bayes-optimal under the default start) on the same episodes, and
 # the boundary alignment of each layer's indicator (the fraction of successful episodes whose
-# indicator peak lies within one step of the pickup). Measured with `hrl-from-scratch demo` then
-# `hrl-from-scratch evaluate runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 1`
-# (28,000 episodes, 258 s): success 1.000, mean steps 12.42 against the scripted 11.77, layer
-# alignments 0.108 / 0.108: the indicators of this agent do not mark the pickup (a hidden unit
-# does, and the compositional critic of notebook 07 does).
+# indicator peak lies within one step of the pickup). Measured with `hrl-from-scratch demo`
+# (72,000 episodes, 207 s of CPU on the loaded 2-core machine), whose summary.json evaluates on
+# seed 1: success 1.000, mean steps 12.23 against the scripted 11.77 (1.039 x), layer
+# alignments 0.91 / 0.76 (best single hidden unit 0.97). `hrl-from-scratch evaluate
+# runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 12345` gives 1.036 x and 0.88 /
+# 0.74. Other training seeds mark the pickup less well (notebook 07's last table); the `dueling`
+# preset on the old 28,000-episode demo reached 1.052 x with alignments 0.108 / 0.108.
 
 # %%
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 40 if FAST else 1000, 1)

@@ -45,9 +45,9 @@ assert set(schedule.lengths(0, 100, rng)) == {6}
 
 # %% [markdown]
 # ## Transfer against from scratch
-# Measured with `python tools/transfer_experiment.py --seeds 0 1 2 --first-budget 30000
-# --budget 40000 --preset dueling` (29 min on the loaded 2-core machine): episodes to 95% on lengths 6-15 after
-# the length-6 phase 1824, 544, 448 (median 544); from scratch 36544, not reached in 40000,
+# Measured with `python tools/transfer_experiment.py --seeds 0 1 2 --first-budget 30000 --budget
+# 40000 --preset dueling` (29 min on the loaded 2-core machine): episodes to 95% on lengths 6-15
+# after the length-6 phase 1824, 544, 448 (median 544); from scratch 36544, not reached in 40000,
 # 26304 (median 36544). The length-6 phase itself took 25344, 17824, 19360 episodes, so even
 # counting it the curriculum reaches the target first (median 19808 against 36544).
 
@@ -165,6 +165,47 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # turns or base passes and on 10% of other steps (mostly the final approach to the base). Both
 # discrete indicators fire at step 0, which is their largest departure from the median. The
 # best single hidden unit of the same agent reaches 0.96.
+
+# %% [markdown]
+# ## The default preset on the demo's budget, and the variants that did not make it robust
+# The default preset is the subgoal recipe fitted to the 72,000 episodes of `hrl-from-scratch
+# demo` (the lr annealed over episodes 30,000-72,000). Measured with `hrl-from-scratch train
+# --schedule 6:16000,6-15 --agents 32 --episodes 72000 --seed S --out DIR [--set ...]` and
+# `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345
+# --json`. The steps ratio is mean steps over the scripted policy's mean steps; CPU seconds of
+# training on the loaded 2-core machine (`/usr/bin/time -v`). Replay (R) is `--set
+# replay_start=0.25 --set replay_decay_episodes=60000`. The default's seeds 0-2 (and the
+# `top_indicator`, `--hidden` rows) ran as `--preset subgoal --set lr_decay_start=30000 --set
+# lr_decay_episodes=42000`, the same configuration.
+#
+# | variant (`--set`) | seed | success | steps ratio | alignment layer 1 / 2 | CPU s |
+# |---|---|---|---|---|---|
+# | default | 0 | 1.000 | 1.036 | 0.88 / 0.74 | 191 |
+# | default | 1 | 1.000 | 1.027 | **1.00** / 0.00 | 211 |
+# | default | 2 | 1.000 | 1.033 | 0.22 / 0.23 | 286 |
+# SEED34_ROWS
+# | `z_bias=-0.5` | 0 | 1.000 | 1.000 | **0.90** / 0.11 | 194 |
+# | `z_bias=-0.5` | 1 | 1.000 | 1.019 | 0.11 / 0.11 | 206 |
+# | `z_bias=-0.5` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 298 |
+# | `z_bias=-0.5`, `entropy_coef=0.02` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 300 |
+# | `z_bias=-0.5`, replay (R) | 0 | 1.000 | 1.000 | **1.00** / 0.32 | 197 |
+# | the same | 1 | 1.000 | 1.044 | 0.23 / 0.68 | 227 |
+# | the same | 2 | 1.000 | 1.018 | 0.00 / 0.23 | 206 |
+# ZBRP3_ROW
+# | replay (R) | 0 | 1.000 | 1.000 | **0.90** / 0.44 | 184 |
+# | the same | 2 | 1.000 | 1.051 | 0.09 / 0.67 | 195 |
+# | `top_indicator=false` (no z on the top layer) | 0 | 1.000 | 1.054 | 0.27 / - | 201 |
+# | the same | 1 | 0.791 | 1.371 | 0.86 / - | 292 |
+# | `--hidden 4,8` (a smaller layer 1) | 0 | 1.000 | 1.049 | 0.40 / 0.44 | 214 |
+#
+# The steps target holds for the default on every seed; training seed 2 sits on the 79%
+# plateau (the packet behind the base) until about 56,000 episodes and leaves it while the lr
+# anneals. Two of the variants fall into that plateau for good (success 0.791); experience
+# replay (Algorithm 1 line 8) gets seed 2 of `z_bias=-0.5` out of it. The alignment target is
+# met on one training seed of each variant and never on most: the layer-1 indicator learns a
+# level per phase (first sweep, search back, carrying) rather than a spike, and the largest
+# departure from its median falls on the pickup, the first edge turn or the first steps of
+# the episode depending on the seed. The default keeps the highest median over seeds 0-2.
 
 # %% [markdown]
 # ## Exercises

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.agents import actor_critic
-from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.config import DUELING, Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent
 from hrl_from_scratch.agents.trainer import Trainer, checkpoint_path
@@ -76,12 +76,13 @@ def test_nan_loss_names_the_update_and_keeps_the_checkpoint(tmp_path, monkeypatc
 
 @pytest.mark.slow
 def test_seeded_length_6_run_learns():
-    """A fast variant of the dueling agent (16 agents, lr 1e-2) reaches >= 90% greedy success on
-    fresh length-6 episodes after 6,144 episodes (about a minute on the loaded 2-core machine).
+    """A fast variant of the DUELING configuration (16 agents, lr 1e-2) reaches >= 90% greedy
+    success on fresh length-6 episodes after 6,144 episodes (about a minute on the loaded 2-core
+    machine).
     This is the configuration the test always ran (the default before the default took the
     compositional critic); the default's own fast variant sits at 62.5% on length 6 from 6,144
     to 12,288 episodes at lr 1e-2, and reaches 89.5% only after 16,384 episodes at its lr 3e-3."""
-    cfg = Config.preset("dueling", num_agents=16, lr=1e-2)
+    cfg = Config(**{**DUELING, "num_agents": 16, "lr": 1e-2})
     tr = Trainer(cfg, Schedule.fixed(6), seed=0).train(6144, progress=False)
     report = evaluate_agent(tr.agent, tr.predictor, cfg, 6, 200, seed=11)
     assert report["success_rate"] >= 0.9, report["success_rate"]

@@ -133,8 +133,8 @@ class Config:
 
     @classmethod
     def preset(cls, name, **overrides):
-        """'dissertation' (literal 2x5 M3LSTM), 'default', 'subgoal' or 'dueling' (see DEFAULT,
-        SUBGOAL and DUELING below); overrides win."""
+        """'dissertation' (literal 2x5 M3LSTM), 'default' or 'subgoal' (see DEFAULT and SUBGOAL
+        below; Config(**DUELING) for the former default); overrides win."""
         check_choice("preset", name, tuple(PRESETS))
         return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
 
@@ -143,7 +143,7 @@ class Config:
 # the dissertation preset turns both on with these choices.
 DISSERTATION = dict(replay_start=0.25, intrinsic_c=0.05)
 
-# The dueling preset: the default agent up to the 28,000-episode demo (dueling critic, fixed lr,
+# DUELING: the default agent up to the 28,000-episode demo (dueling critic, fixed lr,
 # exploration down to 0 by 40k episodes); each entry below differs from the literal reading.
 # Departure: prev_action_input / prev_reward_input. With exploration noise the network cannot
 # know which action was taken unless it is told; the 4-input actor of Fig. 23 then learns from
@@ -166,7 +166,7 @@ DUELING = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
                eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3)
 
 # The default preset (what `hrl-from-scratch demo` trains, 6:16000,6-15 to 72,000 episodes):
-# the dueling preset with the Eq. (13) compositional critic, exploration decayed to 0.01 by 30k
+# DUELING with the Eq. (13) compositional critic, exploration decayed to 0.01 by 30k
 # episodes and the lr annealed from 3e-3 to 3e-4 over episodes 30k-72k.
 # Measured with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --episodes 72000
 # --seed S --out DIR` and `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes
@@ -188,5 +188,6 @@ DEFAULT = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes
 # it robust (issue 7's closing runs; notebook 07 has the numbers).
 SUBGOAL = dict(DEFAULT, lr_decay_start=36_000, lr_decay_episodes=54_000)
 
-PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "subgoal": SUBGOAL,
-           "dueling": DUELING}
+# DUELING is not a named preset: the CLI's --preset choices are fixed in cli.py (a test keeps
+# them equal to PRESETS); build it with Config(**DUELING).
+PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "subgoal": SUBGOAL}

@@ -25,7 +25,7 @@ import os
 
 from hrl_from_scratch.agents import agent_cases  # noqa: F401  (registers the gradcheck cases)
 from hrl_from_scratch.agents.baselines import scripted_steps
-from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.config import DUELING, Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent, greedy_traces
 from hrl_from_scratch.agents.trainer import Trainer
@@ -40,15 +40,15 @@ FAST = bool(os.environ.get("HRL_FAST"))
 
 # %% [markdown]
 # ## The presets
-# `dissertation` is the literal reading: 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target
-# network refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here
-# (2 x 8, the advantage actor-critic with the compositional critic of Eq. 13 and an annealed lr;
-# `dueling` is the same without Eq. 13 and the annealing); every difference is a config field
-# with a `Departure:` line in `agents/config.py`.
+# `dissertation` is the literal reading: 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target network
+# refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here (2 x 8, the
+# advantage actor-critic with the compositional critic of Eq. 13 and an annealed lr;
+# `Config(**DUELING)` is the same without Eq. 13 and the annealing); every difference is a config
+# field with a `Departure:` line in `agents/config.py`.
 
 # %%
-for name in ("dissertation", "dueling", "default"):
-    c = Config.preset(name)
+for name, c in (("dissertation", Config.preset("dissertation")), ("DUELING", Config(**DUELING)),
+                ("default", Config.preset("default"))):
     print(f"{name:12s} hidden {c.hidden_sizes} inputs {c.input_size} critic {c.critic} target "
           f"{c.critic_target} actor {c.actor_loss} agents {c.num_agents} lr {c.lr} -> {c.lr_end}")
 
@@ -124,8 +124,8 @@ plot_length_ratio({k: h[k] for k in ("episodes", "steps", "oracle_steps")},
 # seed 1: success 1.000, mean steps 12.23 against the scripted 11.77 (1.039 x), layer
 # alignments 0.91 / 0.76 (best single hidden unit 0.97). `hrl-from-scratch evaluate
 # runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 12345` gives 1.036 x and 0.88 /
-# 0.74. Other training seeds mark the pickup less well (notebook 07's last table); the `dueling`
-# preset on the old 28,000-episode demo reached 1.052 x with alignments 0.108 / 0.108.
+# 0.74. Other training seeds mark the pickup less well (notebook 07's last table); the DUELING
+# configuration on the old 28,000-episode demo reached 1.052 x with alignments 0.108 / 0.108.
 
 # %%
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 40 if FAST else 1000, 1)

@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.config import DUELING, Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent
 from hrl_from_scratch.agents.networks import flat_params
@@ -27,10 +27,10 @@ from hrl_from_scratch.agents.transfer import transfer_experiment
 from hrl_from_scratch.viz.training_figures import plot_length_ratio
 
 FAST = bool(os.environ.get("HRL_FAST"))
-# The transfer and baseline runs below were measured with the `dueling` preset (2 x 8, the
+# The transfer and baseline runs below were measured with the DUELING configuration (2 x 8, the
 # dueling critic of Eq. 12, a fixed lr: the default up to the 28,000-episode demo); the default
 # now adds the compositional critic and the annealing of the last section.
-config = Config.preset("dueling")
+config = Config(**DUELING)
 
 # %% [markdown]
 # ## The schedule
@@ -46,10 +46,11 @@ assert set(schedule.lengths(0, 100, rng)) == {6}
 # %% [markdown]
 # ## Transfer against from scratch
 # Measured with `python tools/transfer_experiment.py --seeds 0 1 2 --first-budget 30000 --budget
-# 40000 --preset dueling` (29 min on the loaded 2-core machine): episodes to 95% on lengths 6-15
-# after the length-6 phase 1824, 544, 448 (median 544); from scratch 36544, not reached in 40000,
-# 26304 (median 36544). The length-6 phase itself took 25344, 17824, 19360 episodes, so even
-# counting it the curriculum reaches the target first (median 19808 against 36544).
+# 40000` at commit ad49097, when DUELING was the default (29 min on the loaded 2-core machine):
+# episodes to 95% on lengths 6-15 after the length-6 phase 1824, 544, 448 (median 544); from scratch
+# 36544, not reached in 40000, 26304 (median 36544). The length-6 phase itself took 25344, 17824,
+# 19360 episodes, so even counting it the curriculum reaches the target first (median 19808 against
+# 36544).
 
 # %%
 first_budget, budget, seeds = (64, 64, [0]) if FAST else (30_000, 40_000, [0, 1, 2])
@@ -91,7 +92,7 @@ plot_length_ratio(phase(r["history_transferred"], r["switch"]),
 # length 10. The flat network has no indicator, so its number beside the M3LSTM's layers is
 # its best single hidden unit on the same alignment measure.
 #
-# Measured (with the `dueling` preset, then the default; from the command line today add
+# Measured (with DUELING, then the default; from the command line today add
 # `--set critic='"dueling"' --set eps_end=0.0 --set eps_decay_episodes=40000 --set lr_end=0.0`
 # to get it) with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
 # `hrl-from-scratch evaluate CHECKPOINT --length 10 --episodes 1000 --seed 1`: the dueling

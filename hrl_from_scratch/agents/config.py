@@ -8,7 +8,7 @@ network, and the actor on "a(t) - argmax A(t)" (line 16).
 
 The `default` preset is the smallest M3LSTM found that meets issue 7's steps target within the
 demo's budget (2 x 8 soft gates, the compositional critic of Eq. 13; 100% greedy success on
-length 10 at 1.03-1.04 x the scripted policy's mean steps on three training seeds); its layer-1
+length 10 at 1.00-1.04 x the scripted policy's mean steps on five training seeds); its
 indicator marks the pickup on some training seeds only. Each of its differences from the
 literal reading is a field below with a `Departure:` line.
 """
@@ -171,8 +171,12 @@ DUELING = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
 # Measured with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --episodes 72000
 # --seed S --out DIR` and `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes
 # 1000 --seed 12345 --json` (100% success on every seed): mean steps over the scripted policy's
-# 1.036 / 1.027 / 1.033 on training seeds 0 / 1 / 2 (issue 7's <= 1.05 met), layer-1 pickup
-# alignment 0.88 / 1.00 / 0.22 (>= 0.9 on seed 1 only); 191-286 s of CPU each (loaded machine).
+# 1.036 / 1.027 / 1.033 / 1.018 / 1.000 on training seeds 0-4 (issue 7's <= 1.05 met), best
+# layer's pickup alignment 0.88 / 1.00 / 0.23 / 0.32 / 0.55 (>= 0.9 on seed 1 only); 191-286 s
+# of CPU each (loaded machine). Table 4's layout: no drop on seeds 1 and 3, 1-2 drops at the
+# base on seeds 0, 2, 4. Tried on top of it without a robust alignment (notebook 07's last
+# table): z_bias -0.5, with and without replay_start 0.25 (decay 60k) or entropy_coef 0.02;
+# replay alone; top_indicator False; hidden_sizes (4, 8).
 # Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
 # while the layer-1 indicator stayed on the pickup (the subgoal search of issue 7).
 DEFAULT = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,

@@ -184,7 +184,8 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # | default | 0 | 1.000 | 1.036 | 0.88 / 0.74 | 191 |
 # | default | 1 | 1.000 | 1.027 | **1.00** / 0.00 | 211 |
 # | default | 2 | 1.000 | 1.033 | 0.22 / 0.23 | 286 |
-# SEED34_ROWS
+# | default | 3 | 1.000 | 1.018 | 0.32 / 0.24 | 226 |
+# | default | 4 | 1.000 | 1.000 | 0.30 / 0.55 | 215 |
 # | `z_bias=-0.5` | 0 | 1.000 | 1.000 | **0.90** / 0.11 | 194 |
 # | `z_bias=-0.5` | 1 | 1.000 | 1.019 | 0.11 / 0.11 | 206 |
 # | `z_bias=-0.5` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 298 |
@@ -192,7 +193,7 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # | `z_bias=-0.5`, replay (R) | 0 | 1.000 | 1.000 | **1.00** / 0.32 | 197 |
 # | the same | 1 | 1.000 | 1.044 | 0.23 / 0.68 | 227 |
 # | the same | 2 | 1.000 | 1.018 | 0.00 / 0.23 | 206 |
-# ZBRP3_ROW
+# | the same | 3 | 1.000 | 1.000 | 0.32 / 0.00 | 194 |
 # | replay (R) | 0 | 1.000 | 1.000 | **0.90** / 0.44 | 184 |
 # | the same | 2 | 1.000 | 1.051 | 0.09 / 0.67 | 195 |
 # | `top_indicator=false` (no z on the top layer) | 0 | 1.000 | 1.054 | 0.27 / - | 201 |
@@ -206,7 +207,12 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # met on one training seed of each variant and never on most: the layer-1 indicator learns a
 # level per phase (first sweep, search back, carrying) rather than a spike, and the largest
 # departure from its median falls on the pickup, the first edge turn or the first steps of
-# the episode depending on the seed. The default keeps the highest median over seeds 0-2.
+# the episode depending on the seed. The default keeps the highest median over seeds 0-2
+# (0.88; 0.55 over seeds 0-4). Table 5's patrol (both edges, no drop) is also seed-dependent:
+# the default's greedy trace on Table 4's layout drops at the base 2, 0, 1, 0, 1 times on
+# seeds 0-4 (the demo's seed 0 included); `z_bias=-0.5` with replay 0, 2, 1, 0 times on seeds
+# 0-3. That variant's seed 0 meets every target (1.000 x, alignment 1.00, no drop), but over
+# seeds it is no better, so it is not the default.
 
 # %% [markdown]
 # ## Exercises

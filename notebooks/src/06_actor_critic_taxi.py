@@ -25,11 +25,12 @@ import os
 
 from hrl_from_scratch.agents import agent_cases  # noqa: F401  (registers the gradcheck cases)
 from hrl_from_scratch.agents.baselines import scripted_steps
-from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.config import DUELING, Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent, greedy_traces
 from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.core.gradcheck import run_case
+from hrl_from_scratch.demo import FULL
 from hrl_from_scratch.envs.taxi_rules import TABLE2_LAYOUT, TABLE4_LAYOUT
 from hrl_from_scratch.viz.agent_figures import plot_indicators, plot_predictor, plot_q_values
 from hrl_from_scratch.viz.tables import trace_table
@@ -39,15 +40,17 @@ FAST = bool(os.environ.get("HRL_FAST"))
 
 # %% [markdown]
 # ## The presets
-# `dissertation` is the literal reading: 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target
-# network refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here;
-# every difference is a config field with a `Departure:` line in `agents/config.py`.
+# `dissertation` is the literal reading: 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target network
+# refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here (2 x 8, the
+# advantage actor-critic with the compositional critic of Eq. 13 and an annealed lr;
+# `Config(**DUELING)` is the same without Eq. 13 and the annealing); every difference is a config
+# field with a `Departure:` line in `agents/config.py`.
 
 # %%
-for name in ("dissertation", "default"):
-    c = Config.preset(name)
-    print(f"{name:12s} hidden {c.hidden_sizes} inputs {c.input_size} target {c.critic_target} "
-          f"actor {c.actor_loss} agents {c.num_agents} lr {c.lr}")
+for name, c in (("dissertation", Config.preset("dissertation")), ("DUELING", Config(**DUELING)),
+                ("default", Config.preset("default"))):
+    print(f"{name:12s} hidden {c.hidden_sizes} inputs {c.input_size} critic {c.critic} target "
+          f"{c.critic_target} actor {c.actor_loss} agents {c.num_agents} lr {c.lr} -> {c.lr_end}")
 
 # %% [markdown]
 # ## Every new network piece has a gradient check
@@ -62,10 +65,11 @@ assert all(v < 1e-5 for v in worst.values())
 
 # %% [markdown]
 # ## Train with the curriculum (length 6, then random lengths 6-15)
-# Under `HRL_FAST=1` this is a few updates only; the full run is `hrl-from-scratch demo`.
+# Under `HRL_FAST=1` this is a few updates only; the full run is the budget of
+# `hrl-from-scratch demo` (16,000 episodes on length 6, then lengths 6-15 to 72,000).
 
 # %%
-first, total = (64, 128) if FAST else (16_000, 28_000)
+first, total = (64, 128) if FAST else (FULL["first"], FULL["total"])
 config = Config.preset("default")
 trainer = Trainer(config, Schedule.curriculum(first, 6, 15), seed=0)
 trainer.train(total)
@@ -115,11 +119,13 @@ plot_length_ratio({k: h[k] for k in ("episodes", "steps", "oracle_steps")},
 # ## Greedy evaluation on fresh episodes
 # Against the scripted policy (Bayes-optimal under the default start) on the same episodes, and
 # the boundary alignment of each layer's indicator (the fraction of successful episodes whose
-# indicator peak lies within one step of the pickup). Measured with `hrl-from-scratch demo` then
-# `hrl-from-scratch evaluate runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 1`
-# (28,000 episodes, 258 s): success 1.000, mean steps 12.42 against the scripted 11.77, layer
-# alignments 0.108 / 0.108: the indicators of this agent do not mark the pickup (a hidden unit
-# does, and the compositional critic of notebook 07 does).
+# indicator peak lies within one step of the pickup). Measured with `hrl-from-scratch demo`
+# (72,000 episodes, 207 s of CPU on the loaded 2-core machine), whose summary.json evaluates on
+# seed 1: success 1.000, mean steps 12.23 against the scripted 11.77 (1.039 x), layer
+# alignments 0.91 / 0.76 (best single hidden unit 0.97). `hrl-from-scratch evaluate
+# runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 12345` gives 1.036 x and 0.88 /
+# 0.74. Other training seeds mark the pickup less well (notebook 07's last table); the DUELING
+# configuration on the old 28,000-episode demo reached 1.052 x with alignments 0.108 / 0.108.
 
 # %%
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 40 if FAST else 1000, 1)

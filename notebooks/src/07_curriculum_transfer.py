@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.config import DUELING, Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent
 from hrl_from_scratch.agents.networks import flat_params
@@ -27,7 +27,10 @@ from hrl_from_scratch.agents.transfer import transfer_experiment
 from hrl_from_scratch.viz.training_figures import plot_length_ratio
 
 FAST = bool(os.environ.get("HRL_FAST"))
-config = Config.preset("default")
+# The transfer and baseline runs below were measured with the DUELING configuration (2 x 8, the
+# dueling critic of Eq. 12, a fixed lr: the default up to the 28,000-episode demo); the default
+# now adds the compositional critic and the annealing of the last section.
+config = Config(**DUELING)
 
 # %% [markdown]
 # ## The schedule
@@ -42,11 +45,12 @@ assert set(schedule.lengths(0, 100, rng)) == {6}
 
 # %% [markdown]
 # ## Transfer against from scratch
-# Measured with `python tools/transfer_experiment.py --seeds 0 1 2 --first-budget 30000
-# --budget 40000` (29 min on the loaded 2-core machine): episodes to 95% on lengths 6-15 after
-# the length-6 phase 1824, 544, 448 (median 544); from scratch 36544, not reached in 40000,
-# 26304 (median 36544). The length-6 phase itself took 25344, 17824, 19360 episodes, so even
-# counting it the curriculum reaches the target first (median 19808 against 36544).
+# Measured with `python tools/transfer_experiment.py --seeds 0 1 2 --first-budget 30000 --budget
+# 40000` at commit ad49097, when DUELING was the default (29 min on the loaded 2-core machine):
+# episodes to 95% on lengths 6-15 after the length-6 phase 1824, 544, 448 (median 544); from scratch
+# 36544, not reached in 40000, 26304 (median 36544). The length-6 phase itself took 25344, 17824,
+# 19360 episodes, so even counting it the curriculum reaches the target first (median 19808 against
+# 36544).
 
 # %%
 first_budget, budget, seeds = (64, 64, [0]) if FAST else (30_000, 40_000, [0, 1, 2])
@@ -88,7 +92,9 @@ plot_length_ratio(phase(r["history_transferred"], r["switch"]),
 # length 10. The flat network has no indicator, so its number beside the M3LSTM's layers is
 # its best single hidden unit on the same alignment measure.
 #
-# Measured with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
+# Measured (with DUELING, then the default; from the command line today add
+# `--set critic='"dueling"' --set eps_end=0.0 --set eps_decay_episodes=40000 --set lr_end=0.0`
+# to get it) with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
 # `hrl-from-scratch evaluate CHECKPOINT --length 10 --episodes 1000 --seed 1`: the dueling
 # M3LSTM (44,000 episodes) 100% success, 1.052 x the scripted mean steps, layer alignments
 # 0.108 / 0.22; the compositional critic (`--set critic='"compositional"'`, 28,000 episodes)
@@ -160,6 +166,53 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # turns or base passes and on 10% of other steps (mostly the final approach to the base). Both
 # discrete indicators fire at step 0, which is their largest departure from the median. The
 # best single hidden unit of the same agent reaches 0.96.
+
+# %% [markdown]
+# ## The default preset on the demo's budget, and the variants that did not make it robust
+# The default preset is the subgoal recipe fitted to the 72,000 episodes of `hrl-from-scratch
+# demo` (the lr annealed over episodes 30,000-72,000). Measured with `hrl-from-scratch train
+# --schedule 6:16000,6-15 --agents 32 --episodes 72000 --seed S --out DIR [--set ...]` and
+# `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345
+# --json`. The steps ratio is mean steps over the scripted policy's mean steps; CPU seconds of
+# training on the loaded 2-core machine (`/usr/bin/time -v`). Replay (R) is `--set
+# replay_start=0.25 --set replay_decay_episodes=60000`. The default's seeds 0-2 (and the
+# `top_indicator`, `--hidden` rows) ran as `--preset subgoal --set lr_decay_start=30000 --set
+# lr_decay_episodes=42000`, the same configuration.
+#
+# | variant (`--set`) | seed | success | steps ratio | alignment layer 1 / 2 | CPU s |
+# |---|---|---|---|---|---|
+# | default | 0 | 1.000 | 1.036 | 0.88 / 0.74 | 191 |
+# | default | 1 | 1.000 | 1.027 | **1.00** / 0.00 | 211 |
+# | default | 2 | 1.000 | 1.033 | 0.22 / 0.23 | 286 |
+# | default | 3 | 1.000 | 1.018 | 0.32 / 0.24 | 226 |
+# | default | 4 | 1.000 | 1.000 | 0.30 / 0.55 | 215 |
+# | `z_bias=-0.5` | 0 | 1.000 | 1.000 | **0.90** / 0.11 | 194 |
+# | `z_bias=-0.5` | 1 | 1.000 | 1.019 | 0.11 / 0.11 | 206 |
+# | `z_bias=-0.5` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 298 |
+# | `z_bias=-0.5`, `entropy_coef=0.02` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 300 |
+# | `z_bias=-0.5`, replay (R) | 0 | 1.000 | 1.000 | **1.00** / 0.32 | 197 |
+# | the same | 1 | 1.000 | 1.044 | 0.23 / 0.68 | 227 |
+# | the same | 2 | 1.000 | 1.018 | 0.00 / 0.23 | 206 |
+# | the same | 3 | 1.000 | 1.000 | 0.32 / 0.00 | 194 |
+# | replay (R) | 0 | 1.000 | 1.000 | **0.90** / 0.44 | 184 |
+# | the same | 2 | 1.000 | 1.051 | 0.09 / 0.67 | 195 |
+# | `top_indicator=false` (no z on the top layer) | 0 | 1.000 | 1.054 | 0.27 / - | 201 |
+# | the same | 1 | 0.791 | 1.371 | 0.86 / - | 292 |
+# | `--hidden 4,8` (a smaller layer 1) | 0 | 1.000 | 1.049 | 0.40 / 0.44 | 214 |
+#
+# The steps target holds for the default on every seed; training seed 2 sits on the 79%
+# plateau (the packet behind the base) until about 56,000 episodes and leaves it while the lr
+# anneals. Two of the variants fall into that plateau for good (success 0.791); experience
+# replay (Algorithm 1 line 8) gets seed 2 of `z_bias=-0.5` out of it. The alignment target is
+# met on one training seed of each variant and never on most: the layer-1 indicator learns a
+# level per phase (first sweep, search back, carrying) rather than a spike, and the largest
+# departure from its median falls on the pickup, the first edge turn or the first steps of
+# the episode depending on the seed. The default keeps the highest median over seeds 0-2
+# (0.88; 0.55 over seeds 0-4). Table 5's patrol (both edges, no drop) is also seed-dependent:
+# the default's greedy trace on Table 4's layout drops at the base 2, 0, 1, 0, 1 times on
+# seeds 0-4 (the demo's seed 0 included); `z_bias=-0.5` with replay 0, 2, 1, 0 times on seeds
+# 0-3. That variant's seed 0 meets every target (1.000 x, alignment 1.00, no drop), but over
+# seeds it is no better, so it is not the default.
 
 # %% [markdown]
 # ## Exercises

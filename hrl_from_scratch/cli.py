@@ -65,7 +65,7 @@ def _check_common(args):
         return f"--length: expected an integer >= 4 (the shortest track), got {args.length}"
     if getattr(args, "max_length", None) is not None and args.max_length < args.length:
         return f"--max-length: expected >= --length {args.length}, got {args.max_length}"
-    if getattr(args, "agents", 1) < 1:
+    if getattr(args, "agents", None) is not None and args.agents < 1:
         return f"--agents: expected an integer >= 1, got {args.agents}"
     if getattr(args, "episodes", 1) < 1:
         return f"--episodes: expected an integer >= 1, got {args.episodes}"
@@ -106,7 +106,9 @@ def cmd_train(args):
                 schedule = Schedule.curriculum(args.first_episodes, args.length, args.max_length)
             else:
                 schedule = Schedule.fixed(args.length, args.max_length)
-            overrides = {"num_agents": args.agents, "arch": args.arch}
+            overrides = {"arch": args.arch}
+            if args.agents is not None:
+                overrides["num_agents"] = args.agents
             if args.hidden:
                 overrides["hidden_sizes"] = tuple(int(h) for h in args.hidden.split(","))
             elif args.arch == "lstm":
@@ -189,6 +191,8 @@ def cmd_bench(args):
 
 
 def build_parser():
+    from hrl_from_scratch.agents.config import PRESETS
+
     parser = _Parser(
         prog="hrl-from-scratch",
         description="NumPy networks of the hierarchical-RL dissertation: checks, demos, training.",
@@ -212,14 +216,15 @@ def build_parser():
     p.add_argument("--first-episodes", type=_nonneg_int, default=0,
                    help="curriculum: episodes on --length before random lengths")
     p.add_argument("--schedule", default=None, help="e.g. '6:16000,6-15' (overrides lengths)")
-    p.add_argument("--agents", type=_nonneg_int, default=8)
+    p.add_argument("--agents", type=_nonneg_int, default=None,
+                   help="parallel agents (default: the preset's, 32 for 'default')")
     p.add_argument("--episodes", type=_nonneg_int, default=20_000,
                    help="total episodes (all agents), counted from the start of the run")
     p.add_argument("--seed", type=_nonneg_int, default=0)
     p.add_argument("--out", required=True, help="folder for checkpoint.npz")
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     p.add_argument("--arch", choices=("m3lstm", "lstm"), default="m3lstm")
-    p.add_argument("--preset", choices=("default", "dissertation", "subgoal"), default="default")
+    p.add_argument("--preset", choices=tuple(PRESETS), default="default")
     p.add_argument("--hidden", default=None, help="hidden sizes, e.g. '8,8' or '16'")
     p.add_argument("--gating", choices=("soft", "discrete"), default=None)
     p.add_argument("--set", action="append", default=None, metavar="KEY=JSON",

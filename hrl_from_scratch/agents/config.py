@@ -133,8 +133,8 @@ class Config:
 
     @classmethod
     def preset(cls, name, **overrides):
-        """'dissertation' (literal 2x5 M3LSTM), 'default' or 'subgoal' (see DEFAULT and SUBGOAL
-        below; Config(**DUELING) for the former default); overrides win."""
+        """'dissertation' (literal 2x5 M3LSTM), 'default', 'dueling' (the former default) or
+        'subgoal' (see DEFAULT, DUELING and SUBGOAL below); overrides win."""
         check_choice("preset", name, tuple(PRESETS))
         return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
 
@@ -192,6 +192,5 @@ DEFAULT = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes
 # it robust (issue 7's closing runs; notebook 07 has the numbers).
 SUBGOAL = dict(DEFAULT, lr_decay_start=36_000, lr_decay_episodes=54_000)
 
-# DUELING is not a named preset: the CLI's --preset choices are fixed in cli.py (a test keeps
-# them equal to PRESETS); build it with Config(**DUELING).
-PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "subgoal": SUBGOAL}
+PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "dueling": DUELING,
+           "subgoal": SUBGOAL}

@@ -1,7 +1,8 @@
 """Issue 7's transfer target, measured: median over seeds of the episodes (all agents) to 95%
 training success on random lengths 6-15, from the length-6 model against from scratch.
 
-    python tools/transfer_experiment.py [--seeds 0 1 2] [--first-budget 40000] [--budget 60000]
+    python tools/transfer_experiment.py [--preset default] [--seeds 0 1 2] [--first-budget 40000]
+        [--budget 60000]
 
 Prints one JSON line per seed (None: the budget ran out) and the medians.
 """
@@ -12,7 +13,7 @@ import time
 
 import numpy as np
 
-from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.config import PRESETS, Config
 from hrl_from_scratch.agents.transfer import transfer_experiment
 
 
@@ -21,7 +22,7 @@ def main():
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--first-budget", type=int, default=40_000)
     p.add_argument("--budget", type=int, default=60_000)
-    p.add_argument("--preset", default="default")
+    p.add_argument("--preset", default="default", choices=tuple(PRESETS))
     args = p.parse_args()
     config = Config.preset(args.preset)
     rows = []

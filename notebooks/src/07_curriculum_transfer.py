@@ -45,8 +45,9 @@ assert set(schedule.lengths(0, 100, rng)) == {6}
 
 # %% [markdown]
 # ## Transfer against from scratch
-# Measured with `python tools/transfer_experiment.py --seeds 0 1 2 --first-budget 30000 --budget
-# 40000` at commit ad49097, when DUELING was the default (29 min on the loaded 2-core machine):
+# Measured with `python tools/transfer_experiment.py --preset dueling --seeds 0 1 2
+# --first-budget 30000 --budget 40000` at commit ad49097, when DUELING was the default (29 min
+# on the loaded 2-core machine):
 # episodes to 95% on lengths 6-15 after the length-6 phase 1824, 544, 448 (median 544); from scratch
 # 36544, not reached in 40000, 26304 (median 36544). The length-6 phase itself took 25344, 17824,
 # 19360 episodes, so even counting it the curriculum reaches the target first (median 19808 against
@@ -92,9 +93,7 @@ plot_length_ratio(phase(r["history_transferred"], r["switch"]),
 # length 10. The flat network has no indicator, so its number beside the M3LSTM's layers is
 # its best single hidden unit on the same alignment measure.
 #
-# Measured (with DUELING, then the default; from the command line today add
-# `--set critic='"dueling"' --set eps_end=0.0 --set eps_decay_episodes=40000 --set lr_end=0.0`
-# to get it) with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
+# Measured (with DUELING, then the default; `--preset dueling` on the command line) with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
 # `hrl-from-scratch evaluate CHECKPOINT --length 10 --episodes 1000 --seed 1`: the dueling
 # M3LSTM (44,000 episodes) 100% success, 1.052 x the scripted mean steps, layer alignments
 # 0.108 / 0.22; the compositional critic (`--set critic='"compositional"'`, 28,000 episodes)

@@ -6,11 +6,11 @@ one indicator per layer and 4 inputs (Sec. 3.4.2, Fig. 23), the predictor with 8
 Read literally, the critic is trained on the reverse max-Q targets of line 14 from a target
 network, and the actor on "a(t) - argmax A(t)" (line 16).
 
-The `default` preset is the smallest M3LSTM found that meets issue 7's steps target within the
-demo's budget (2 x 8 soft gates, the compositional critic of Eq. 13; 100% greedy success on
-length 10 at 1.00-1.04 x the scripted policy's mean steps on five training seeds); its
-indicator marks the pickup on some training seeds only. Each of its differences from the
-literal reading is a field below with a `Departure:` line.
+The `default` preset is the M3LSTM agent that came closest to issue 7's targets within the
+demo's budget (2 x 8 soft gates, the compositional critic of Eq. 13, packet-free episodes and
+replay; on training seeds 0-2: 100% greedy success on length 10, layer-1 pickup alignment
+1.00 / 1.00 / 0.54, 1.000 / 1.056 / 1.061 x the scripted policy's mean steps). Each of its
+differences from the literal reading is a field below with a `Departure:` line.
 """
 
 import dataclasses
@@ -133,8 +133,8 @@ class Config:
 
     @classmethod
     def preset(cls, name, **overrides):
-        """'dissertation' (literal 2x5 M3LSTM), 'default', 'dueling' (the former default) or
-        'subgoal' (see DEFAULT, DUELING and SUBGOAL below); overrides win."""
+        """'dissertation' (literal 2x5 M3LSTM), 'default', 'dueling' (the default up to the
+        28k-episode demo), 'compositional' or 'subgoal' (see the dicts below); overrides win."""
         check_choice("preset", name, tuple(PRESETS))
         return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
 
@@ -165,24 +165,35 @@ DUELING = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
                entropy_coef=0.01, num_agents=32, eps_start=0.1, eps_end=0.0,
                eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3)
 
-# The default preset (what `hrl-from-scratch demo` trains, 6:16000,6-15 to 72,000 episodes):
-# DUELING with the Eq. (13) compositional critic, exploration decayed to 0.01 by 30k
+# The compositional preset (the default of issue 7's second search, 6:16000,6-15 to 72,000
+# episodes): DUELING with the Eq. (13) compositional critic, exploration decayed to 0.01 by 30k
 # episodes and the lr annealed from 3e-3 to 3e-4 over episodes 30k-72k.
-# Measured with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --episodes 72000
-# --seed S --out DIR` and `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes
-# 1000 --seed 12345 --json` (100% success on every seed): mean steps over the scripted policy's
-# 1.036 / 1.027 / 1.033 / 1.018 / 1.000 on training seeds 0-4 (issue 7's <= 1.05 met), best
-# layer's pickup alignment 0.88 / 1.00 / 0.23 / 0.32 / 0.55 (>= 0.9 on seed 1 only); 191-286 s
-# of CPU each (loaded machine). Table 4's layout: no drop on seeds 1 and 3, 1-2 drops at the
-# base on seeds 0, 2, 4. Tried on top of it without a robust alignment (notebook 07's last
-# table): z_bias -0.5, with and without replay_start 0.25 (decay 60k) or entropy_coef 0.02;
-# replay alone; top_indicator False; hidden_sizes (4, 8).
+# Measured with `hrl-from-scratch train --preset compositional --schedule 6:16000,6-15
+# --episodes 72000 --seed S --out DIR` and `hrl-from-scratch evaluate DIR/checkpoint.npz
+# --length 10 --episodes 1000 --seed 12345 --json` (100% success on every seed): mean steps over
+# the scripted policy's 1.036 / 1.027 / 1.033 / 1.018 / 1.000 on training seeds 0-4, best
+# layer's pickup alignment 0.88 / 1.00 / 0.23 / 0.32 / 0.55; 191-286 s of CPU each (loaded
+# machine). Table 4's layout: no drop on seeds 1 and 3, 1-2 drops at the base on seeds 0, 2, 4.
 # Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
 # while the layer-1 indicator stayed on the pickup (the subgoal search of issue 7).
-DEFAULT = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,
-               lr_end=3e-4, lr_decay_start=30_000, lr_decay_episodes=42_000)
+COMPOSITIONAL = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,
+                     lr_end=3e-4, lr_decay_start=30_000, lr_decay_episodes=42_000)
 
-# The subgoal preset: the default recipe on a longer budget, the lr annealed over episodes
+# The default preset (what `hrl-from-scratch demo` trains, 6:16000,6-15 to 72,000 episodes):
+# COMPOSITIONAL with a tenth of the episodes packet-free and Algorithm 1 line 8's replay.
+# Measured as above (`--preset default`), training seeds 0 / 1 / 2, evaluation seed 12345 (777
+# within 0.002): 100% success; mean steps over the scripted 1.000 / 1.056 / 1.061; layer-1
+# pickup alignment 1.00 / 1.00 / 0.54; no drop on Table 4's layout on any of them; 274-281 s of
+# CPU each (loaded machine). With replay decayed over 40k episodes instead: 1.000 / 1.031 /
+# 1.064, alignment 1.00 / 0.88 / 0.66, 19 drops on seed 0.
+# Departure: p_no_packet 0.1 (the text's training episodes always have a packet): Table 5's
+# layout has none, and an agent that never met an empty track drops at the base when its search
+# fails (COMPOSITIONAL's seeds 0, 2, 4); with empty tracks in training it patrols.
+# Departure: replay_start 0.25, decayed over 60k episodes (the text gives no ratio): it keeps
+# seed 2 off the plateau where the packet lies behind the base (p_no_packet alone: 79% success).
+DEFAULT = dict(COMPOSITIONAL, p_no_packet=0.1, replay_start=0.25, replay_decay_episodes=60_000)
+
+# The subgoal preset: the compositional recipe on a longer budget, the lr annealed over episodes
 # 36k-90k (schedule 6:16000,6-15 to 90,000 episodes, 280 s on one idle core).
 # With training seed 1 it met both of issue 7's length-10 targets (1.03 x the scripted steps,
 # layer-1 pickup alignment 1.0); seed 0 gave 1.02 x but alignment 0.79 and seed 2 1.036 x but
@@ -190,7 +201,7 @@ DEFAULT = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes
 # Variants tried on seeds 0 and 2 (intrinsic_c 0.05, z_penalty 0.003, lr 1e-2 or 6e-3 decayed
 # from 16k, lr 1e-2 -> 1e-3 over 8k-32k, 64 agents with lr 1e-2 decayed from 16k) did not make
 # it robust (issue 7's closing runs; notebook 07 has the numbers).
-SUBGOAL = dict(DEFAULT, lr_decay_start=36_000, lr_decay_episodes=54_000)
+SUBGOAL = dict(COMPOSITIONAL, lr_decay_start=36_000, lr_decay_episodes=54_000)
 
 PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "dueling": DUELING,
-           "subgoal": SUBGOAL}
+           "compositional": COMPOSITIONAL, "subgoal": SUBGOAL}

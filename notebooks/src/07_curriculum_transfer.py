@@ -167,24 +167,26 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # best single hidden unit of the same agent reaches 0.96.
 
 # %% [markdown]
-# ## The default preset on the demo's budget, and the variants that did not make it robust
-# The default preset is the subgoal recipe fitted to the 72,000 episodes of `hrl-from-scratch
-# demo` (the lr annealed over episodes 30,000-72,000). Measured with `hrl-from-scratch train
-# --schedule 6:16000,6-15 --agents 32 --episodes 72000 --seed S --out DIR [--set ...]` and
+# ## The compositional preset on the demo's budget, its variants, and the default
+# The `compositional` preset is the subgoal recipe fitted to the 72,000 episodes of
+# `hrl-from-scratch demo` (the lr annealed over episodes 30,000-72,000). Measured with
+# `hrl-from-scratch train --preset compositional --schedule 6:16000,6-15 --agents 32 --episodes
+# 72000 --seed S --out DIR [--set ...]` and
 # `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345
 # --json`. The steps ratio is mean steps over the scripted policy's mean steps; CPU seconds of
 # training on the loaded 2-core machine (`/usr/bin/time -v`). Replay (R) is `--set
-# replay_start=0.25 --set replay_decay_episodes=60000`. The default's seeds 0-2 (and the
-# `top_indicator`, `--hidden` rows) ran as `--preset subgoal --set lr_decay_start=30000 --set
-# lr_decay_episodes=42000`, the same configuration.
+# replay_start=0.25 --set replay_decay_episodes=60000`; P is `--set p_no_packet=0.1`. The
+# compositional seeds 0-2 (and the `top_indicator`, `--hidden` rows) ran as `--preset subgoal
+# --set lr_decay_start=30000 --set lr_decay_episodes=42000`, the same configuration. The
+# `default` preset is compositional + P + R (its rows are the last three).
 #
 # | variant (`--set`) | seed | success | steps ratio | alignment layer 1 / 2 | CPU s |
 # |---|---|---|---|---|---|
-# | default | 0 | 1.000 | 1.036 | 0.88 / 0.74 | 191 |
-# | default | 1 | 1.000 | 1.027 | **1.00** / 0.00 | 211 |
-# | default | 2 | 1.000 | 1.033 | 0.22 / 0.23 | 286 |
-# | default | 3 | 1.000 | 1.018 | 0.32 / 0.24 | 226 |
-# | default | 4 | 1.000 | 1.000 | 0.30 / 0.55 | 215 |
+# | compositional | 0 | 1.000 | 1.036 | 0.88 / 0.74 | 191 |
+# | compositional | 1 | 1.000 | 1.027 | **1.00** / 0.00 | 211 |
+# | compositional | 2 | 1.000 | 1.033 | 0.22 / 0.23 | 286 |
+# | compositional | 3 | 1.000 | 1.018 | 0.32 / 0.24 | 226 |
+# | compositional | 4 | 1.000 | 1.000 | 0.30 / 0.55 | 215 |
 # | `z_bias=-0.5` | 0 | 1.000 | 1.000 | **0.90** / 0.11 | 194 |
 # | `z_bias=-0.5` | 1 | 1.000 | 1.019 | 0.11 / 0.11 | 206 |
 # | `z_bias=-0.5` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 298 |
@@ -198,6 +200,15 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # | `top_indicator=false` (no z on the top layer) | 0 | 1.000 | 1.054 | 0.27 / - | 201 |
 # | the same | 1 | 0.791 | 1.371 | 0.86 / - | 292 |
 # | `--hidden 4,8` (a smaller layer 1) | 0 | 1.000 | 1.049 | 0.40 / 0.44 | 214 |
+# | P | 0 | 1.000 | 1.036 | **1.00** / 0.40 | 274 |
+# | the same | 1 | 1.000 | 1.054 | **1.00** / 0.63 | 284 |
+# | the same | 2 | 0.791 | 1.371 | 0.33 / 0.86 | 302 |
+# | P, R decayed over 40k | 0 | 1.000 | 1.000 | **1.00** / 1.00 | 268 |
+# | the same | 1 | 1.000 | 1.031 | 0.88 / 0.00 | 275 |
+# | the same | 2 | 1.000 | 1.064 | 0.66 / 0.35 | 276 |
+# | P, R (the `default` preset) | 0 | 1.000 | **1.000** | **1.00** / 0.56 | 274 |
+# | the same | 1 | 1.000 | 1.056 | **1.00** / 0.11 | 281 |
+# | the same | 2 | 1.000 | 1.061 | 0.54 / 0.58 | 277 |
 #
 # The steps target holds for the default on every seed; training seed 2 sits on the 79%
 # plateau (the packet behind the base) until about 56,000 episodes and leaves it while the lr
@@ -211,7 +222,16 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # the default's greedy trace on Table 4's layout drops at the base 2, 0, 1, 0, 1 times on
 # seeds 0-4 (the demo's seed 0 included); `z_bias=-0.5` with replay 0, 2, 1, 0 times on seeds
 # 0-3. That variant's seed 0 meets every target (1.000 x, alignment 1.00, no drop), but over
-# seeds it is no better, so it is not the default.
+# seeds it is no better.
+#
+# Packet-free training episodes (P) are what Table 5 asks about: an agent that never met an
+# empty track has no reason to patrol it. With P and replay (the `default` preset) the greedy
+# trace on Table 4's layout drops 0 times on all three seeds, the layer-1 indicator marks the
+# pickup on two of three (1.00, 1.00, 0.54; evaluation seed 777 within 0.002), and the steps
+# target holds on seed 0 only (1.000, 1.056, 1.061): the first variant to mark the subgoal on
+# most seeds, paid for with about 0.03 x of steps on two of them. P alone leaves seed 2 on the
+# 79% plateau; replay decayed faster (40k) marks the pickup on one seed and drops 19 times on
+# seed 0. The evaluations on Table 4's layout come from `demo.table_traces` on each checkpoint.
 
 # %% [markdown]
 # ## Exercises

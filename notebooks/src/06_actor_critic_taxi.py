@@ -42,8 +42,9 @@ FAST = bool(os.environ.get("HRL_FAST"))
 # ## The presets
 # `dissertation` is the literal reading: 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target network
 # refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here (2 x 8, the
-# advantage actor-critic with the compositional critic of Eq. 13 and an annealed lr;
-# `Config(**DUELING)` is the same without Eq. 13 and the annealing); every difference is a config
+# advantage actor-critic with the compositional critic of Eq. 13, an annealed lr, packet-free
+# episodes and replay; `Config(**DUELING)` is the same without Eq. 13, the annealing, the
+# packet-free episodes and replay); every difference is a config
 # field with a `Departure:` line in `agents/config.py`.
 
 # %%
@@ -120,12 +121,13 @@ plot_length_ratio({k: h[k] for k in ("episodes", "steps", "oracle_steps")},
 # Against the scripted policy (Bayes-optimal under the default start) on the same episodes, and
 # the boundary alignment of each layer's indicator (the fraction of successful episodes whose
 # indicator peak lies within one step of the pickup). Measured with `hrl-from-scratch demo`
-# (72,000 episodes, 207 s of CPU on the loaded 2-core machine), whose summary.json evaluates on
-# seed 1: success 1.000, mean steps 12.23 against the scripted 11.77 (1.039 x), layer
-# alignments 0.91 / 0.76 (best single hidden unit 0.97). `hrl-from-scratch evaluate
-# runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 12345` gives 1.036 x and 0.88 /
-# 0.74. Other training seeds mark the pickup less well (notebook 07's last table); the DUELING
-# configuration on the old 28,000-episode demo reached 1.052 x with alignments 0.108 / 0.108.
+# (72,000 episodes, 272 s wall on the idle 2-core machine), whose summary.json evaluates on
+# seed 1: success 1.000, mean steps 11.774 against the scripted 11.774 (1.000 x), layer
+# alignments 1.00 / 0.52 (best single hidden unit 0.91). `hrl-from-scratch evaluate
+# runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 12345` gives 1.000 x and 1.00 /
+# 0.555. Other training seeds mark the pickup less well or take more steps (notebook 07's last
+# table: 1.056 x and 1.00, 1.061 x and 0.54 on seeds 1 and 2); the DUELING configuration on
+# the old 28,000-episode demo reached 1.052 x with alignments 0.108 / 0.108.
 
 # %%
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 40 if FAST else 1000, 1)

@@ -52,6 +52,10 @@ assert set(schedule.lengths(0, 100, rng)) == {6}
 # 36544, not reached in 40000, 26304 (median 36544). The length-6 phase itself took 25344, 17824,
 # 19360 episodes, so even counting it the curriculum reaches the target first (median 19808 against
 # 36544).
+# With the current default (`python tools/transfer_experiment.py --preset default --seeds S
+# --first-budget 30000 --budget 40000`, one process per seed, 447-528 s each): after the length-6
+# phase (15456, 24608, 16192 episodes) 1024, 1216, 9824 (median 1216); from scratch 32672, 32608,
+# 36640 (median 32672): ratio 0.037.
 
 # %%
 first_budget, budget, seeds = (64, 64, [0]) if FAST else (30_000, 40_000, [0, 1, 2])

@@ -69,10 +69,10 @@ def test_fast_demo_writes_figures(tmp_path, capsys):
     assert "checkpoint.npz" in names and "summary.json" in names
 
 
-def test_train_preset_choices_are_the_config_presets():
-    from hrl_from_scratch.agents.config import PRESETS
-    from hrl_from_scratch.cli import build_parser
-
-    train = build_parser()._subparsers._group_actions[0].choices["train"]
-    (preset,) = [a for a in train._actions if a.dest == "preset"]
-    assert set(preset.choices) == set(PRESETS)
+@pytest.mark.parametrize("extra, agents", [([], 32), (["--preset", "dueling"], 32),
+                                           (["--preset", "dissertation"], 8),
+                                           (["--agents", "4"], 4)])
+def test_train_takes_the_presets_agent_count_unless_told(extra, agents, tmp_path, capsys):
+    assert main(["train", "--length", "6", "--episodes", "1", "--out", str(tmp_path),
+                 "--hidden", "2,2", "--no-progress", *extra]) == 0
+    assert f"with {agents} agents" in capsys.readouterr().out

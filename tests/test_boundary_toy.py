@@ -164,6 +164,8 @@ def test_firing_by_position_counts_given_indicators():
     from hrl_from_scratch.tasks.boundary_toy import firing_by_position
 
     class Oracle:
+        input_size = VOCAB
+
         def forward(self, x, slope):
             data = make_batch(np.random.default_rng(7), x.shape[1], x.shape[0])
             assert np.array_equal(data.x, x)

@@ -189,7 +189,7 @@ def sequence_forward(net, x, state0, slope, z_given):
                    for ly in layers)
              for t in range(T)]
     cache = {"steps": steps, "layers": layers, "x": x, "slope": slope,
-             "z_free": z_given is None, "z_given": z_given is not None, "T": T, "B": B}
+             "z_given": z_given is not None, "T": T, "B": B}
     return h_seq, z_seq, final, cache
 
 
@@ -280,7 +280,7 @@ def sequence_backward(net, dh_out, dz_out, dfinal, cache):
         if t == T - 1 or j == block - 1:
             ts = slice(t - j, t + 1)
             facs = [_factors(ly, ts, layers[k - 1].Z[1:][ts] if k else ones[ts],
-                             cache["slope"], cache["z_free"], k > 0)
+                             cache["slope"], not cache["z_given"], k > 0)
                     for k, ly in enumerate(layers)]
         for k in reversed(range(L)):
             ly = layers[k]

@@ -154,7 +154,8 @@ def vocab_of(rule):
 
 def make_batch(rng, batch, T, words=None, vocab=None, rule="sum", p_rule=0.8, lags=(1, 2)):
     """`batch` streams of T + 1 symbols from words chosen by next_word (next_head_word for
-    rule "head"), as a Batch; words defaults to words_of(rule)."""
+    rules "head" and "head4", next_fresh_word for "fresh"), as a Batch; words defaults to
+    words_of(rule)."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
     rule = check_choice("rule", rule, RULES)
@@ -284,11 +285,11 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         model.params["W1"][V] = 0.0
         model.params["W1"][V, -1] = z_noise
     n_feat = sum(model.hidden_sizes) if readout == "all" else model.hidden_sizes[0]
-    head = Readout(n_feat, vocab_of(rule), rng, readout_hidden)
+    head = Readout(n_feat, V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     history = {"loss": [], "rate": []}
-    z_rows = [k for k in ("W1", "U1", "U_td1", "b1") if k in model.params and model.has_z(1)]
-    z_rows = z_rows if z_lr_scale != 1.0 else []
+    z_rows = [k for k in ("W1", "U1", "U_td1", "b1")
+              if k in model.params and model.has_z(1) and z_lr_scale != 1.0]
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
         model.gating = "soft" if u < soft_warmup else gating
@@ -327,7 +328,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
 
 def model_input(model, x):
     """x, padded with zeros for a model trained with z_noise (its extra input is the noise)."""
-    pad = getattr(model, "input_size", x.shape[-1]) - x.shape[-1]
+    pad = model.input_size - x.shape[-1]
     return np.concatenate([x, np.zeros(x.shape[:-1] + (pad,))], axis=-1) if pad else x
 
 

@@ -93,17 +93,59 @@ plot_length_ratio(phase(r["history_transferred"], r["switch"]),
 # %% [markdown]
 # ## The flat baseline and the compositional critic
 # One LSTM layer of 15 units has about as many weights as the 2 x 8 M3LSTM (both with the
-# previous action and reward as inputs). Same curriculum, same budget; greedy evaluation on
+# previous action and reward as inputs). Counted with `flat_params(agent.parts)` on the
+# `default` preset: the M3LSTM actor-critic has 1,573 weights (base 1,419; the compositional
+# critic 86, two value heads of 8 + 1 and the advantage stream 16 x 4 + 4; actor 68), the flat
+# LSTM 1,644 with 15 units (base 1,500, critic 80, actor 64) and 1,479 with 14, so 15 units is
+# the closer budget (+4.5% against -6.0%); the predictors have 1,471 and 1,520. For one LSTM
+# layer the compositional critic is one value head plus the advantage stream, as many weights
+# as the dueling head (5 H + 5), and Eq. (13) reduces to one segment per episode: V_1 is
+# regressed on the discounted return of the whole episode (the `Departure:` line of
+# `actor_critic.segment_value_grads`). Same curriculum, same budget; greedy evaluation on
 # length 10. The flat network has no indicator, so its number beside the M3LSTM's layers is
-# its best single hidden unit on the same alignment measure.
+# its best single hidden unit on the same alignment measure (`best_unit_alignment` of
+# `evaluate`, which reports it for the M3LSTM's 16 hidden units too).
 #
-# Measured (with DUELING, then the default; `--preset dueling` on the command line) with `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
+# With the `default` recipe, measured with `hrl-from-scratch train --preset default --arch lstm
+# --hidden 15 --schedule 6:16000,6-15 --episodes 72000 --seed S --out DIR` (the plain dueling
+# critic: the same plus `--set critic='"dueling"'`) and `hrl-from-scratch evaluate
+# DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345 --json`. The steps ratio is
+# `mean_steps` over `mean_scripted_steps` (as in the tables below); in brackets the per-episode
+# mean `mean_ratio_to_scripted`. The M3LSTM rows are the `default` preset (`--preset default`
+# without `--arch`; seed 0 is the demo's checkpoint, the same configuration and budget). Flat
+# runs took 107-113 s of CPU each, the M3LSTM 273-281 s (loaded 2-core machine).
+#
+# | network | seed | success | steps ratio | best single unit (index) | best layer's alignment |
+# |---|---|---|---|---|---|
+# | flat LSTM 15, compositional critic (`default`) | 0 | 1.000 | 1.042 (1.028) | 0.90 (2) | - |
+# | the same | 1 | 1.000 | 1.036 (1.024) | 0.94 (12) | - |
+# | the same | 2 | 1.000 | **1.000** (1.000) | **1.00** (0) | - |
+# | flat LSTM 15, dueling critic | 0 | 1.000 | 1.018 (1.011) | 0.90 (2) | - |
+# | the same | 1 | 1.000 | 1.036 (1.024) | **1.00** (0) | - |
+# | the same | 2 | 1.000 | 1.027 (1.017) | **1.00** (6) | - |
+# | M3LSTM 2 x 8 (`default`) | 0 | 1.000 | **1.000** (1.000) | 0.88 (4) | **1.00** (layer 1) |
+# | the same | 1 | 1.000 | 1.056 (1.036) | **1.00** (2) | **1.00** (layer 1) |
+# | the same | 2 | 1.000 | 1.061 (1.039) | **1.00** (9) | 0.58 (layer 2) |
+#
+# On the default recipe the flat baseline meets the steps target on every seed (the M3LSTM on
+# seed 0 only), and some single unit of every network, flat or not, peaks within one step of
+# the pickup in at least 0.88 of the episodes: the best-unit measure does not tell the two
+# apart. What the flat network lacks is a named signal: the M3LSTM's indicator is one
+# designated unit per layer, and the best of 15 or 16 units is chosen after the fact on the
+# evaluation episodes themselves. Table 3's optimal trace comes out of every one of these
+# checkpoints; on Table 4's layout (`demo.table_traces`) the flat LSTM turns at both edges and
+# drops 0 times except the dueling seed 2 (3 drops), but it tries to pick on the empty cells
+# (12, 1 and 0 picks on seeds 0-2 with the compositional critic).
+#
+# Earlier, with DUELING (`--preset dueling` on the command line), measured with
+# `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
 # `hrl-from-scratch evaluate CHECKPOINT --length 10 --episodes 1000 --seed 1`: the dueling
 # M3LSTM (44,000 episodes) 100% success, 1.052 x the scripted mean steps, layer alignments
 # 0.108 / 0.22; the compositional critic (`--set critic='"compositional"'`, 28,000 episodes)
 # 100%, 1.149 x, layer alignments 0.94 / 0.108 (at 44,000 episodes: 1.064 x, 0.81 / 0.378);
-# the flat LSTM of 15 units (`--arch lstm --hidden 15`, 44,000 episodes) 100%, 1.200 x, best
-# unit 0.969.
+# the flat LSTM of 15 units (`--preset dueling --arch lstm --hidden 15`, 44,000 episodes) 100%,
+# 1.200 x, best unit 0.969. The code cell below reruns that DUELING comparison on 28,000
+# episodes.
 
 # %%
 first, total = (64, 128) if FAST else (16_000, 28_000)
@@ -161,14 +203,46 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # --set lr_decay_episodes=148000 --set eps_decay_episodes=60000`, 275-330 s each): best layer
 # 0.29, 0.22, 0.79 on seeds 0, 1, 2 (evaluation seed 777; 1.020 / 1.055 / 1.055 x), worse.
 #
-# Discrete gating (`--gating discrete --set slope_end=5.0 --set slope_anneal_episodes=60000`,
-# the same preset, seed 0, evaluated on seed 12345): 100% success, 1.036 x; alignment 0.11 /
-# 0.04; thresholded boundaries against the pickup (tolerance one step) precision 0.056, recall
-# 0.24, F1 0.090 for layer 1 and 0.044 / 0.036 / 0.039 for layer 2. Layer 1 fires at every
-# base pass (rate 1.00), at 19% of edge turns and on 48% of other steps; layer 2 never at edge
-# turns or base passes and on 10% of other steps (mostly the final approach to the base). Both
-# discrete indicators fire at step 0, which is their largest departure from the median. The
-# best single hidden unit of the same agent reaches 0.96.
+# Discrete gating with the `default` recipe, measured with `hrl-from-scratch train --preset
+# default --gating discrete --set slope_end=5.0 --set slope_anneal_episodes=60000 --schedule
+# 6:16000,6-15 --episodes 72000 --seed S --out DIR` (the slope annealed from 1 to 5 over 60,000
+# episodes; 266-279 s of CPU each, loaded machine) and `hrl-from-scratch evaluate
+# DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345 --json`. Precision / recall / F1
+# score every step with z > 0.5 against the pickup step, one-to-one within one step, pooled over
+# the episodes (`boundary_prf`); the firing rates are the share of edge turns and base passes
+# with a firing step within one step (`firing_rates`); steps ratio as in the tables above.
+#
+# | seed | success | steps ratio | alignment layer 1 / 2 | P / R / F1 layer 1 | P / R / F1 layer 2 | fires at edge turns, layer 1 / 2 | at base passes, layer 1 / 2 |
+# |---|---|---|---|---|---|---|---|
+# | 0 | 1.000 | **1.000** | 0.11 / 0.11 | 0.211 / 1.000 / 0.349 | 0.163 / 1.000 / 0.280 | 0.78 / 0.49 | 0.44 / 1.00 |
+# | 1 | 0.954 | 1.286 | 0.12 / 0.00 | 0.088 / 1.000 / 0.163 | - / 0.000 / - (never fires) | 0.92 / 0.00 | 0.31 / 0.00 |
+# | 2 | 1.000 | 1.018 | 0.11 / 0.12 | 0.198 / 0.919 / 0.326 | 0.143 / 0.230 / 0.176 | 0.32 / 0.49 | 0.00 / 0.00 |
+#
+# The best single hidden unit of each of the three agents reaches 1.00. The discrete
+# indicators code levels, not spikes: on seed 0, layer 2 is on for most steps before the
+# pickup and never from the pickup on (in all 1,000 episodes), and layer 1 switches on at the
+# pickup and stays on (after one step off) while the packet is carried, so layer 1 fires on 40%
+# of all steps (layer 2 on 52%) and the largest departure from the episode median falls at the
+# start of the episode, which gives the alignment of 0.11. Counting only the first step of each firing run (`boundary_prf(...,
+# onsets=True)`, not printed by `evaluate`), layer 1's precision / recall / F1 are 0.453 /
+# 1.000 / 0.623 on seed 0, 0.459 / 0.555 / 0.502 on seed 1 and 0.346 / 0.576 / 0.432 on seed
+# 2; its first onset lies within one step of the pickup in 0.79, 0.36 and 0.23 of the
+# successful episodes (on seed 0 the other 0.21 are the episodes with the packet behind the
+# base, an edge turn before the pickup; in 113 of those 209 it first fires within one step of
+# that turn). Seed 1's layer-2 indicator
+# never fires and the agent stays below the success target. On Table 4's layout
+# (`demo.table_traces`) the greedy traces turn at both edges; seed 0 drops once (at the base),
+# seeds 1 and 2 never.
+#
+# Earlier, with the `subgoal` preset (`--preset subgoal --gating discrete --set slope_end=5.0
+# --set slope_anneal_episodes=60000`, seed 0, 90,000 episodes, evaluated on seed 12345): 100%
+# success, 1.036 x; alignment 0.11 / 0.04; thresholded boundaries against the pickup (tolerance
+# one step) precision 0.056, recall 0.24, F1 0.090 for layer 1 and 0.044 / 0.036 / 0.039 for
+# layer 2. Layer 1 fired at every base pass (rate 1.00), at 19% of edge turns and on 48% of
+# other steps; layer 2 never at edge turns or base passes and on 10% of other steps (mostly the
+# final approach to the base). Both discrete indicators fired at step 0, which was their
+# largest departure from the median. The best single hidden unit of the same agent reached
+# 0.96.
 
 # %% [markdown]
 # ## The compositional preset on the demo's budget, its variants, and the default

@@ -112,8 +112,8 @@ plot_length_ratio(phase(r["history_transferred"], r["switch"]),
 # DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345 --json`. The steps ratio is
 # `mean_steps` over `mean_scripted_steps` (as in the tables below); in brackets the per-episode
 # mean `mean_ratio_to_scripted`. The M3LSTM rows are the `default` preset (`--preset default`
-# without `--arch`; seed 0 is the demo's checkpoint, the same configuration and budget). Flat
-# runs took 107-113 s of CPU each, the M3LSTM 273-281 s (loaded 2-core machine).
+# without `--arch`; on seed 0 the demo's checkpoint evaluates to the same JSON). Flat runs took
+# 107-113 s of CPU each, the M3LSTM 265-281 s (loaded 2-core machine).
 #
 # | network | seed | success | steps ratio | best single unit (index) | best layer's alignment |
 # |---|---|---|---|---|---|

@@ -222,17 +222,18 @@ assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
 # indicators code levels, not spikes: on seed 0, layer 2 is on for most steps before the
 # pickup and never from the pickup on (in all 1,000 episodes), and layer 1 switches on at the
 # pickup and stays on (after one step off) while the packet is carried, so layer 1 fires on 40%
-# of all steps (layer 2 on 52%) and the largest departure from the episode median falls at the
-# start of the episode, which gives the alignment of 0.11. Counting only the first step of each firing run (`boundary_prf(...,
-# onsets=True)`, not printed by `evaluate`), layer 1's precision / recall / F1 are 0.453 /
-# 1.000 / 0.623 on seed 0, 0.459 / 0.555 / 0.502 on seed 1 and 0.346 / 0.576 / 0.432 on seed
-# 2; its first onset lies within one step of the pickup in 0.79, 0.36 and 0.23 of the
-# successful episodes (on seed 0 the other 0.21 are the episodes with the packet behind the
-# base, an edge turn before the pickup; in 113 of those 209 it first fires within one step of
-# that turn). Seed 1's layer-2 indicator
-# never fires and the agent stays below the success target. On Table 4's layout
-# (`demo.table_traces`) the greedy traces turn at both edges; seed 0 drops once (at the base),
-# seeds 1 and 2 never.
+# of all steps (layer 2 on 52%). The alignment measure does not fit such a binary level: in
+# 79% of seed 0's episodes layer 1 is on for exactly half the steps (the way back is as long as
+# the way out), its median is 0.5, every step departs from it equally and `peak_step` takes
+# step 0, which gives the alignment of 0.11. Counting only the first step of each firing run
+# (`boundary_prf(..., onsets=True)`, not printed by `evaluate`), layer 1's precision / recall /
+# F1 are 0.453 / 1.000 / 0.623 on seed 0, 0.459 / 0.555 / 0.502 on seed 1 and 0.346 / 0.576 /
+# 0.432 on seed 2; its first onset lies within one step of the pickup in 0.79, 0.36 and 0.23
+# of the successful episodes (on seed 0 the other 0.21 are the episodes with the packet behind
+# the base, an edge turn before the pickup; in 113 of those 209 it first fires within one step
+# of that turn). Seed 1's layer-2 indicator never fires and the agent stays below the success
+# target. On Table 4's layout (`demo.table_traces`) the greedy traces turn at both edges; seed
+# 0 drops once (at the base), seeds 1 and 2 never.
 #
 # Earlier, with the `subgoal` preset (`--preset subgoal --gating discrete --set slope_end=5.0
 # --set slope_anneal_episodes=60000`, seed 0, 90,000 episodes, evaluated on seed 12345): 100%

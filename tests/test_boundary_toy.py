@@ -254,3 +254,46 @@ def test_fresh_rule_first_symbol_from_the_two_last_ends():
             assert data.ends[t - 1, b] if t - 1 < 80 else True
         ends_seen += [w[-1] for w in seen]
     assert set(ends_seen) == {0, 1, 2, 3}
+
+
+def test_top_down_off_holds_U_td_at_zero():
+    """top_down=False: layer 1's top-down weights start at 0 and stay there through training,
+    while the other weights move; top_down=True leaves them to the optimiser."""
+    off, _, _ = train(seed=0, updates=3, batch=4, T=10, top_down=False, progress=False)
+    on, _, _ = train(seed=0, updates=3, batch=4, T=10, progress=False)
+    assert not np.any(off.params["U_td1"]) and np.any(on.params["U_td1"])
+    assert not np.array_equal(off.params["W1"], on.params["W1"])
+
+
+def _oracle():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "boundary_oracle.py"
+    spec = importlib.util.spec_from_file_location("boundary_oracle", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_oracle_patterns_move_the_ends():
+    pattern = _oracle().pattern
+    ends = np.array([[0, 0], [1, 0], [0, 1], [0, 0], [1, 1]], dtype=bool)
+    assert np.array_equal(pattern(ends, "0"), ends)
+    assert np.array_equal(pattern(ends, "-1"), [[1, 0], [0, 1], [0, 0], [1, 1], [0, 0]])
+    assert np.array_equal(pattern(ends, "+1"), [[0, 0], [0, 0], [1, 0], [0, 1], [0, 0]])
+    assert np.all(pattern(ends, "all") == 1) and not np.any(pattern(ends, "none"))
+
+
+def test_oracle_trains_with_the_given_indicator_and_reads_dL_dz():
+    """train_given never uses the indicator's weights (z^1 is given), and the straight-through
+    view has one mean per (first symbol, position) of the toy's words."""
+    oracle = _oracle()
+    model, head = oracle.train_given(0, "0", top_down=False, readout_hidden=0, updates=2,
+                                     batch=4, T=12)
+    assert not np.any(model.params["U_td1"])
+    data = make_batch(np.random.default_rng(1), 6, 30)
+    loss, _, dz = oracle.loss_and_backward(model, head, data, oracle.pattern(data.ends, "0"))
+    assert np.isfinite(loss) and dz.shape == (30, 6) and np.any(dz)
+    view = oracle.by_position(dz, data)
+    assert set(view) == {(w[0], k) for w in WORDS for k in range(len(w))}

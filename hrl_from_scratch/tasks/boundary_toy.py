@@ -250,7 +250,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
           soft_warmup=0, penalty_warmup=0, p_rule=0.8, penalty_start=0, random_z_warmup=0,
-          z_noise=0.0, z_lr_scale=1.0, progress=True):
+          z_noise=0.0, z_lr_scale=1.0, top_down=True, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
@@ -264,7 +264,9 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     cell as z_given, so the indicator's weights get no gradient); z_noise, Gaussian noise of
     that std added to s_z^1 in training only, through one extra input whose weight row is fixed
     (0 except z_noise into the z column), evaluation feeds 0 (model_input); z_lr_scale, the
-    indicator's columns of W1, U1, U_td1, b1 move z_lr_scale times Adam's step.
+    indicator's columns of W1, U1, U_td1, b1 move z_lr_scale times Adam's step; top_down=False,
+    U_td held at 0 (no top-down term in Eq. 10, so layer 1 never hears layer 2; the toy with
+    which the ends are the best fixed pattern, tools/boundary_oracle.py).
     Departure (z_noise > 0 only): the text's indicators are deterministic.
     """
     schedule = default_schedule() if schedule is None else schedule
@@ -284,6 +286,9 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     if z_noise:  # the extra input feeds noise into s_z^1 only, with a fixed weight
         model.params["W1"][V] = 0.0
         model.params["W1"][V, -1] = z_noise
+    td_keys = [] if top_down else [k for k in model.params if k.startswith("U_td")]
+    for k in td_keys:  # no top-down term in Eq. (10): U_td held at 0
+        model.params[k][...] = 0.0
     n_feat = sum(model.hidden_sizes) if readout == "all" else model.hidden_sizes[0]
     head = Readout(n_feat, V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
@@ -314,6 +319,8 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         _, g_m = model.backward(dout, cache)
         if z_noise:
             g_m["W1"][V] = 0.0
+        for k in td_keys:
+            g_m[k][...] = 0.0
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
         before = {k: model.params[k][..., -1].copy() for k in z_rows}
         opt.step(grads)
@@ -390,6 +397,8 @@ def main(argv=None):
                         help="updates with z^1 drawn at random (rate 0.5) instead of computed")
     parser.add_argument("--z-noise", type=float, default=0.0,
                         help="std of Gaussian noise added to s_z^1 in training (Departure)")
+    parser.add_argument("--no-top-down", action="store_true",
+                        help="hold U_td at 0: layer 1 never hears layer 2")
     parser.add_argument("--z-lr-scale", type=float, default=1.0,
                         help="the indicator's weight column moves this times as far per update")
     args = parser.parse_args(argv)
@@ -406,7 +415,8 @@ def main(argv=None):
                                   penalty_warmup=args.penalty_warmup, p_rule=args.p_rule,
                                   penalty_start=args.penalty_start,
                                   random_z_warmup=args.random_z_warmup, z_noise=args.z_noise,
-                                  z_lr_scale=args.z_lr_scale, progress=False)
+                                  z_lr_scale=args.z_lr_scale, top_down=not args.no_top_down,
+                                  progress=False)
         p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
                                   rule=args.rule, lags=tuple(args.lags), p_rule=args.p_rule)
         f1s.append(f1)

@@ -1,0 +1,125 @@
+"""Which firing pattern of z^1 does the boundary toy reward, and what does the straight-through
+gradient say there? (issue 5; notebook 05 reads its output)
+
+1. Fixed patterns. The M3LSTM and readout of hrl_from_scratch.tasks.boundary_toy are trained
+   with z^1 GIVEN (z_given of M3LSTM.forward: the indicator's weights play no part) by a fixed
+   pattern of the true word ends: the ends themselves (shift 0), one step early (-1), one step
+   late (+1), every step ("all") or never ("none"). The next-symbol loss each reaches on fresh
+   sequences says which pattern the toy rewards, before any question of how the indicator
+   would learn it. The firing cost is not in these losses: add z_penalty times the firing rate
+   (about 0.29 for the ends and their shifts, 1 for "all") to compare with train's objective.
+2. The straight-through view. At the end of the shift-0 training, dL/dz_t^1 (backward's
+   gradient of z_given, times T B so that it reads against the per-step cost z_penalty) by the
+   word's first symbol and the position in the word. A discrete indicator trained by the
+   straight-through rule moves along -dL/dz (times the hard sigmoid's slope): where this is
+   positive at an end, the estimator pushes the indicator off the end even though switching it
+   off costs loss (compare the "none" row).
+
+Two designs: the toy's default (top-down term on, tanh readout of [h^1; h^2]) and the one with
+U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
+
+    OMP_NUM_THREADS=1 python tools/boundary_oracle.py            (seeds 10 11 12, both designs)
+    OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down
+    OMP_NUM_THREADS=1 python tools/boundary_oracle.py --seeds 10 --updates 300
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
+from hrl_from_scratch.rnn.m3lstm import M3LSTM
+from hrl_from_scratch.tasks import boundary_toy as bt
+
+PATTERNS = ("0", "-1", "+1", "all", "none")
+DESIGNS = {"default": dict(top_down=True, readout_hidden=32),          # top-down, tanh readout
+           "no-top-down": dict(top_down=False, readout_hidden=0)}     # U_td = 0, linear readout
+
+
+def pattern(ends, shift):
+    """z^1 (T, B) from the true ends (T, B): the ends moved by int(shift) steps (-1: one step
+    early, +1: one step late, cut at the sequence's edges), or "all" / "none"."""
+    ends = np.asarray(ends, dtype=float)
+    if shift in ("all", "none"):
+        return np.full_like(ends, 1.0 if shift == "all" else 0.0)
+    k, z = int(shift), np.zeros_like(ends)
+    if k >= 0:
+        z[k:] = ends[:len(ends) - k]
+    else:
+        z[:k] = ends[-k:]
+    return z
+
+
+def given(model, ends):
+    """z_given for M3LSTM.forward: z^1 as given, the top layer's (unused) zero."""
+    T, B = ends.shape
+    return (ends[..., None],) + tuple(np.zeros((T, B, 1)) for _ in range(model.L - 1))
+
+
+def loss_and_backward(model, head, data, z1):
+    """Forward with z^1 = z1, the readout's loss; backward: (loss, grads, dL/dz^1 (T, B))."""
+    out, cache = model.forward(data.x, z_given=given(model, z1))
+    loss, dfeat, g_head = head.loss_and_grad(model.concat_h(out.h), data.target)
+    dout = out._replace(h=model.split_h(dfeat), z=None, final=None)
+    (_, _, dz_given), g_model = model.backward(dout, cache)
+    return loss, {**g_model, **g_head}, dz_given[0][..., 0]
+
+
+def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, batch=32, T=40,
+                lr=1e-2, clip=1.0):
+    """boundary_toy.train's model, readout and optimiser, trained with z^1 = pattern(ends)."""
+    rng = np.random.default_rng(seed)
+    model = M3LSTM(bt.VOCAB, (3, 16), rng, gating="discrete", top_indicator=False)
+    td_keys = [] if top_down else [k for k in model.params if k.startswith("U_td")]
+    for k in td_keys:
+        model.params[k][...] = 0.0
+    head = bt.Readout(sum(model.hidden_sizes), bt.VOCAB, rng, readout_hidden)
+    opt = Adam({**model.params, **head.params}, lr=lr)
+    for _ in range(updates):
+        data = bt.make_batch(rng, batch, T)
+        _, grads, _ = loss_and_backward(model, head, data, pattern(data.ends, shift))
+        for k in td_keys:
+            grads[k][...] = 0.0
+        opt.step(clip_by_global_norm(grads, clip)[0])
+    return model, head
+
+
+def by_position(values, data, burn_in=5):
+    """Mean of values (T, B) per (word's first symbol, position in the word) after burn_in."""
+    sym, T, B = data.x.argmax(-1), *data.ends.shape
+    groups = {}
+    for b in range(B):
+        begin = 0
+        for t in range(T):
+            begin = t if t == 0 or data.ends[t - 1, b] else begin
+            if t >= burn_in:
+                groups.setdefault((int(sym[begin, b]), t - begin), []).append(values[t, b])
+    return {k: float(np.mean(v)) for k, v in sorted(groups.items())}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=(10, 11, 12))
+    parser.add_argument("--updates", type=int, default=1500)
+    parser.add_argument("--design", choices=tuple(DESIGNS), nargs="+", default=tuple(DESIGNS))
+    args = parser.parse_args(argv)
+    data = bt.make_batch(np.random.default_rng(123), 64, 60)   # boundary_toy.evaluate's data
+    for name in args.design:
+        design = DESIGNS[name]
+        for shift in PATTERNS:
+            t0, losses = time.perf_counter(), []
+            for seed in args.seeds:
+                model, head = train_given(seed, shift, updates=args.updates, **design)
+                loss, _, dz = loss_and_backward(model, head, data, pattern(data.ends, shift))
+                losses.append(loss)
+                if shift == "0":
+                    view = by_position(dz * dz.size, data)
+                    print(f"{name}, seed {seed}, z^1 = the ends: dL/dz x T B by (first symbol, "
+                          "position): " + ", ".join(f"{k} {v:+.3f}" for k, v in view.items()))
+            print(f"{name}, z^1 = ends shifted {shift}: loss per seed {np.round(losses, 3)} "
+                  f"({time.perf_counter() - t0:.0f} s)", flush=True)
+
+
+if __name__ == "__main__":
+    main()

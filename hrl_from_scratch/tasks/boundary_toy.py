@@ -46,7 +46,12 @@ first symbol loses nothing (at the end step the readout has the finished word in
 older words in h^2); with a readout of h^1 alone, firing one step early makes layer 1 flush
 exactly when it reads the last symbol, with the history top-down. The end wins only by what
 layer 1 would otherwise carry itself over about one word, and a 3-unit layer 1 carries two
-bits that far (rule "head": a lone layer 1 reaches the floor).
+bits that far (rule "head": a lone layer 1 reaches the floor). Measured with the indicator out
+of the way (tools/boundary_oracle.py, z^1 given): on this toy the ends, one step early, one
+step late and every step all reach losses within 0.006 of each other. With top_down=False and
+a linear readout the ends are the best sparse pattern (early +0.026-0.055, late +0.006-0.019),
+but the straight-through gradient at the ends points off them for one word pair on every seed,
+and the indicators trained there settle elsewhere too (notebook 05).
 
 Measured (tools/m3lstm_targets.py, seeds 0, 1, 2; the design was chosen on seeds 10, 11, 12,
 notebook 05 lists the runs): exact F1 0.554, 0.200, 0.164, median 0.200, far below the issue's

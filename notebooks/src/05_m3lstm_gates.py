@@ -382,6 +382,68 @@ plt.show()
 #
 # None beats the recipe above (median 0.62 on seeds 10-12), so it stays the default.
 #
+# ## Which pattern does the toy reward, and where does straight-through point?
+# The searches above asked whether the indicator learns the ends. A prior question: is firing
+# at the ends what the toy rewards at all? `tools/boundary_oracle.py` trains the same model and
+# readout with $z^1$ *given* (the indicator's weights play no part) by a fixed pattern of the
+# true ends: the ends, one step early, one step late, every step, never; then it reads the
+# next-symbol loss on the evaluation sequences, and, for the ends, the gradient
+# $\partial L/\partial z^1_t$ (times $T B$, so that it reads against the per-step firing cost)
+# that the straight-through rule would follow. Seeds 10, 11, 12, 1,500 updates each, measured
+# with `OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design default` and
+# `--design no-top-down` (550 s and 495 s, the two side by side):
+#
+# | $z^1$ given | default toy (top-down, tanh readout) | $U_{td}$ held at 0, linear readout |
+# |---|---|---|
+# | the ends | 0.203 / 0.204 / 0.204 | 0.202 / 0.207 / 0.205 |
+# | one step early | 0.209 / 0.207 / 0.207 | 0.257 / 0.260 / 0.231 |
+# | one step late | 0.208 / 0.204 / 0.207 | 0.221 / 0.213 / 0.222 |
+# | every step | 0.208 / 0.201 / 0.205 | 0.199 / 0.199 / 0.200 |
+# | never | 0.317 / 0.305 / 0.256 | 0.326 / 0.345 / 0.346 |
+#
+# On the default toy every pattern that feeds layer 2 about once a word is within 0.006 nats of
+# the ends: the toy does not single them out, which is the diagnosis above, now measured with
+# the indicator out of the way. Holding the top-down weights at 0 (`top_down=False`: layer 1
+# never hears layer 2, so a flush cannot hand it the history) and reading $[h^1; h^2]$
+# linearly (so that two words are combined inside layer 2, at its update, not by the readout)
+# makes the ends the best sparse pattern: one step early costs 0.026-0.055 nats per symbol,
+# one step late 0.006-0.019. Firing at every step is 0.003-0.008 better still for the loss, but with
+# the firing cost of 0.05 it pays 0.05 x 0.71 = 0.036 more than the ends, so with the cost the
+# ends are the best of these patterns.
+#
+# The straight-through view at the ends (no-top-down toy, $\partial L/\partial z \cdot TB$ by
+# A = words (0 1 .), B = (2 3 4 .) and position; negative: firing more would lower the loss):
+# seed 10, A end +0.136, B end -0.366; seed 11, A end -0.013, B end +0.113; seed 12, A end
+# +0.078, B end -0.123. At one word class per seed the estimator's gradient says the loss would
+# *fall* if that end stopped firing, while switching all ends off costs 0.12-0.14 nats per
+# symbol (the "never" row). Inside the word the signs scatter the same way (-0.095 to +0.112).
+# The derivative of the product form at z = 1 is the first-order change, and for a switch from
+# UPDATE to COPY (with the layer-1 flush that goes with it) that is a poor guide; on the
+# default toy the values scatter likewise (-0.365 to +0.255). So even where the ends are the
+# optimum, the straight-through gradient does not point there.
+#
+# Training the indicator on the no-top-down toy (`--no-top-down --readout-hidden 0` with
+# `python -m hrl_from_scratch.tasks.boundary_toy --first-seed 10`, the options named; F1 on
+# seeds 10, 11, 12, 1,500 updates unless said, 35-300 s per seed, two runs side by side):
+# - the default recipe otherwise: 0.20 (fires at B's inner symbols), 0.00, 0.00 (silent: the
+#   cost wins before layer 2 is of use); with the tanh readout: 0.26, 0.00, 0.00;
+# - no cost before update 500: 0.28, 0.47, 0.39 (fires on 72-94% of the steps, recall 0.50,
+#   1.00, 0.73); 4,000 updates: 0.33, 0.67, 0.39; 4,000 updates with the cost ramped to 0.1
+#   over 2,000: 0.28, 0.67, 0.19; 4,000 updates with lr 5e-3: 0.38, 0.45, 0.47;
+# - fire everywhere first (`z_bias=2`): 0.45, 0.27, 0.45 (every step on seeds 10 and 12);
+# - z^1 drawn at random for 800 updates and no cost before then, 3,000 updates: cost 0.05,
+#   0.00 and 0.00 (all firing dies, the loss rising from 0.22 to 0.34: the estimator does not
+#   defend the ends against the cost); cost 0.02: 0.00, 0.47, 0.36; cost 0.01: 0.53, 0.70, 0.46;
+# - soft gating throughout (F1 of z > 0.5), cost 0.05, 3,000 updates: 0.41, 0.43, 0.46; soft
+#   for 1,500 updates, then discrete: 0.48, 0.65, 0.27;
+# - the indicator's weights moving at a tenth of Adam's step, no cost before update 500, 3,000
+#   updates: 0.23, **0.76** (recall 1.00, precision 0.62), 0.23.
+# On every run the pattern is set within the first few hundred updates and then frozen: for
+# the cost-0.01 run of seed 11, which fires at every A word's last two symbols, $s_z$ is +6.2
+# on average one step before the end (a wrong firing) and +3.6 at the end, both far outside the
+# window $|s_z| < 1/a = 1.67$, where the estimator gives no gradient, the firing cost's
+# included. None reaches the target; none replaces the default recipe.
+#
 # ## Exercises
 # 1. Train the toy with `top_indicator=True` (layer 2 gets an indicator, which can only make it
 #    flush). What does a flush of layer 2 do to the word history it holds?

@@ -440,7 +440,7 @@ plt.show()
 #   updates: 0.23, **0.76** (recall 1.00, precision 0.62), 0.23; 6,000 updates: 0.28, 0.42, 0.23.
 # - random for 800 updates as above, cost 0.02, with a decoupled weight decay on the
 #   indicator's weights (0.3 or 1.0 times the lr per update, to keep $s_z$ inside the window;
-#   a scratch change, not kept): silent on all three seeds but one at 0.14.
+#   a scratch change, not kept): F1 0.00 on five of the six runs, 0.14 on the sixth.
 # On every run the pattern is set within the first few hundred updates and then frozen: for
 # the cost-0.01 run of seed 11, which fires at every A word's last two symbols, $s_z$ is +6.2
 # on average one step before the end (a wrong firing) and +3.6 at the end, both far outside the

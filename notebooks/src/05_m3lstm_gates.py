@@ -441,6 +441,13 @@ plt.show()
 # - random for 800 updates as above, cost 0.02, with a decoupled weight decay on the
 #   indicator's weights (0.3 or 1.0 times the lr per update, to keep $s_z$ inside the window;
 #   a scratch change, not kept): F1 0.00 on five of the six runs, 0.14 on the sixth.
+#
+# For comparison, words drawn independently (`--rule iid`, the "concatenated at random"
+# read literally; the default recipe otherwise, seeds 10-12): with cost 0.01, F1 0.29, 0.26,
+# 0.20; with no cost, 0.58, 0.45, 0.35 (recall 1.00 on two seeds, at firing rates 0.71 and
+# 1.00). Every run ends at the loss of a model without cross-word memory (0.39-0.40, the
+# 0.40 of the intent above): with nothing to carry from one word to the next, no firing
+# pattern is worth more than another.
 # On every run the pattern is set within the first few hundred updates and then frozen: for
 # the cost-0.01 run of seed 11, which fires at every A word's last two symbols, $s_z$ is +6.2
 # on average one step before the end (a wrong firing) and +3.6 at the end, both far outside the

@@ -21,6 +21,7 @@ U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py            (seeds 10 11 12, both designs)
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --seeds 10 --updates 300
+    OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down --p-rule 1 --seeds 10 11
 """
 
 import argparse
@@ -67,7 +68,7 @@ def loss_and_backward(model, head, data, z1):
 
 
 def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, batch=32, T=40,
-                lr=1e-2, clip=1.0):
+                lr=1e-2, clip=1.0, p_rule=0.8):
     """boundary_toy.train's model, readout and optimiser, trained with z^1 = pattern(ends)."""
     rng = np.random.default_rng(seed)
     model = M3LSTM(bt.VOCAB, (3, 16), rng, gating="discrete", top_indicator=False)
@@ -77,7 +78,7 @@ def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, bat
     head = bt.Readout(sum(model.hidden_sizes), bt.VOCAB, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     for _ in range(updates):
-        data = bt.make_batch(rng, batch, T)
+        data = bt.make_batch(rng, batch, T, p_rule=p_rule)
         _, grads, _ = loss_and_backward(model, head, data, pattern(data.ends, shift))
         for k in td_keys:
             grads[k][...] = 0.0
@@ -103,14 +104,17 @@ def main(argv=None):
     parser.add_argument("--seeds", type=int, nargs="+", default=(10, 11, 12))
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--design", choices=tuple(DESIGNS), nargs="+", default=tuple(DESIGNS))
+    parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
     args = parser.parse_args(argv)
-    data = bt.make_batch(np.random.default_rng(123), 64, 60)   # boundary_toy.evaluate's data
+    # boundary_toy.evaluate's sequences
+    data = bt.make_batch(np.random.default_rng(123), 64, 60, p_rule=args.p_rule)
     for name in args.design:
         design = DESIGNS[name]
         for shift in PATTERNS:
             t0, losses = time.perf_counter(), []
             for seed in args.seeds:
-                model, head = train_given(seed, shift, updates=args.updates, **design)
+                model, head = train_given(seed, shift, updates=args.updates,
+                                          p_rule=args.p_rule, **design)
                 loss, _, dz = loss_and_backward(model, head, data, pattern(data.ends, shift))
                 losses.append(loss)
                 if shift == "0":

@@ -407,9 +407,9 @@ plt.show()
 # never hears layer 2, so a flush cannot hand it the history) and reading $[h^1; h^2]$
 # linearly (so that two words are combined inside layer 2, at its update, not by the readout)
 # makes the ends the best sparse pattern: one step early costs 0.026-0.055 nats per symbol,
-# one step late 0.006-0.019. Firing at every step is 0.003-0.008 better still for the loss, but with
-# the firing cost of 0.05 it pays 0.05 x 0.71 = 0.036 more than the ends, so with the cost the
-# ends are the best of these patterns.
+# one step late 0.006-0.019. Firing at every step is 0.003-0.008 better still for the loss,
+# but with the firing cost of 0.05 it pays 0.05 x 0.71 = 0.036 more than the ends, so with the
+# cost the ends are the best of these patterns.
 #
 # The straight-through view at the ends (no-top-down toy, $\partial L/\partial z \cdot TB$ by
 # A = words (0 1 .), B = (2 3 4 .) and position; negative: firing more would lower the loss):
@@ -437,10 +437,16 @@ plt.show()
 # - soft gating throughout (F1 of z > 0.5), cost 0.05, 3,000 updates: 0.41, 0.43, 0.46; soft
 #   for 1,500 updates, then discrete: 0.48, 0.65, 0.27;
 # - the indicator's weights moving at a tenth of Adam's step, no cost before update 500, 3,000
-#   updates: 0.23, **0.76** (recall 1.00, precision 0.62), 0.23; 6,000 updates: 0.28, 0.42, 0.23.
+#   updates: 0.23, **0.76** (recall 1.00, precision 0.62), 0.23; 6,000 updates: 0.28, 0.42, 0.23;
 # - random for 800 updates as above, cost 0.02, with a decoupled weight decay on the
 #   indicator's weights (0.3 or 1.0 times the lr per update, to keep $s_z$ inside the window;
 #   a scratch change, not kept): F1 0.00 on five of the six runs, 0.14 on the sixth.
+#
+# On every run the pattern is set within the first few hundred updates and then frozen: for
+# the random-first, cost-0.01 run of seed 11, which fires at every A word's last two symbols,
+# $s_z$ is +6.2 on average one step before the end (a wrong firing) and +3.6 at the end, both
+# far outside the window $|s_z| < 1/a = 1.67$, where the estimator gives no gradient, the
+# firing cost's included. None reaches the target; none replaces the default recipe.
 #
 # For comparison, words drawn independently (`--rule iid`, the "concatenated at random"
 # read literally; the default recipe otherwise, seeds 10-12): with cost 0.01, F1 0.29, 0.26,
@@ -448,11 +454,18 @@ plt.show()
 # 1.00). Every run ends at the loss of a model without cross-word memory (0.39-0.40, the
 # 0.40 of the intent above): with nothing to carry from one word to the next, no firing
 # pattern is worth more than another.
-# On every run the pattern is set within the first few hundred updates and then frozen: for
-# the cost-0.01 run of seed 11, which fires at every A word's last two symbols, $s_z$ is +6.2
-# on average one step before the end (a wrong firing) and +3.6 at the end, both far outside the
-# window $|s_z| < 1/a = 1.67$, where the estimator gives no gradient, the firing cost's
-# included. None reaches the target; none replaces the default recipe.
+#
+# A deterministic rule (`p_rule=1`) on the no-top-down toy is the one case found where the
+# straight-through view agrees with the loss at the ends: measured with `OMP_NUM_THREADS=1
+# python tools/boundary_oracle.py --design no-top-down --p-rule 1 --seeds 10 11` (319 s), the
+# ends, one step early, one step late, every step and never reach 0.043 / 0.040, 0.107 /
+# 0.058, 0.047 / 0.050, 0.036 / 0.035 and 0.229 / 0.236, and $\partial L/\partial z \cdot TB$ at
+# the ends is -0.053 and -0.176 (A, B; seed 10), -0.054 and -0.044 (seed 11), the most negative
+# of each word's positions (the others -0.030 to +0.028). But it is small against the firing
+# cost, and the indicators trained there (`--no-top-down --readout-hidden 0 --p-rule 1`) still
+# freeze on a pattern within about 200 updates: cost 0.02, F1 0.39, 0.54, 0.00 (silent); cost
+# 0.01, 0.38, 0.51, 0.45; with `--z-lr-scale 0.1` and 3,000 updates, 0.31, 0.51, 0.34 (cost
+# 0.02) and 0.41, 0.51, 0.44 (cost 0.01), firing on 67-86% of the steps on seeds 10 and 11.
 #
 # ## Exercises
 # 1. Train the toy with `top_indicator=True` (layer 2 gets an indicator, which can only make it

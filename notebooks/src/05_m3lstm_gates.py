@@ -463,7 +463,7 @@ plt.show()
 # the ends is -0.053 and -0.176 (A, B; seed 10), -0.054 and -0.044 (seed 11), the most negative
 # of each word's positions (the others -0.030 to +0.028). But it is small against the firing
 # cost, and the indicators trained there (`--no-top-down --readout-hidden 0 --p-rule 1`) still
-# freeze on a pattern within about 200 updates: cost 0.02, F1 0.39, 0.54, 0.00 (silent); cost
+# freeze on a pattern within a few hundred updates: cost 0.02, F1 0.39, 0.54, 0.00 (silent); cost
 # 0.01, 0.38, 0.51, 0.45; with `--z-lr-scale 0.1` and 3,000 updates, 0.31, 0.51, 0.34 (cost
 # 0.02) and 0.41, 0.51, 0.44 (cost 0.01), firing on 67-86% of the steps on seeds 10 and 11.
 #

@@ -465,7 +465,9 @@ plt.show()
 # cost, and the indicators trained there (`--no-top-down --readout-hidden 0 --p-rule 1`) still
 # freeze on a pattern within a few hundred updates: cost 0.02, F1 0.39, 0.54, 0.00 (silent); cost
 # 0.01, 0.38, 0.51, 0.45; with `--z-lr-scale 0.1` and 3,000 updates, 0.31, 0.51, 0.34 (cost
-# 0.02) and 0.41, 0.51, 0.44 (cost 0.01), firing on 67-86% of the steps on seeds 10 and 11.
+# 0.02) and 0.41, 0.51, 0.44 (cost 0.01), firing on 67-86% of the steps on seeds 10 and 11;
+# $z^1$ drawn at random for the first 800 updates, no cost before then, 3,000 updates: 0.37,
+# 0.48, 0.34 (cost 0.01) and 0.46, 0.43, 0.32 (cost 0.005).
 #
 # ## Exercises
 # 1. Train the toy with `top_indicator=True` (layer 2 gets an indicator, which can only make it

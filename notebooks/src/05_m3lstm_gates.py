@@ -469,6 +469,19 @@ plt.show()
 # $z^1$ drawn at random for the first 800 updates, no cost before then, 3,000 updates: 0.37,
 # 0.48, 0.34 (cost 0.01) and 0.46, 0.43, 0.32 (cost 0.005).
 #
+# Where the frozen patterns come from: the initial weights. After a single update (`train(seed,
+# updates=1)`, then `firing_by_position`), seed 10 fires at A's first symbol (1.00) and end
+# (0.46) and at B's second and third symbols (1.00) and end (0.50); seed 12 at A's second symbol
+# (1.00) and B's third (0.97) and end (0.46); seed 11 everywhere. The trained indicators of the
+# runs above keep these positions, seed by seed, whatever the toy or recipe (seed 10 fires at
+# A's first symbol and B's second and third in almost every run listed; seed 12 at A's second
+# symbol), and differ mostly in what the firing cost has pruned. Start from no pattern (the
+# indicator's weight columns of W1, U1 and U_td1 set to 0, `z_bias=0.5`, so every step fires;
+# a scratch change), and cost 0.01 keeps every step firing on all three seeds, with the rule of
+# `p_rule=1` and with the default 0.8 (F1 0.45 each, the precision of firing everywhere). So
+# within these budgets the straight-through gradient mostly decides how much of the initial
+# pattern survives, not where the indicator fires.
+#
 # ## Exercises
 # 1. Train the toy with `top_indicator=True` (layer 2 gets an indicator, which can only make it
 #    flush). What does a flush of layer 2 do to the word history it holds?

@@ -473,9 +473,9 @@ plt.show()
 # updates=1)`, then `firing_by_position`), seed 10 fires at A's first symbol (1.00) and end
 # (0.46) and at B's second and third symbols (1.00) and end (0.50); seed 12 at A's second symbol
 # (1.00) and B's third (0.97) and end (0.46); seed 11 everywhere. The trained indicators of the
-# runs above keep these positions, seed by seed, whatever the toy or recipe (seed 10 fires at
-# A's first symbol and B's second and third in almost every run listed; seed 12 at A's second
-# symbol), and differ mostly in what the firing cost has pruned. Start from no pattern (the
+# runs above keep these positions, seed by seed, whatever the toy or recipe (in nearly every
+# run that fires at all, seed 10 fires at B's second symbol, in most also at A's first and B's
+# third; seed 12 at A's second symbol), and differ mostly in what the firing cost has pruned. Start from no pattern (the
 # indicator's weight columns of W1, U1 and U_td1 set to 0, `z_bias=0.5`, so every step fires;
 # a scratch change), and cost 0.01 keeps every step firing on all three seeds, with the rule of
 # `p_rule=1` and with the default 0.8 (F1 0.45 each, the precision of firing everywhere). So

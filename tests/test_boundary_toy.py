@@ -11,6 +11,7 @@ from hrl_from_scratch.tasks.boundary_toy import (
     Readout,
     boundary_f1,
     make_batch,
+    mean_by_position,
     next_word,
     train,
 )
@@ -295,5 +296,5 @@ def test_oracle_trains_with_the_given_indicator_and_reads_dL_dz():
     data = make_batch(np.random.default_rng(1), 6, 30)
     loss, _, dz = oracle.loss_and_backward(model, head, data, oracle.pattern(data.ends, "0"))
     assert np.isfinite(loss) and dz.shape == (30, 6) and np.any(dz)
-    view = oracle.by_position(dz, data)
+    view = mean_by_position(dz, data)
     assert set(view) == {(w[0], k) for w in WORDS for k in range(len(w))}

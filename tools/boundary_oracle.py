@@ -72,9 +72,7 @@ def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, bat
     """boundary_toy.train's model, readout and optimiser, trained with z^1 = pattern(ends)."""
     rng = np.random.default_rng(seed)
     model = M3LSTM(bt.VOCAB, (3, 16), rng, gating="discrete", top_indicator=False)
-    td_keys = [] if top_down else [k for k in model.params if k.startswith("U_td")]
-    for k in td_keys:
-        model.params[k][...] = 0.0
+    td_keys = [] if top_down else bt.without_top_down(model)
     head = bt.Readout(sum(model.hidden_sizes), bt.VOCAB, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     for _ in range(updates):
@@ -84,19 +82,6 @@ def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, bat
             grads[k][...] = 0.0
         opt.step(clip_by_global_norm(grads, clip)[0])
     return model, head
-
-
-def by_position(values, data, burn_in=5):
-    """Mean of values (T, B) per (word's first symbol, position in the word) after burn_in."""
-    sym, T, B = data.x.argmax(-1), *data.ends.shape
-    groups = {}
-    for b in range(B):
-        begin = 0
-        for t in range(T):
-            begin = t if t == 0 or data.ends[t - 1, b] else begin
-            if t >= burn_in:
-                groups.setdefault((int(sym[begin, b]), t - begin), []).append(values[t, b])
-    return {k: float(np.mean(v)) for k, v in sorted(groups.items())}
 
 
 def main(argv=None):
@@ -118,7 +103,7 @@ def main(argv=None):
                 loss, _, dz = loss_and_backward(model, head, data, pattern(data.ends, shift))
                 losses.append(loss)
                 if shift == "0":
-                    view = by_position(dz * dz.size, data)
+                    view = bt.mean_by_position(dz * dz.size, data)
                     print(f"{name}, seed {seed}, z^1 = the ends: dL/dz x T B by (first symbol, "
                           "position): " + ", ".join(f"{k} {v:+.3f}" for k, v in view.items()))
             print(f"{name}, z^1 = ends shifted {shift}: loss per seed {np.round(losses, 3)} "

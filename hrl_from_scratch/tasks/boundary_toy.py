@@ -291,9 +291,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     if z_noise:  # the extra input feeds noise into s_z^1 only, with a fixed weight
         model.params["W1"][V] = 0.0
         model.params["W1"][V, -1] = z_noise
-    td_keys = [] if top_down else [k for k in model.params if k.startswith("U_td")]
-    for k in td_keys:  # no top-down term in Eq. (10): U_td held at 0
-        model.params[k][...] = 0.0
+    td_keys = [] if top_down else without_top_down(model)
     n_feat = sum(model.hidden_sizes) if readout == "all" else model.hidden_sizes[0]
     head = Readout(n_feat, V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
@@ -354,22 +352,37 @@ def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum"
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
 
 
-def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum",
-                       lags=(1, 2), p_rule=0.8):
-    """Where z^1 fires: {(word's first symbol, position in the word): fraction of those steps
-    with z^1 = 1}, over fresh sequences after burn_in steps (position 0 = first symbol)."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
-    z = model.forward(model_input(model, data.x), slope=slope)[0].z[0][..., 0] > 0.5
+def mean_by_position(values, data, burn_in=5):
+    """{(word's first symbol, position in the word): mean of values (T, B) over those steps},
+    after the first burn_in steps (position 0 = first symbol)."""
     sym, starts = data.x.argmax(-1), np.zeros_like(data.ends)
     starts[0], starts[1:] = True, data.ends[:-1]
-    fired = {}
-    for b in range(batch):
+    groups = {}
+    for b in range(data.ends.shape[1]):
         begin = 0
-        for t in range(T):
+        for t in range(data.ends.shape[0]):
             begin = t if starts[t, b] else begin
             if t >= burn_in:
-                fired.setdefault((int(sym[begin, b]), t - begin), []).append(z[t, b])
-    return {k: float(np.mean(v)) for k, v in sorted(fired.items())}
+                groups.setdefault((int(sym[begin, b]), t - begin), []).append(values[t, b])
+    return {k: float(np.mean(v)) for k, v in sorted(groups.items())}
+
+
+def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum",
+                       lags=(1, 2), p_rule=0.8):
+    """Where z^1 fires: mean_by_position of z^1 > 0.5 on fresh sequences, the fraction of the
+    steps at each (word's first symbol, position in the word) with z^1 = 1."""
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
+    z = model.forward(model_input(model, data.x), slope=slope)[0].z[0][..., 0] > 0.5
+    return mean_by_position(z, data, burn_in)
+
+
+def without_top_down(model):
+    """Hold the top-down weights U_td at 0 (no top-down term in Eq. 10: layer 1 never hears
+    layer 2). Sets them to 0 and returns their names, whose gradients the caller zeroes."""
+    keys = [k for k in model.params if k.startswith("U_td")]
+    for k in keys:
+        model.params[k][...] = 0.0
+    return keys
 
 
 def main(argv=None):

@@ -68,15 +68,16 @@ def loss_and_backward(model, head, data, z1):
 
 
 def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, batch=32, T=40,
-                lr=1e-2, clip=1.0, p_rule=0.8):
+                lr=1e-2, clip=1.0, p_rule=0.8, rule="sum"):
     """boundary_toy.train's model, readout and optimiser, trained with z^1 = pattern(ends)."""
     rng = np.random.default_rng(seed)
-    model = M3LSTM(bt.VOCAB, (3, 16), rng, gating="discrete", top_indicator=False)
+    V = bt.vocab_of(rule)
+    model = M3LSTM(V, (3, 16), rng, gating="discrete", top_indicator=False)
     td_keys = [] if top_down else bt.without_top_down(model)
-    head = bt.Readout(sum(model.hidden_sizes), bt.VOCAB, rng, readout_hidden)
+    head = bt.Readout(sum(model.hidden_sizes), V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     for _ in range(updates):
-        data = bt.make_batch(rng, batch, T, p_rule=p_rule)
+        data = bt.make_batch(rng, batch, T, rule=rule, p_rule=p_rule)
         _, grads, _ = loss_and_backward(model, head, data, pattern(data.ends, shift))
         for k in td_keys:
             grads[k][...] = 0.0
@@ -90,21 +91,22 @@ def main(argv=None):
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--design", choices=tuple(DESIGNS), nargs="+", default=tuple(DESIGNS))
     parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
+    parser.add_argument("--rule", default="sum", choices=bt.RULES)
     args = parser.parse_args(argv)
     # boundary_toy.evaluate's sequences
-    data = bt.make_batch(np.random.default_rng(123), 64, 60, p_rule=args.p_rule)
+    data = bt.make_batch(np.random.default_rng(123), 64, 60, rule=args.rule, p_rule=args.p_rule)
     for name in args.design:
         design = DESIGNS[name]
         for shift in PATTERNS:
             t0, losses = time.perf_counter(), []
             for seed in args.seeds:
                 model, head = train_given(seed, shift, updates=args.updates,
-                                          p_rule=args.p_rule, **design)
+                                          p_rule=args.p_rule, rule=args.rule, **design)
                 loss, _, dz = loss_and_backward(model, head, data, pattern(data.ends, shift))
                 losses.append(loss)
-                if shift == "0":
+                if shift in ("0", "all"):
                     view = bt.mean_by_position(dz * dz.size, data)
-                    print(f"{name}, seed {seed}, z^1 = the ends: dL/dz x T B by (first symbol, "
+                    print(f"{name}, seed {seed}, z^1 = {shift}: dL/dz x T B by (first symbol, "
                           "position): " + ", ".join(f"{k} {v:+.3f}" for k, v in view.items()))
             print(f"{name}, z^1 = ends shifted {shift}: loss per seed {np.round(losses, 3)} "
                   f"({time.perf_counter() - t0:.0f} s)", flush=True)

@@ -68,7 +68,7 @@ def loss_and_backward(model, head, data, z1):
 
 
 def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, batch=32, T=40,
-                lr=1e-2, clip=1.0, p_rule=0.8, rule="sum"):
+                lr=1e-2, clip=1.0, p_rule=0.8, rule="sum", lags=(1, 2)):
     """boundary_toy.train's model, readout and optimiser, trained with z^1 = pattern(ends)."""
     rng = np.random.default_rng(seed)
     V = bt.vocab_of(rule)
@@ -77,7 +77,7 @@ def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, bat
     head = bt.Readout(sum(model.hidden_sizes), V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     for _ in range(updates):
-        data = bt.make_batch(rng, batch, T, rule=rule, p_rule=p_rule)
+        data = bt.make_batch(rng, batch, T, rule=rule, p_rule=p_rule, lags=lags)
         _, grads, _ = loss_and_backward(model, head, data, pattern(data.ends, shift))
         for k in td_keys:
             grads[k][...] = 0.0
@@ -92,16 +92,17 @@ def main(argv=None):
     parser.add_argument("--design", choices=tuple(DESIGNS), nargs="+", default=tuple(DESIGNS))
     parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
     parser.add_argument("--rule", default="sum", choices=bt.RULES)
+    parser.add_argument("--lags", type=int, nargs="+", default=(1, 2))
     args = parser.parse_args(argv)
-    # boundary_toy.evaluate's sequences
-    data = bt.make_batch(np.random.default_rng(123), 64, 60, rule=args.rule, p_rule=args.p_rule)
+    toy = dict(rule=args.rule, p_rule=args.p_rule, lags=tuple(args.lags))
+    data = bt.make_batch(np.random.default_rng(123), 64, 60, **toy)  # evaluate's sequences
     for name in args.design:
         design = DESIGNS[name]
         for shift in PATTERNS:
             t0, losses = time.perf_counter(), []
             for seed in args.seeds:
                 model, head = train_given(seed, shift, updates=args.updates,
-                                          p_rule=args.p_rule, rule=args.rule, **design)
+                                          **toy, **design)
                 loss, _, dz = loss_and_backward(model, head, data, pattern(data.ends, shift))
                 losses.append(loss)
                 if shift in ("0", "all"):

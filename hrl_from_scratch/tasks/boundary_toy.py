@@ -101,6 +101,12 @@ N_ENDS = {"head": 2, "head4": 4}
 # rule "fresh": (0 2 e) and (1 3 2 e), e in 0..3; index 4 a + e for the first symbol a
 FRESH_WORDS = tuple(((0, 2) if a == 0 else (1, 3, 2)) + (e,) for a in (0, 1) for e in range(4))
 READOUTS = ("all", "h1")
+# The third search's recipe (notebook 05; tools/m3lstm_targets.py measures it): rule "fresh",
+# whose ends beat every other sparse pattern by a wide margin once layer 1 cannot hear layer 2
+# and the readout is linear, and a firing cost brought in slowly while the learning rate decays.
+ENDS_RECIPE = dict(rule="fresh", p_rule=1.0, top_down=False, readout_hidden=0, updates=16000,
+                   lr=3e-3, lr_final=3e-4, z_penalty=0.12, penalty_start=500,
+                   penalty_warmup=6000, updates_per_epoch=2000)
 
 
 class Batch(NamedTuple):
@@ -255,7 +261,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
           soft_warmup=0, penalty_warmup=0, p_rule=0.8, penalty_start=0, random_z_warmup=0,
-          z_noise=0.0, z_lr_scale=1.0, top_down=True, progress=True):
+          z_noise=0.0, z_lr_scale=1.0, top_down=True, lr_final=None, progress=True):
     """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
 
     Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
@@ -271,7 +277,8 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     (0 except z_noise into the z column), evaluation feeds 0 (model_input); z_lr_scale, the
     indicator's columns of W1, U1, U_td1, b1 move z_lr_scale times Adam's step; top_down=False,
     U_td held at 0 (no top-down term in Eq. 10, so layer 1 never hears layer 2; the toy with
-    which the ends are the best fixed pattern, tools/boundary_oracle.py).
+    which the ends are the best fixed pattern, tools/boundary_oracle.py); lr_final, the learning
+    rate decays linearly from lr to lr_final over the run (None: constant).
     Departure (z_noise > 0 only): the text's indicators are deterministic.
     """
     schedule = default_schedule() if schedule is None else schedule
@@ -284,6 +291,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     random_z_warmup = check_int("random_z_warmup", random_z_warmup, low=0)
     z_noise = check_float("z_noise", z_noise, low=0.0)
     z_lr_scale = check_float("z_lr_scale", z_lr_scale, low=0.0)
+    lr_final = None if lr_final is None else check_float("lr_final", lr_final, low=0.0)
     rng = np.random.default_rng(seed)
     V = vocab_of(rule)
     model = M3LSTM(V + (1 if z_noise else 0), hidden_sizes, rng, gating=gating, z_bias=z_bias,
@@ -300,6 +308,8 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
               if k in model.params and model.has_z(1) and z_lr_scale != 1.0]
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
+        if lr_final is not None:  # linear decay from lr to lr_final over the run
+            opt.lr = lr + (lr_final - lr) * u / max(1, updates - 1)
         model.gating = "soft" if u < soft_warmup else gating
         data = make_batch(rng, batch, T, rule=rule, p_rule=p_rule, lags=lags)
         z_given = None
@@ -387,6 +397,8 @@ def without_top_down(model):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--recipe", choices=("default", "ends"), default="default",
+                        help="ends: ENDS_RECIPE's values as the defaults of the flags below")
     parser.add_argument("--seeds", type=int, default=3, help="how many seeds")
     parser.add_argument("--first-seed", type=int, default=0, help="seeds first..first+seeds-1")
     parser.add_argument("--updates", type=int, default=1500)
@@ -419,6 +431,12 @@ def main(argv=None):
                         help="hold U_td at 0: layer 1 never hears layer 2")
     parser.add_argument("--z-lr-scale", type=float, default=1.0,
                         help="the indicator's weight column moves this times as far per update")
+    parser.add_argument("--lr", type=float, default=1e-2, help="Adam's learning rate")
+    parser.add_argument("--lr-final", type=float, default=None,
+                        help="decay the learning rate linearly to this over the run")
+    if parser.parse_known_args(argv)[0].recipe == "ends":
+        recipe = {k: v for k, v in ENDS_RECIPE.items() if k != "top_down"}
+        parser.set_defaults(no_top_down=not ENDS_RECIPE["top_down"], **recipe)
     args = parser.parse_args(argv)
     schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
     f1s, losses, start = [], [], time.perf_counter()
@@ -434,7 +452,7 @@ def main(argv=None):
                                   penalty_start=args.penalty_start,
                                   random_z_warmup=args.random_z_warmup, z_noise=args.z_noise,
                                   z_lr_scale=args.z_lr_scale, top_down=not args.no_top_down,
-                                  progress=False)
+                                  lr=args.lr, lr_final=args.lr_final, progress=False)
         p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
                                   rule=args.rule, lags=tuple(args.lags), p_rule=args.p_rule)
         f1s.append(f1)

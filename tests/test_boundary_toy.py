@@ -298,3 +298,30 @@ def test_oracle_trains_with_the_given_indicator_and_reads_dL_dz():
     assert np.isfinite(loss) and dz.shape == (30, 6) and np.any(dz)
     view = mean_by_position(dz, data)
     assert set(view) == {(w[0], k) for w in WORDS for k in range(len(w))}
+
+
+def test_lr_final_decays_the_step_to_it():
+    """lr_final: the learning rate falls linearly from lr at the first update to lr_final at the
+    last, so with lr_final = 0 the last update moves nothing: two updates end where one does."""
+    kw = dict(seed=3, batch=4, T=10, lr_final=0.0, progress=False)
+    one, _, _ = train(updates=1, **kw)
+    two, _, _ = train(updates=2, **kw)
+    const, _, _ = train(updates=2, **{**kw, "lr_final": None})
+    for k in one.params:
+        assert np.array_equal(one.params[k], two.params[k]), k
+    assert not all(np.array_equal(one.params[k], const.params[k]) for k in one.params)
+    with pytest.raises(ValueError, match="lr_final"):
+        train(updates=1, batch=2, T=4, lr_final=-1.0, progress=False)
+
+
+def test_cli_recipe_ends_trains_on_the_fresh_rule(capsys):
+    """--recipe ends takes ENDS_RECIPE's values as the flags' defaults (rule "fresh": words
+    starting with 0 or 1, the longer one 4 symbols); a flag given still wins."""
+    from hrl_from_scratch.tasks.boundary_toy import ENDS_RECIPE, main
+
+    assert ENDS_RECIPE["rule"] == "fresh" and not ENDS_RECIPE["top_down"]
+    main(["--recipe", "ends", "--seeds", "1", "--updates", "2"])
+    printed = capsys.readouterr().out
+    assert "(1, 3)" in printed and "(2, 0)" not in printed
+    main(["--seeds", "1", "--updates", "2"])
+    assert "(2, 3)" in capsys.readouterr().out  # the default recipe's words (2 3 4 .)

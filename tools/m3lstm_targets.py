@@ -2,17 +2,18 @@
 
     OMP_NUM_THREADS=1 python tools/m3lstm_targets.py          (3 seeds, a few minutes each)
     OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 1        (only the seeds named)
+    OMP_NUM_THREADS=1 python tools/m3lstm_targets.py --recipe ends 0   (boundary_toy.ENDS_RECIPE)
 
-Discrete gating, slope annealing on, boundary_toy.ENDS_RECIPE (the third search's recipe,
-notebook 05; `python -m hrl_from_scratch.tasks.boundary_toy --recipe ends` trains the same);
-F1 exact to the step against the true word ends, on 64 fresh sequences of 60
+Discrete gating, slope annealing on, the default recipe of hrl_from_scratch.tasks.boundary_toy
+(train's defaults), or with --recipe ends the third search's (ENDS_RECIPE, notebook 05, about
+10 minutes a seed); F1 exact to the step against the true word ends, on 64 fresh sequences of 60
 symbols (first 5 steps skipped). Target: median over 3 seeds >= 0.9. For each seed it also trains
 a lone layer 1 (an LSTM of the same size, same recipe) and prints both next-symbol losses on the
 same fresh sequences: the 2-layer loss below the lone one is what shows the toy needs layer 2.
 """
 
+import argparse
 import os
-import sys
 import time
 
 import numpy as np
@@ -50,4 +51,9 @@ def boundary_target(seeds=SEEDS, **train_kw):
 
 
 if __name__ == "__main__":
-    boundary_target(tuple(int(a) for a in sys.argv[1:]) or SEEDS, **boundary_toy.ENDS_RECIPE)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("seeds", type=int, nargs="*", default=SEEDS)
+    parser.add_argument("--recipe", choices=("default", "ends"), default="default")
+    args = parser.parse_args()
+    boundary_target(tuple(args.seeds), **(boundary_toy.ENDS_RECIPE if args.recipe == "ends"
+                                          else {}))

@@ -51,7 +51,12 @@ of the way (tools/boundary_oracle.py, z^1 given): on this toy the ends, one step
 step late and every step all reach losses within 0.006 of each other. With top_down=False and
 a linear readout the ends are the best sparse pattern (early +0.026-0.055, late +0.006-0.019),
 but the straight-through gradient at the ends points off them for one word pair on every seed,
-and the indicators trained there settle elsewhere too (notebook 05).
+and the indicators trained there settle elsewhere too (notebook 05). A third search (notebook
+05, ENDS_RECIPE, `--recipe ends`): rule "fresh" with top_down=False and a linear readout,
+where one step off the ends is as bad as no cross-word memory (0.10-0.15 nats per symbol above
+the ends); there the indicators settle on the ends plus the words' first symbols, and the
+firing cost that should prune the extras prunes the ends as readily (F1 0.82 and 0.00 on
+design seeds 10 and 12).
 
 Measured (tools/m3lstm_targets.py, seeds 0, 1, 2; the design was chosen on seeds 10, 11, 12,
 notebook 05 lists the runs): exact F1 0.554, 0.200, 0.164, median 0.200, far below the issue's

@@ -482,6 +482,93 @@ plt.show()
 # within these budgets the straight-through gradient mostly decides how much of the initial
 # pattern survives, not where the indicator fires.
 #
+# ## A third search: a toy where one step off the ends is as bad as no memory
+# The oracle's lesson: on the default toy a pattern one step off the ends is nearly as good,
+# because what layer 2 misses at the end it hears a step later, or layer 1 hears it top-down.
+# Rule "fresh" closes both escapes. Its words (0 2 e) and (1 3 2 e) end in a fresh symbol e,
+# uniform over 0..3, and the next word's first symbol is the high bit of
+# $(e_{n-1} + e_{n-2}) \bmod 4$ (`p_rule=1`). With $U_{td}$ held at 0 and a linear readout of
+# $[h^1; h^2]$, that bit, an XOR-like function of the end just read (in $h^1$) and the end
+# before (which only layer 2 can hold), must be formed inside layer 2 by an update that has
+# seen the last end: the update at the end step itself. One step early, layer 2 has not seen
+# $e_{n-1}$; one step late is too late for the first symbol. Floor $\ln 4 / 3.5 = 0.396$ nats
+# per symbol; without cross-word memory 0.594.
+#
+# The oracle on this toy, measured with `OMP_NUM_THREADS=1 python tools/boundary_oracle.py
+# --design no-top-down --rule fresh --p-rule 1 --seeds 10 11` (6 min): the ends 0.441 / 0.488,
+# one step early 0.587 / 0.588, one step late 0.587 / 0.587, every step 0.407 / 0.410, never
+# 0.587 / 0.588. One step off the ends is worth nothing, 0.10-0.15 nats per symbol worse than
+# the ends: the margin the default toy lacked. The straight-through view at the ends of seed
+# 10: $-0.617$ (A end) and $-1.339$ (B end), against $-0.114$ to $+0.118$ at the other
+# positions (seed 11, whose ends model learned less: $-0.252$ and $+0.002$). At every-step
+# firing the view does not single out the ends ($-0.186$ to $+0.160$ on seed 10, $-0.153$ to
+# $+0.453$ on seed 11).
+#
+# Training the indicator there (seeds 10, 11, 12 in that order; `python -m
+# hrl_from_scratch.tasks.boundary_toy --first-seed 10 --rule fresh --p-rule 1 --no-top-down
+# --readout-hidden 0` with the flags named, or a scratch script calling `train` with the same
+# keywords that also printed where $z^1$ fires every 500-2,000 updates; 70-480 s per seed,
+# two runs side by side):
+# - `--a0 0.02 --z-penalty 0.03 --penalty-start 500 --updates 3000`: F1 0.22, 0.44 (every
+#   step), 0.64;
+# - the cost ramped to 0.1 or 0.2 over 2,000 updates from update 500 (`--a0 0.02
+#   --updates-per-epoch 1000 --penalty-warmup 2000 --updates 6000`, seeds 10 and 11): 0.37,
+#   0.00 and 0.00, 0.00 (silent; seed 10 silent at loss 0.455 with cost 0.2: a lone layer 1
+#   learned part of the rule);
+# - $z^1$ drawn at random for the first 1,500 updates, then cost 0.02 or 0.05: silent on every
+#   seed, at the no-memory loss (fed at random, layer 2 never learns the rule);
+# - `--lr 0.003 --z-penalty 0.03 --penalty-start 500 --updates-per-epoch 1000 --updates
+#   6000` (seeds 10 and 12): by update 1,000 both fire on one pattern and keep it: both ends,
+#   both words' first symbols and B's second symbol, 5 of the 7 positions (F1 0.57, 0.69; loss
+#   0.409, 0.415, near the floor). Seed 11, whose initial weights fire at every step, is pruned
+#   down to the same pattern in the runs below;
+# - the same with the cost ramped to 0.15 over 4,000 updates from update 500, 8,000 updates:
+#   0.78 (seed 10; its ends thin out to 0.69 and 0.74 at the end, the loss rising from 0.41 to
+#   0.58), seed 11 near silence by update 7,000 (not finished); to 0.3: silent on seeds 10 and
+#   11; to 0.1 with `--updates-per-epoch 300` (the window closing sooner): 0.07, 0.58; to 0.15
+#   with the learning rate decaying to 3e-4 (`--lr-final 0.0003`): 0.59, 0.58;
+# - the cost ramped over 6,000 updates while the learning rate decays from 3e-3 to 3e-4,
+#   16,000 updates, `--updates-per-epoch 2000` (`--recipe ends`, which is
+#   `boundary_toy.ENDS_RECIPE`; 450-480 s per seed; seeds 10 and 12): cost 0.12, seed 10
+#   prunes the extra firings down to B's first symbol (0.88) and keeps every end, **F1
+#   0.816**; seed 12 loses the ends first (A end 0.70, B end 0.77 at update 8,000, while both
+#   first symbols still fire at every step), then everything: F1 0.00 at the no-memory loss
+#   0.586. Cost 0.08 (seed 10): F1 0.70.
+#
+# So even where the ends beat every other sparse pattern by 0.1 nats per symbol, and the
+# estimator's gradient at a model trained on the ends points at them, the indicator trained
+# from scratch first settles on a denser pattern, and the firing cost that should prune it back
+# to the ends prunes the ends as readily as the rest. On the issue's seeds, measured with
+# `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 0` (and `1`, `2`) with ENDS_RECIPE:
+# RESULTS_PLACEHOLDER
+#
+# The recipe's run on design seed 10 (shortened under HRL_FAST), and where its $z^1$ fires:
+
+# %%
+ends_kw = dict(boundary_toy.ENDS_RECIPE)
+if FAST:
+    ends_kw.update(updates=40, batch=16, T=20)
+start = time.perf_counter()
+m, head, hist = boundary_toy.train(seed=10, progress=False, **ends_kw)
+toy = dict(rule="fresh", p_rule=1.0)
+p, r, f1, loss = boundary_toy.evaluate(m, head, hist["slope"], **toy)
+print(f"ENDS_RECIPE, seed 10: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}  eval loss "
+      f"{loss:.3f}  ({time.perf_counter() - start:.0f} s)")
+where = boundary_toy.firing_by_position(m, hist["slope"], **toy)
+print("z^1 fires at (first symbol, position): "
+      + ", ".join(f"{k} {v:.2f}" for k, v in where.items()) + "   (ends: (0, 2), (1, 3))")
+data = boundary_toy.make_batch(np.random.default_rng(7), 1, 40, **toy)
+o, _ = m.forward(data.x, slope=hist["slope"])
+fig, ax = plt.subplots(figsize=(11, 2.5))
+ax.step(range(40), o.z[0][:, 0, 0], where="mid", label="z^1")
+for t in np.flatnonzero(data.ends[:, 0]):
+    ax.axvline(t, color="k", ls=":", lw=1)
+ax.set_xticks(range(40), data.x[:, 0].argmax(-1)); ax.set_xlabel("input symbol")
+ax.set_ylim(-0.05, 1.05); ax.set_title("rule fresh, ENDS_RECIPE (dotted: true word ends)")
+ax.legend(loc="upper right")
+plt.show()
+
+# %% [markdown]
 # ## Exercises
 # 1. Train the toy with `top_indicator=True` (layer 2 gets an indicator, which can only make it
 #    flush). What does a flush of layer 2 do to the word history it holds?

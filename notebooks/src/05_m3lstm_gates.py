@@ -539,10 +539,16 @@ plt.show()
 # estimator's gradient at a model trained on the ends points at them, the indicator trained
 # from scratch first settles on a denser pattern, and the firing cost that should prune it back
 # to the ends prunes the ends as readily as the rest. On the issue's seeds, measured with
-# `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 0` (and `1`, `2`) with ENDS_RECIPE:
-# RESULTS_PLACEHOLDER
+# `OMP_NUM_THREADS=1 python tools/m3lstm_targets.py --recipe ends 0` (and `1`, `2`; 402-413 s
+# for the M3LSTM and 167 s for the lone layer 1 per seed, two seeds side by side): seed 0, F1
+# 0.212, firing one step before every end (A's second symbol 1.00, B's third 1.00, the ends
+# 0.24 and 0.23), loss 0.545 against 0.565 for a lone 3-unit layer 1; seed 1, silent (F1
+# 0.000), loss 0.541, worse than the lone layer 1's 0.469, which learned the rule by itself;
+# seed 2, silent, 0.587 for both (no cross-word memory learned). Median 0.000, below the
+# default recipe's 0.200, which therefore stays the recipe the target is measured with.
 #
-# The recipe's run on design seed 10 (shortened under HRL_FAST), and where its $z^1$ fires:
+# The recipe's run on design seed 10, its best (shortened under HRL_FAST), and where its $z^1$
+# fires; it shows what the indicator does when it works, not what it usually does:
 
 # %%
 ends_kw = dict(boundary_toy.ENDS_RECIPE)

@@ -8,9 +8,9 @@ gradient say there? (issue 5; notebook 05 reads its output)
    sequences says which pattern the toy rewards, before any question of how the indicator
    would learn it. The firing cost is not in these losses: add z_penalty times the firing rate
    (about 0.29 for the ends and their shifts, 1 for "all") to compare with train's objective.
-2. The straight-through view. At the end of the shift-0 training, dL/dz_t^1 (backward's
-   gradient of z_given, times T B so that it reads against the per-step cost z_penalty) by the
-   word's first symbol and the position in the word. A discrete indicator trained by the
+2. The straight-through view. At the end of the shift-0 training (and of the "all" one),
+   dL/dz_t^1 (backward's gradient of z_given, times T B so that it reads against the per-step
+   cost z_penalty) by the word's first symbol and the position in the word. A discrete indicator trained by the
    straight-through rule moves along -dL/dz (times the hard sigmoid's slope): where this is
    positive at an end, the estimator pushes the indicator off the end even though switching it
    off costs loss (compare the "none" row).
@@ -22,6 +22,8 @@ U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --seeds 10 --updates 300
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down --p-rule 1 --seeds 10 11
+    OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down --rule fresh --p-rule 1 \
+        --seeds 10 11
 """
 
 import argparse

@@ -106,7 +106,7 @@ N_ENDS = {"head": 2, "head4": 4}
 # rule "fresh": (0 2 e) and (1 3 2 e), e in 0..3; index 4 a + e for the first symbol a
 FRESH_WORDS = tuple(((0, 2) if a == 0 else (1, 3, 2)) + (e,) for a in (0, 1) for e in range(4))
 READOUTS = ("all", "h1")
-# The third search's recipe (notebook 05; tools/m3lstm_targets.py measures it): rule "fresh",
+# The third search's recipe (notebook 05; `tools/m3lstm_targets.py --recipe ends`): rule "fresh",
 # whose ends beat every other sparse pattern by a wide margin once layer 1 cannot hear layer 2
 # and the readout is linear, and a firing cost brought in slowly while the learning rate decays.
 ENDS_RECIPE = dict(rule="fresh", p_rule=1.0, top_down=False, readout_hidden=0, updates=16000,

@@ -10,10 +10,10 @@ gradient say there? (issue 5; notebook 05 reads its output)
    (about 0.29 for the ends and their shifts, 1 for "all") to compare with train's objective.
 2. The straight-through view. At the end of the shift-0 training (and of the "all" one),
    dL/dz_t^1 (backward's gradient of z_given, times T B so that it reads against the per-step
-   cost z_penalty) by the word's first symbol and the position in the word. A discrete indicator trained by the
-   straight-through rule moves along -dL/dz (times the hard sigmoid's slope): where this is
-   positive at an end, the estimator pushes the indicator off the end even though switching it
-   off costs loss (compare the "none" row).
+   cost z_penalty) by the word's first symbol and the position in the word. A discrete
+   indicator trained by the straight-through rule moves along -dL/dz (times the hard sigmoid's
+   slope): where this is positive at an end, the estimator pushes the indicator off the end
+   even though switching it off costs loss (compare the "none" row).
 
 Two designs: the toy's default (top-down term on, tanh readout of [h^1; h^2]) and the one with
 U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).

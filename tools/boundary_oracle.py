@@ -8,12 +8,12 @@ gradient say there? (issue 5; notebook 05 reads its output)
    sequences says which pattern the toy rewards, before any question of how the indicator
    would learn it. The firing cost is not in these losses: add z_penalty times the firing rate
    (about 0.29 for the ends and their shifts, 1 for "all") to compare with train's objective.
-2. The straight-through view. At the end of the shift-0 training, dL/dz_t^1 (backward's
-   gradient of z_given, times T B so that it reads against the per-step cost z_penalty) by the
-   word's first symbol and the position in the word. A discrete indicator trained by the
-   straight-through rule moves along -dL/dz (times the hard sigmoid's slope): where this is
-   positive at an end, the estimator pushes the indicator off the end even though switching it
-   off costs loss (compare the "none" row).
+2. The straight-through view. At the end of the shift-0 training (and of the "all" one),
+   dL/dz_t^1 (backward's gradient of z_given, times T B so that it reads against the per-step
+   cost z_penalty) by the word's first symbol and the position in the word. A discrete
+   indicator trained by the straight-through rule moves along -dL/dz (times the hard sigmoid's
+   slope): where this is positive at an end, the estimator pushes the indicator off the end
+   even though switching it off costs loss (compare the "none" row).
 
 Two designs: the toy's default (top-down term on, tanh readout of [h^1; h^2]) and the one with
 U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
@@ -22,6 +22,8 @@ U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --seeds 10 --updates 300
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down --p-rule 1 --seeds 10 11
+    OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down --rule fresh --p-rule 1 \
+        --seeds 10 11
 """
 
 import argparse
@@ -68,15 +70,16 @@ def loss_and_backward(model, head, data, z1):
 
 
 def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, batch=32, T=40,
-                lr=1e-2, clip=1.0, p_rule=0.8):
+                lr=1e-2, clip=1.0, p_rule=0.8, rule="sum", lags=(1, 2)):
     """boundary_toy.train's model, readout and optimiser, trained with z^1 = pattern(ends)."""
     rng = np.random.default_rng(seed)
-    model = M3LSTM(bt.VOCAB, (3, 16), rng, gating="discrete", top_indicator=False)
+    V = bt.vocab_of(rule)
+    model = M3LSTM(V, (3, 16), rng, gating="discrete", top_indicator=False)
     td_keys = [] if top_down else bt.without_top_down(model)
-    head = bt.Readout(sum(model.hidden_sizes), bt.VOCAB, rng, readout_hidden)
+    head = bt.Readout(sum(model.hidden_sizes), V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     for _ in range(updates):
-        data = bt.make_batch(rng, batch, T, p_rule=p_rule)
+        data = bt.make_batch(rng, batch, T, rule=rule, p_rule=p_rule, lags=lags)
         _, grads, _ = loss_and_backward(model, head, data, pattern(data.ends, shift))
         for k in td_keys:
             grads[k][...] = 0.0
@@ -90,21 +93,23 @@ def main(argv=None):
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--design", choices=tuple(DESIGNS), nargs="+", default=tuple(DESIGNS))
     parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
+    parser.add_argument("--rule", default="sum", choices=bt.RULES)
+    parser.add_argument("--lags", type=int, nargs="+", default=(1, 2))
     args = parser.parse_args(argv)
-    # boundary_toy.evaluate's sequences
-    data = bt.make_batch(np.random.default_rng(123), 64, 60, p_rule=args.p_rule)
+    toy = dict(rule=args.rule, p_rule=args.p_rule, lags=tuple(args.lags))
+    data = bt.make_batch(np.random.default_rng(123), 64, 60, **toy)  # evaluate's sequences
     for name in args.design:
         design = DESIGNS[name]
         for shift in PATTERNS:
             t0, losses = time.perf_counter(), []
             for seed in args.seeds:
                 model, head = train_given(seed, shift, updates=args.updates,
-                                          p_rule=args.p_rule, **design)
+                                          **toy, **design)
                 loss, _, dz = loss_and_backward(model, head, data, pattern(data.ends, shift))
                 losses.append(loss)
-                if shift == "0":
+                if shift in ("0", "all"):
                     view = bt.mean_by_position(dz * dz.size, data)
-                    print(f"{name}, seed {seed}, z^1 = the ends: dL/dz x T B by (first symbol, "
+                    print(f"{name}, seed {seed}, z^1 = {shift}: dL/dz x T B by (first symbol, "
                           "position): " + ", ".join(f"{k} {v:+.3f}" for k, v in view.items()))
             print(f"{name}, z^1 = ends shifted {shift}: loss per seed {np.round(losses, 3)} "
                   f"({time.perf_counter() - t0:.0f} s)", flush=True)

@@ -14,6 +14,7 @@ from hrl_from_scratch.tasks.boundary_toy import (
     mean_by_position,
     next_word,
     train,
+    word_positions,
 )
 
 
@@ -325,3 +326,35 @@ def test_cli_recipe_ends_trains_on_the_fresh_rule(capsys):
     assert "(1, 3)" in printed and "(2, 0)" not in printed
     main(["--seeds", "1", "--updates", "2"])
     assert "(2, 3)" in capsys.readouterr().out  # the default recipe's words (2 3 4 .)
+
+
+def test_oracle_switch_off_view_reads_the_first_order_change():
+    """switch_off_view: one entry per class of steps that fire; its first-order term is the
+    directional derivative of the loss along "switch these firings off" (checked by a small
+    finite step along it), and the cost saved is z_penalty times the share of steps switched."""
+    oracle = _oracle()
+    model, head, _ = train(seed=1, updates=3, batch=4, T=12, rule="fresh", p_rule=1.0,
+                           top_down=False, readout_hidden=0, z_bias=0.5, progress=False)
+    data = make_batch(np.random.default_rng(2), 5, 30, rule="fresh", p_rule=1.0)
+    view = oracle.switch_off_view(model, head, data, z_penalty=0.1)
+    z = (model.forward(data.x)[0].z[0][..., 0] > 0.5).astype(float)
+    first, pos = word_positions(data)
+    assert view and set(view) <= {(int(a), int(k)) for a, k in zip(first.ravel(), pos.ravel())}
+    (a, k), (fired, true, first_order, saved) = next(iter(view.items()))
+    off = (first == a) & (pos == k) & (z > 0)
+    assert fired == off.sum() / ((first == a) & (pos == k)).sum() and 0 < fired <= 1
+    assert saved == pytest.approx(0.1 * off.mean()) and np.isfinite(true)
+    eps = 1e-6
+    base = oracle.loss_and_backward(model, head, data, z)[0]
+    moved = oracle.loss_and_backward(model, head, data, z - eps * off)[0]
+    assert (moved - base) / eps == pytest.approx(first_order, rel=1e-4, abs=1e-8)
+
+
+def test_word_positions_restart_after_every_end():
+    data = make_batch(np.random.default_rng(8), 6, 40)
+    first, pos = word_positions(data)
+    sym = data.x.argmax(-1)
+    assert np.all(pos[1:][data.ends[:-1]] == 0) and np.all(pos[0] == 0)
+    assert np.array_equal(first[pos == 0], sym[pos == 0])
+    ends = {(w[0], len(w) - 1) for w in WORDS}
+    assert {(int(a), int(k)) for a, k in zip(first[data.ends], pos[data.ends])} <= ends

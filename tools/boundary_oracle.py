@@ -15,6 +15,13 @@ gradient say there? (issue 5; notebook 05 reads its output)
    slope): where this is positive at an end, the estimator pushes the indicator off the end
    even though switching it off costs loss (compare the "none" row).
 
+3. Switching firings off (--switch-off). A model trained by the estimator itself (ATTRACTOR:
+   the fresh toy at a low firing cost, where every seed settles on the ends plus the words'
+   first symbols), at its own z^1 pattern: for each (first symbol, position) class that fires,
+   the true change of the loss when all its firings are switched off (z^1 given), against the
+   straight-through first-order prediction of that change, -sum dL/dz over those steps, and
+   the firing cost that switching them off would save.
+
 Two designs: the toy's default (top-down term on, tanh readout of [h^1; h^2]) and the one with
 U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
 
@@ -24,6 +31,7 @@ U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down --p-rule 1 --seeds 10 11
     OMP_NUM_THREADS=1 python tools/boundary_oracle.py --design no-top-down --rule fresh --p-rule 1 \
         --seeds 10 11
+    OMP_NUM_THREADS=1 python tools/boundary_oracle.py --switch-off --seeds 10 12
 """
 
 import argparse
@@ -38,6 +46,8 @@ from hrl_from_scratch.tasks import boundary_toy as bt
 PATTERNS = ("0", "-1", "+1", "all", "none")
 DESIGNS = {"default": dict(top_down=True, readout_hidden=32),          # top-down, tanh readout
            "no-top-down": dict(top_down=False, readout_hidden=0)}     # U_td = 0, linear readout
+ATTRACTOR = dict(rule="fresh", p_rule=1.0, top_down=False, readout_hidden=0, updates=6000,
+                 lr=3e-3, z_penalty=0.03, penalty_start=500, updates_per_epoch=1000)
 
 
 def pattern(ends, shift):
@@ -87,6 +97,40 @@ def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, bat
     return model, head
 
 
+def switch_off_view(model, head, data, z_penalty):
+    """At the model's own discrete z^1 on data: {(first symbol, position): (fraction of those
+    steps that fire, true loss change when they are all switched off, straight-through
+    first-order prediction of it, firing cost saved)} for every class that fires."""
+    z = (model.forward(data.x)[0].z[0][..., 0] > 0.5).astype(float)
+    loss, _, dz = loss_and_backward(model, head, data, z)
+    first, pos = bt.word_positions(data)
+    view = {}
+    for a, k in sorted({(int(a), int(k)) for a, k in zip(first.ravel(), pos.ravel())}):
+        here = (first == a) & (pos == k)
+        off = here & (z > 0)
+        if off.any():
+            changed = loss_and_backward(model, head, data, np.where(off, 0.0, z))[0]
+            view[(a, k)] = (off.sum() / here.sum(), changed - loss, -float(dz[off].sum()),
+                            z_penalty * off.mean())
+    return view
+
+
+def print_switch_off(seeds):
+    """--switch-off: train ATTRACTOR per seed with boundary_toy.train, print switch_off_view."""
+    toy = {k: ATTRACTOR[k] for k in ("rule", "p_rule")}
+    data = bt.make_batch(np.random.default_rng(123), 64, 60, **toy)
+    ends = {(w[0], len(w) - 1) for w in bt.words_of(toy["rule"])}
+    for seed in seeds:
+        t0 = time.perf_counter()
+        model, head, _ = bt.train(seed, progress=False, **ATTRACTOR)
+        print(f"seed {seed} ({time.perf_counter() - t0:.0f} s), switching a class of firings "
+              "off: fired, true loss change, straight-through prediction, cost saved")
+        for key, (fired, true, first, saved) in switch_off_view(
+                model, head, data, ATTRACTOR["z_penalty"]).items():
+            print(f"  {key}{'*' if key in ends else ' '} {fired:.2f}  {true:+.4f}  {first:+.4f}  "
+                  f"{saved:.4f}", flush=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=(10, 11, 12))
@@ -95,7 +139,11 @@ def main(argv=None):
     parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
     parser.add_argument("--rule", default="sum", choices=bt.RULES)
     parser.add_argument("--lags", type=int, nargs="+", default=(1, 2))
+    parser.add_argument("--switch-off", action="store_true",
+                        help="part 3 only: switching firings off at a trained model's pattern")
     args = parser.parse_args(argv)
+    if args.switch_off:
+        return print_switch_off(args.seeds)
     toy = dict(rule=args.rule, p_rule=args.p_rule, lags=tuple(args.lags))
     data = bt.make_batch(np.random.default_rng(123), 64, 60, **toy)  # evaluate's sequences
     for name in args.design:

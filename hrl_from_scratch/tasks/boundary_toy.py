@@ -367,19 +367,25 @@ def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum"
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
 
 
+def word_positions(data):
+    """(first, pos), two (T, B) int arrays: the first symbol of the word that step t belongs to,
+    and the step's position in that word (0 = its first symbol). Step 0 starts a word."""
+    sym = data.x.argmax(-1)
+    first, pos = sym.copy(), np.zeros_like(sym)
+    for t in range(1, len(sym)):
+        start = data.ends[t - 1]
+        first[t] = np.where(start, sym[t], first[t - 1])
+        pos[t] = np.where(start, 0, pos[t - 1] + 1)
+    return first, pos
+
+
 def mean_by_position(values, data, burn_in=5):
     """{(word's first symbol, position in the word): mean of values (T, B) over those steps},
     after the first burn_in steps (position 0 = first symbol)."""
-    sym, starts = data.x.argmax(-1), np.zeros_like(data.ends)
-    starts[0], starts[1:] = True, data.ends[:-1]
-    groups = {}
-    for b in range(data.ends.shape[1]):
-        begin = 0
-        for t in range(data.ends.shape[0]):
-            begin = t if starts[t, b] else begin
-            if t >= burn_in:
-                groups.setdefault((int(sym[begin, b]), t - begin), []).append(values[t, b])
-    return {k: float(np.mean(v)) for k, v in sorted(groups.items())}
+    first, pos = (a[burn_in:] for a in word_positions(data))
+    values = np.asarray(values)[burn_in:]
+    keys = sorted({(int(a), int(k)) for a, k in zip(first.ravel(), pos.ravel())})
+    return {(a, k): float(values[(first == a) & (pos == k)].mean()) for a, k in keys}
 
 
 def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum",

@@ -535,6 +535,30 @@ plt.show()
 #   first symbols still fire at every step), then everything: F1 0.00 at the no-memory loss
 #   0.586. Cost 0.08 (seed 10): F1 0.70.
 #
+# Why the cost prunes the ends as readily: at the pattern the seeds settle on, the estimator
+# barely sees what a firing is worth. Measured with `OMP_NUM_THREADS=1 python
+# tools/boundary_oracle.py --switch-off --seeds 10 12` (153 s per seed; the model is trained by
+# `train` with the cost-0.03 recipe above, then each class of firings is switched off with
+# $z^1$ given), per class: the fraction of its steps that fire, the true change of the loss
+# when they are all switched off, the straight-through prediction of that change
+# ($-\sum \partial L/\partial z$ over those steps), and the firing cost it would save:
+#
+# | class (first symbol, position) | seed 10 | seed 12 |
+# |---|---|---|
+# | (0, 0), A's first symbol | 1.00, +1.714, +0.008, 0.004 | 0.45, +0.676, +0.031, 0.002 |
+# | (0, 2), A's end | 1.00, +1.316, **-0.004**, 0.004 | 1.00, +0.967, **-0.001**, 0.004 |
+# | (1, 0), B's first symbol | 1.00, +0.971, +0.029, 0.004 | 0.49, +0.459, -0.043, 0.002 |
+# | (1, 1), B's second symbol | 1.00, +1.640, +0.030, 0.004 | 0.82, +0.313, -0.007, 0.004 |
+# | (1, 3), B's end | 1.00, +1.695, +0.011, 0.004 | 1.00, +1.231, **-0.015**, 0.004 |
+#
+# Switching any class off costs 0.3-1.7 nats per symbol (layer 2 has learned to rely on every
+# update it gets), but the estimator predicts changes 10 to 700 times smaller, of the size of
+# the cost saved, and at three of the four ends with the wrong sign: it predicts that the loss
+# would *fall* if the ends stopped firing. There the firing cost and the estimator push the same
+# way, and the ends go first (seed 12 above). The derivative of the product form at z = 1 is a
+# first-order view of a switch between UPDATE and COPY; at a model whose layer 2 depends on
+# every update it receives, that view is nearly blind.
+#
 # So even where the ends beat every other sparse pattern by 0.1 nats per symbol, and the
 # estimator's gradient at a model trained on the ends points at them, the indicator trained
 # from scratch first settles on a denser pattern, and the firing cost that should prune it back

@@ -105,7 +105,7 @@ def switch_off_view(model, head, data, z_penalty):
     loss, _, dz = loss_and_backward(model, head, data, z)
     first, pos = bt.word_positions(data)
     view = {}
-    for a, k in sorted({(int(a), int(k)) for a, k in zip(first.ravel(), pos.ravel())}):
+    for a, k in bt.mean_by_position(z, data, burn_in=0):  # every (first symbol, position)
         here = (first == a) & (pos == k)
         off = here & (z > 0)
         if off.any():

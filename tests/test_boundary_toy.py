@@ -358,3 +358,23 @@ def test_word_positions_restart_after_every_end():
     assert np.array_equal(first[pos == 0], sym[pos == 0])
     ends = {(w[0], len(w) - 1) for w in WORDS}
     assert {(int(a), int(k)) for a, k in zip(first[data.ends], pos[data.ends])} <= ends
+
+
+def test_boundary_f1_with_a_tolerance_matches_one_firing_per_end():
+    ends = np.array([0, 1, 0, 0, 1, 0, 0], bool)
+    late = np.roll(ends, 1).astype(float)
+    assert boundary_f1(late, ends, tolerance=1) == (1.0, 1.0, 1.0)
+    assert boundary_f1(late, ends, tolerance=0)[2] == 0.0
+    # two firings around one end: one of them counts, the other is a false positive
+    p, r, _ = boundary_f1(np.array([1, 1, 1, 0, 0, 0, 0.0]), ends, tolerance=1)
+    assert (p, r) == (1 / 3, 0.5)
+    # firing everywhere: every end matched once, precision = ends / steps
+    p, r, _ = boundary_f1(np.ones(7), ends, tolerance=1)
+    assert (p, r) == (2 / 7, 1.0)
+    # exact matches are taken first, so a firing between two ends serves the exact one
+    ends2 = np.array([1, 0, 1, 0], bool)
+    assert boundary_f1(np.array([0, 1, 1, 0.0]), ends2, tolerance=1)[:2] == (1.0, 1.0)
+    # time first: the window runs along axis 0 of (T, B)
+    assert boundary_f1(late[:, None], ends[:, None], tolerance=1)[2] == 1.0
+    with pytest.raises(ValueError, match="tolerance"):
+        boundary_f1(late, ends, tolerance=-1)

@@ -24,28 +24,33 @@ SEEDS = (0, 1, 2)
 
 
 def boundary_target(seeds=SEEDS, **train_kw):
-    f1s, start = [], time.perf_counter()
+    f1s, f1s_tol, start = [], [], time.perf_counter()
     for seed in seeds:
         t0 = time.perf_counter()
         model, head, hist = boundary_toy.train(seed=seed, progress=False, **train_kw)
         ev = {k: train_kw[k] for k in ("rule", "lags", "p_rule", "readout") if k in train_kw}
         p, r, f1, loss = boundary_toy.evaluate(model, head, hist["slope"], **ev)
+        f1_tol = boundary_toy.evaluate(model, head, hist["slope"], tolerance=1, **ev)[2]
         t_m3 = time.perf_counter() - t0
         lone_kw = {**train_kw, "hidden_sizes": model.hidden_sizes[:1]}
         lone, lone_head, lone_hist = boundary_toy.train(seed=seed, progress=False, **lone_kw)
         lone_loss = boundary_toy.evaluate(lone, lone_head, lone_hist["slope"], **ev)[3]
         f1s.append(f1)
+        f1s_tol.append(f1_tol)
         where = boundary_toy.firing_by_position(
             model, hist["slope"], **{k: v for k, v in ev.items() if k != "readout"})
         ends = {(w[0], len(w) - 1) for w in boundary_toy.words_of(ev.get("rule", "sum"))}
         print(f"seed {seed}: z^1 fires at (word's first symbol, position): " + ", ".join(
             f"{k}{'*' if k in ends else ''} {v:.2f}" for k, v in where.items()) + "  (*: ends)")
-        print(f"seed {seed}: precision {p:.3f}  recall {r:.3f}  F1 {f1:.3f}  firing rate "
+        print(f"seed {seed}: precision {p:.3f}  recall {r:.3f}  F1 {f1:.3f} (within one step "
+              f"{f1_tol:.3f})  firing rate "
               f"{hist['rate'][-1]:.3f}  eval loss {loss:.3f} (lone layer 1 "
               f"{model.hidden_sizes[0]} units: {lone_loss:.3f})  ({t_m3:.0f} s + "
               f"{time.perf_counter() - t0 - t_m3:.0f} s)", flush=True)
     print(f"boundary toy, discrete z^1, exact F1: per seed {np.round(f1s, 3)}, median "
-          f"{np.median(f1s):.3f} (target >= 0.9); wall time {time.perf_counter() - start:.0f} s "
+          f"{np.median(f1s):.3f} (target >= 0.9); within one step (one firing per end, not the "
+          f"target's metric): per seed {np.round(f1s_tol, 3)}, median {np.median(f1s_tol):.3f}; "
+          f"wall time {time.perf_counter() - start:.0f} s "
           f"with OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}")
     return f1s
 

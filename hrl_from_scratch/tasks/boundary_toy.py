@@ -234,12 +234,23 @@ class Readout:
         return float(loss), da.reshape(T, B, F), grads
 
 
-def boundary_f1(z, ends):
-    """Precision, recall and F1 of fired indicators (z > 0.5) against true ends, exact match."""
+def boundary_f1(z, ends, tolerance=0):
+    """Precision, recall and F1 of fired indicators (z > 0.5) against true ends (time first).
+    tolerance 0: exact match. tolerance k: a firing up to k steps from an end counts for it,
+    one firing per end and one end per firing, matched greedily at offsets 0, -1, +1, ..., -k,
+    +k (the common scoring with a window; notebook 05 reports it beside the exact one)."""
     fired, ends = np.asarray(z) > 0.5, np.asarray(ends, dtype=bool)
     if fired.shape != ends.shape:
         raise ValueError(f"z: expected the shape of ends {ends.shape}, got {fired.shape}")
-    tp = float(np.sum(fired & ends))
+    tolerance = check_int("tolerance", tolerance, low=0)
+    free_fired, free_ends, tp = fired.copy(), ends.copy(), 0.0
+    for d in [0] + [s * k for k in range(1, tolerance + 1) for s in (-1, 1)]:
+        match = np.zeros_like(ends)  # match[t]: the end at t takes the firing at t + d
+        lo, hi = max(0, -d), len(ends) - max(0, d)
+        match[lo:hi] = free_ends[lo:hi] & free_fired[lo + d:hi + d]
+        free_ends &= ~match
+        free_fired[lo + d:hi + d] &= ~match[lo:hi]
+        tp += float(match.sum())
     precision = tp / max(1.0, float(fired.sum()))
     recall = tp / max(1.0, float(ends.sum()))
     f1 = 0.0 if tp == 0 else 2 * precision * recall / (precision + recall)
@@ -358,13 +369,13 @@ def model_input(model, x):
 
 
 def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all",
-             lags=(1, 2), p_rule=0.8):
-    """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps, and the
-    next-symbol cross-entropy over all steps."""
+             lags=(1, 2), p_rule=0.8, tolerance=0):
+    """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps
+    (boundary_f1 with that tolerance), and the next-symbol cross-entropy over all steps."""
     data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
     out, _ = model.forward(model_input(model, data.x), slope=slope)
     loss = head.loss_and_grad(features(model, out, readout), data.target)[0]
-    return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:]), loss)
+    return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:], tolerance), loss)
 
 
 def word_positions(data):

@@ -277,6 +277,10 @@ plt.show()
 # | 1 | 0.177 | 0.229 | 0.200 | 0.40 | 0.243 | 0.302 |
 # | 2 | 0.153 | 0.176 | 0.164 | 0.36 | 0.279 | 0.299 |
 #
+# Scored with a window of one step instead (`boundary_f1(..., tolerance=1)`: a firing up to
+# one step from an end counts for it, one firing per end; printed by the same command, not the
+# target's metric): 0.851, 0.683, 0.700, median 0.700, still below 0.9.
+#
 # Median F1 0.200, **far below the target of 0.9** (the earlier toy, words told apart by their
 # first two symbols and the rule "successor of the word two back", gave 0.934, 0.000, 0.412 on
 # the same seeds). What the new toy does show: it needs the hierarchy. The 2-layer loss

@@ -315,17 +315,28 @@ def test_lr_final_decays_the_step_to_it():
         train(updates=1, batch=2, T=4, lr_final=-1.0, progress=False)
 
 
-def test_cli_recipe_ends_trains_on_the_fresh_rule(capsys):
-    """--recipe ends takes ENDS_RECIPE's values as the flags' defaults (rule "fresh": words
-    starting with 0 or 1, the longer one 4 symbols); a flag given still wins."""
-    from hrl_from_scratch.tasks.boundary_toy import ENDS_RECIPE, main
+def test_cli_recipe_ends_passes_the_recipe_and_a_given_flag_wins(monkeypatch):
+    """--recipe ends hands train ENDS_RECIPE's values (top_down through --no-top-down); a flag
+    given on the command line overrides the recipe's value; without --recipe, train's
+    defaults."""
+    from hrl_from_scratch.tasks import boundary_toy
 
-    assert ENDS_RECIPE["rule"] == "fresh" and not ENDS_RECIPE["top_down"]
-    main(["--recipe", "ends", "--seeds", "1", "--updates", "2"])
-    printed = capsys.readouterr().out
-    assert "(1, 3)" in printed and "(2, 0)" not in printed
-    main(["--seeds", "1", "--updates", "2"])
-    assert "(2, 3)" in capsys.readouterr().out  # the default recipe's words (2 3 4 .)
+    calls = []
+
+    def fake_train(seed, updates, **kw):
+        calls.append({**kw, "updates": updates})
+        raise KeyboardInterrupt  # stop after the first call: only its arguments matter
+
+    monkeypatch.setattr(boundary_toy, "train", fake_train)
+    for argv in (["--recipe", "ends"], ["--recipe", "ends", "--updates", "7", "--lr", "0.5"],
+                 []):
+        with pytest.raises(KeyboardInterrupt):
+            boundary_toy.main(argv + ["--seeds", "1"])
+    recipe, overridden, default = calls
+    assert {k: recipe[k] for k in boundary_toy.ENDS_RECIPE} == boundary_toy.ENDS_RECIPE
+    assert overridden["updates"] == 7 and overridden["lr"] == 0.5
+    assert overridden["rule"] == "fresh" and overridden["lr_final"] == 3e-4
+    assert default["rule"] == "sum" and default["top_down"] and default["lr_final"] is None
 
 
 def test_oracle_switch_off_view_reads_the_first_order_change():

@@ -584,7 +584,7 @@ if FAST:
     ends_kw.update(updates=40, batch=16, T=20)
 start = time.perf_counter()
 m, head, hist = boundary_toy.train(seed=10, progress=False, **ends_kw)
-toy = dict(rule="fresh", p_rule=1.0)
+toy = {k: ends_kw[k] for k in ("rule", "p_rule")}  # evaluate on the recipe's toy
 p, r, f1, loss = boundary_toy.evaluate(m, head, hist["slope"], **toy)
 print(f"ENDS_RECIPE, seed 10: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}  eval loss "
       f"{loss:.3f}  ({time.perf_counter() - start:.0f} s)")

@@ -5,7 +5,13 @@ import pytest
 
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.replay import TrajectoryStore, decayed
-from hrl_from_scratch.agents.targets import lambda_returns, max_q_targets, segment_returns
+from hrl_from_scratch.agents.targets import (
+    eq13_worked_example,
+    lambda_returns,
+    max_q_targets,
+    segment_returns,
+    telescoping_targets,
+)
 from hrl_from_scratch.envs.taxi_rules import Layout
 
 
@@ -33,12 +39,58 @@ def test_lambda_one_is_the_discounted_return_and_lambda_zero_is_td():
     np.testing.assert_allclose(y0[0], r[0] + g * V[1])
 
 
-def test_segment_returns_restart_at_boundaries():
+def test_segment_returns_close_at_the_firing_step_as_eq7():
+    """z_t = 1 closes the segment at t (FLUSH at t + 1): the next segment starts at t + 1."""
     r = np.array([[1.0], [2.0], [3.0], [4.0]])
-    boundary = np.array([[0], [0], [1], [0], [0]], float)   # a new segment starts at step 2
+    boundary = np.array([[0], [1], [0], [0]], float)   # fires at step 1: segments {0,1}, {2,3}
     end = np.array([[0], [0], [0], [1]], float)
     G = segment_returns(r, boundary, end, np.ones_like(r, bool), 0.5)
     np.testing.assert_allclose(G[:, 0], [1 + 0.5 * 2, 2.0, 3 + 0.5 * 4, 4.0])
+
+
+def test_eq13_worked_example_by_hand():
+    ex = eq13_worked_example()
+    # gamma 0.5, four rewards of 1, layer 1 fires at step 1 (z = 0.9): segments {0, 1}, {2, 3}
+    np.testing.assert_allclose(ex["y"], [1 + 0.5 + 0.25 + 0.125, 1 + 0.5 + 0.25, 1 + 0.5, 1])
+    np.testing.assert_allclose(ex["parts"][:, 0], [1.5, 1.0, 1.5, 1.0])
+    np.testing.assert_allclose(ex["parts"][:, 1], [0.25 + 0.125, 0.5 + 0.25, 0.0, 0.0])
+    np.testing.assert_allclose(ex["parts"].sum(axis=1), ex["y"])
+
+
+def test_telescoping_three_layers_nest_and_sum_to_the_return():
+    """Layer 2 closes only where layer 1 closes too; the top layer takes the rest, including
+    the bootstrap of an episode cut by max steps (carried by y)."""
+    g = 0.5
+    r = np.array([[1.0], [2.0], [4.0], [8.0], [16.0]])
+    fired = np.zeros((5, 1, 3), bool)
+    fired[[0, 2, 3], 0, 0] = True          # layer 1 closes at 0, 2, 3
+    fired[[1, 2], 0, 1] = True             # layer 2 fires at 1 (ignored: layer 1 goes on), 2
+    fired[:, 0, 2] = True                  # the top layer's own indicator never closes V_3
+    end = np.array([[0], [0], [0], [0], [1]], float)
+    mask = np.ones((5, 1), bool)
+    y = np.array([[10.0], [11.0], [12.0], [13.0], [14.0]])   # any return, e.g. bootstrapped
+    parts = telescoping_targets(r, fired, y, end, mask, g)[:, 0]
+    # layer-1 segments {0}, {1, 2}, {3}, {4}; layer-2 segments {0, 1, 2}, {3, 4}
+    np.testing.assert_allclose(parts[:, 0], [1, 2 + g * 4, 4, 8, 16])
+    np.testing.assert_allclose(parts[:, 1], [g * 2 + g * g * 4, 0, 0, g * 16, 0])
+    np.testing.assert_allclose(parts.sum(axis=1), y[:, 0])
+    # with no firing the parts are (return, 0, ...): the reward is counted once, not per layer
+    none = telescoping_targets(r, np.zeros_like(fired), y, end, mask, g)[:, 0]
+    G = segment_returns(r, np.zeros_like(end), end, mask, g)[:, 0]
+    np.testing.assert_allclose(none[:, 0], G)
+    np.testing.assert_allclose(none[:, 1], 0.0)
+    np.testing.assert_allclose(none[:, 2], y[:, 0] - G)
+
+
+def test_telescoping_masks_finished_tracks():
+    r = np.array([[1.0, 1.0], [1.0, 0.0]])
+    end = np.array([[0, 1], [1, 0]], float)
+    mask = np.array([[1, 1], [1, 0]], bool)
+    fired = np.zeros((2, 2, 2), bool)
+    y = np.array([[1.5, 1.0], [1.0, 0.0]])
+    parts = telescoping_targets(r, fired, y, end, mask, 0.5)
+    assert np.all(parts[1, 1] == 0)
+    np.testing.assert_allclose(parts.sum(axis=-1), y)
 
 
 def test_store_keeps_shortest_and_round_trips():

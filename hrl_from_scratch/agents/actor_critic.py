@@ -16,7 +16,7 @@ from hrl_from_scratch.agents.losses import (
     predictor_loss,
 )
 from hrl_from_scratch.agents.networks import flat_grads
-from hrl_from_scratch.agents.targets import lambda_returns, max_q_targets, segment_returns
+from hrl_from_scratch.agents.targets import lambda_returns, max_q_targets, telescoping_targets
 
 
 def predictor_inputs(ro):
@@ -99,7 +99,7 @@ def losses_and_grads(agent, ro, config, r_prime, y, adv, heads=None):
     dL_all[:T] = dL.reshape(T, B, 4)
     dV_l, l_seg = None, 0.0
     if config.critic == "compositional":
-        dV_l, l_seg = segment_value_grads(agent, ro, config, r_prime, n)
+        dV_l, l_seg = segment_value_grads(agent, ro, config, r_prime, y, n)
     dfeats, g_c, g_a = agent.heads_backward(dQ_all.reshape(-1, 4), dL_all.reshape(-1, 4),
                                             caches, dV_l)
     dz, l_z = None, 0.0
@@ -117,21 +117,21 @@ def losses_and_grads(agent, ro, config, r_prime, y, adv, heads=None):
     return losses, grads, {"entropy": entropy, "q_error_targets": q_err, "Q": Q}
 
 
-def segment_value_grads(agent, ro, config, r_prime, n):
-    """Eq. (13): each layer's value V_l regressed on the discounted reward inside the segments
-    its own indicator delimits (z^l > 0.5 starts a segment). Returns (dV_l rows, loss).
+def segment_value_grads(agent, ro, config, r_prime, y, n):
+    """Eq. (13): each layer's value V_l regressed on its telescoping part y^l of the return y
+    that Q is regressed on (targets.telescoping_targets, so sum_l y^l = y). Segments as Eq. (7):
+    z^l_t > 0.5 closes the layer's segment at t. Returns (dV_l rows, loss).
     Departure: a network without indicators (the flat LSTM) has one layer and one segment per
-    episode, so its V_1 is regressed on the discounted return of the whole episode; this keeps
-    the flat baseline on the default preset's critic, minus the indicators."""
+    episode, so its V_1 is regressed on the whole return y; this keeps the flat baseline on the
+    default preset's critic, minus the indicators."""
     T1, B, F = ro.feats.shape
+    T = T1 - 1
     V_l = agent.critic.layer_values(ro.feats.reshape(T1 * B, F)).reshape(T1, B, -1)
+    L = V_l.shape[-1]
+    fired = np.zeros((T, B, L), bool) if ro.z is None else ro.z[:T] > 0.5
+    parts = telescoping_targets(r_prime, fired, y, ro.end, ro.mask, config.gamma)
+    err = np.where(ro.mask[..., None], V_l[:T] - parts, 0.0)
     dV = np.zeros_like(V_l)
-    loss = 0.0
-    for k in range(V_l.shape[-1]):
-        z = np.zeros((T1, B)) if ro.z is None else ro.z[..., k]
-        boundary = (z > 0.5).astype(float)
-        G = segment_returns(r_prime, boundary, ro.end, ro.mask, config.gamma)
-        err = np.where(ro.mask, V_l[:-1, :, k] - G, 0.0)
-        loss += config.value_coef * 0.5 * float(np.sum(err ** 2)) / n
-        dV[:-1, :, k] = config.value_coef * err / n
+    dV[:T] = config.value_coef * err / n
+    loss = config.value_coef * 0.5 * float(np.sum(err ** 2)) / n
     return dV.reshape(T1 * B, -1), loss

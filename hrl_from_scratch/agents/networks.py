@@ -99,7 +99,15 @@ def make_base(config, input_size, rng):
 
 class CompositionalCritic:
     """Eq. (13): V = sum_l V_l with one value head per layer (V_l = h^l w_l + b_l), plus the
-    advantage stream of Eq. (12): Q = sum_l V_l + (A - mean_a A)."""
+    advantage stream of Eq. (12): Q = sum_l V_l + (A - mean_a A).
+
+    The parts telescope (agents/targets.py, telescoping_targets): V_1 predicts the discounted
+    reward up to the end of the current layer-1 segment, V_l the reward after the end of the
+    current layer-(l-1) segment up to the end of the current layer-l segment, V_L the rest of
+    the episode; the parts' targets add up to the return Q is regressed on, so every reward is
+    counted once and the two losses agree.
+    Departure: the text's second line of Eq. (13) is ambiguous; this is the telescoping reading.
+    """
 
     def __init__(self, hidden_sizes, n_actions, rng):
         self.hidden_sizes = tuple(hidden_sizes)

@@ -108,6 +108,21 @@ def test_store_keeps_shortest_and_round_trips():
     assert decayed(0.5, 50, 100) == pytest.approx(0.25) and decayed(0.5, 500, 100) == 0.0
 
 
+def test_store_max_size_drops_the_oldest_initial_state():
+    s = TrajectoryStore(max_size=2)
+    lays = [Layout(6, 1, 1, p) for p in (3, 4, 5)]
+    acts = np.zeros((6, 1), int)
+    for lay in lays:
+        s.record([lay], acts, np.array([6]), np.array([True]))
+    assert len(s) == 2 and s.get(lays[0]) is None and s.get(lays[2]) is not None
+    t = TrajectoryStore(max_size=2)
+    t.load_state_dict(s.state_dict())
+    t.record([Layout(6, 1, 1, 2)], acts, np.array([6]), np.array([True]))
+    assert t.get(lays[1]) is None and t.get(lays[2]) is not None   # order survived the reload
+    with pytest.raises(ValueError, match="max_size"):
+        TrajectoryStore(max_size=-1)
+
+
 def test_schedule_phases():
     s = Schedule.parse("6:100,6-15")
     rng = np.random.default_rng(0)

@@ -1,15 +1,16 @@
 """Every hyperparameter of the taxi actor-critic (Algorithm 1, Sec. 3.4.2-3.4.5) in one dataclass.
 
 Values the dissertation gives are the defaults of the `dissertation` preset: gamma 0.95, step
-penalty -0.05, Adam at lr 1e-3 (Algorithm 1 line 2), 8 agents (Sec. 3.4.4), 2 layers of 5 units,
-one indicator per layer and 4 inputs (Sec. 3.4.2, Fig. 23), the predictor with 8 inputs.
-Read literally, the critic is trained on the reverse max-Q targets of line 14 from a target
-network, and the actor on "a(t) - argmax A(t)" (line 16).
+penalty -0.05, Adam at lr 1e-3 (Algorithm 1 line 2), 8 agents (Sec. 3.4.4), 2 layers of 5 units
+with peepholes (Sec. 3.4.4), one indicator per layer and 4 inputs (Sec. 3.4.2, Fig. 23), the
+predictor with 8 inputs. Read literally, the action is the argmax of the critic's noisy Q values
+(lines 7-8, agents/action_choice.py), the critic is trained on the reverse max-Q targets of line
+14 from a target network, the actor on "a(t) - argmax A(t)" (line 16), and the replay store has
+a maximum size (line 2).
 
-The `default` preset is the M3LSTM agent that came closest to issue 7's targets within the
-demo's budget (2 x 8 soft gates, the compositional critic of Eq. 13, packet-free episodes and
-replay; on training seeds 0-2: 100% greedy success on length 10, layer-1 pickup alignment
-1.00 / 1.00 / 0.54, 1.000 / 1.056 / 1.061 x the scripted policy's mean steps). Each of its
+The `default` preset is the M3LSTM agent that came closest to the subgoal-discovery targets
+within the demo's budget (2 x 8 soft gates, the compositional critic of Eq. 13, packet-free
+episodes and replay); docs/experiments/subgoal_discovery.md has the measurements. Each of its
 differences from the literal reading is a field below with a `Departure:` line.
 """
 
@@ -22,6 +23,7 @@ ARCHS = ("m3lstm", "lstm")
 ACTOR_LOSSES = ("policy_gradient", "argmax_advantage")
 CRITIC_TARGETS = ("lambda_return", "max_q")
 CRITICS = ("dueling", "compositional")
+ACTION_CHOICES = ("noisy_argmax_q", "actor")
 
 
 @dataclass
@@ -37,7 +39,7 @@ class Config:
     # (HM-LSTM's slope annealing, rnn/slope.py), off by default.
     slope_end: float = 0.0
     slope_anneal_episodes: int = 50_000   # episodes (all agents) over which it rises
-    peepholes: bool = False
+    peepholes: bool = False           # Sec. 3.4.4: "two layers with peepholes" (dissertation)
     z_bias: float = 0.0               # initial bias of every indicator's pre-activation
     # Fig. 23 gives every layer an indicator; False drops the top layer's (the HM-LSTM's choice:
     # the top layer then only updates when the layer below fires, or copies).
@@ -67,11 +69,16 @@ class Config:
     clip_norm: float = 1.0
     # ---- batch, exploration, replay (lines 3, 7, 8, 19)
     num_agents: int = 8
-    eps_start: float = 0.5            # exploration: share of uniformly random actions (line 7)
+    # lines 7-8 "noisy_argmax_q": a = argmax_a (Q + tau Gumbel), tau the eps schedule below;
+    # "actor" (Departure, the value older checkpoints were trained with): sample the actor's
+    # softmax, eps of the actions uniformly random
+    action_choice: str = "actor"
+    eps_start: float = 0.5            # exploration: noise temperature or uniform share (line 7)
     eps_end: float = 0.0              # 0: 1 / (length + 2), about one random action an episode
     eps_decay_episodes: int = 50_000  # episodes (all agents) over which eps decays to eps_end
     replay_start: float = 0.0         # share of tracks replaying a good trajectory (line 8)
     replay_decay_episodes: int = 20_000
+    replay_max_size: int = 0          # line 2's maximum size, initial states kept (0: no limit)
     # ---- world (line 4)
     start: str = "default"
     p_no_packet: float = 0.0
@@ -86,6 +93,8 @@ class Config:
         check_choice("critic", self.critic, CRITICS)
         check_choice("critic_target", self.critic_target, CRITIC_TARGETS)
         check_choice("actor_loss", self.actor_loss, ACTOR_LOSSES)
+        check_choice("action_choice", self.action_choice, ACTION_CHOICES)
+        check_int("replay_max_size", self.replay_max_size, low=0)
         check_choice("start", self.start, ("default", "random"))
         for h in self.hidden_sizes:
             check_int("hidden_sizes", h, low=1)
@@ -139,9 +148,11 @@ class Config:
         return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
 
 
-# The text names a replay mixing ratio and an intrinsic-reward weight c but gives no values;
-# the dissertation preset turns both on with these choices.
-DISSERTATION = dict(replay_start=0.25, intrinsic_c=0.05)
+# The text names a replay mixing ratio, a replay maximum size and an intrinsic-reward weight c
+# but gives no values; the dissertation preset turns them on with these choices (1,000 initial
+# states is about a fifth of the layouts of lengths 6-15).
+DISSERTATION = dict(peepholes=True, action_choice="noisy_argmax_q", replay_start=0.25,
+                    replay_max_size=1000, intrinsic_c=0.05)
 
 # DUELING: the default agent up to the 28,000-episode demo (dueling critic, fixed lr,
 # exploration down to 0 by 40k episodes); each entry below differs from the literal reading.
@@ -152,7 +163,16 @@ DISSERTATION = dict(replay_start=0.25, intrinsic_c=0.05)
 # (GAE, lambda 0.95) bootstrapped from the online network (target_every 1): the literal
 # argmax-advantage actor and one-step max-Q targets of lines 14 and 16 did not learn in
 # calibration; an advantage actor-critic does.
-# Departure: hidden_sizes (8, 8): 2 x 5 stayed below the targets in calibration (issue 7).
+# Departure: action_choice "actor": the action is sampled from the actor's softmax (its argmax
+# in evaluation), mixed with eps of uniformly random actions, in place of lines 7-8's noisy argmax
+# of the critic's Q; the policy-gradient actor needs actions drawn from its own policy.
+# Departure: the policy-gradient loss treats every action as drawn from pi, with no importance
+# correction: the eps-uniform actions (behaviour (1 - eps) pi + eps / 4) and the replayed actions
+# of line 8 (behaviour: the stored sequence, probability 1) bias the gradient towards them, so
+# replay acts as an imitation term for the shortest trajectories found; both decay to (almost)
+# nothing during training.
+# Departure: replay_max_size 0 (no limit; line 2 sets one but gives no value).
+# Departure: hidden_sizes (8, 8): 2 x 5 stayed below the targets in calibration.
 # Departure: num_agents 32 (the text's 8): the loop over time costs nearly the same for 8 or 32
 # tracks (measured on length 6: 96 episodes/s with 16 tracks, 230 with 32; loaded machine).
 # Departure: lr 3e-3 (Algorithm 1 line 2: 1e-3) and eps from 0.1: faster on this task.
@@ -163,9 +183,9 @@ DISSERTATION = dict(replay_start=0.25, intrinsic_c=0.05)
 DUELING = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=True,
                critic_target="lambda_return", actor_loss="policy_gradient", target_every=1,
                entropy_coef=0.01, num_agents=32, eps_start=0.1, eps_end=0.0,
-               eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3)
+               eps_decay_episodes=40_000, clip_norm=1.0, lr=3e-3, action_choice="actor")
 
-# The compositional preset (the default of issue 7's second search, 6:16000,6-15 to 72,000
+# The compositional preset (an earlier default, 6:16000,6-15 to 72,000
 # episodes): DUELING with the Eq. (13) compositional critic, exploration decayed to 0.01 by 30k
 # episodes and the lr annealed from 3e-3 to 3e-4 over episodes 30k-72k.
 # Measured with `hrl-from-scratch train --preset compositional --schedule 6:16000,6-15
@@ -175,7 +195,7 @@ DUELING = dict(hidden_sizes=(8, 8), prev_action_input=True, prev_reward_input=Tr
 # layer's pickup alignment 0.88 / 1.00 / 0.23 / 0.32 / 0.55; 191-286 s of CPU each (loaded
 # machine). Table 4's layout: no drop on seeds 1 and 3, 1-2 drops at the base on seeds 0, 2, 4.
 # Departure: lr_end 3e-4 (the text keeps lr fixed): annealing let the steps ratio keep falling
-# while the layer-1 indicator stayed on the pickup (the subgoal search of issue 7).
+# while the layer-1 indicator stayed on the pickup (an earlier subgoal search).
 COMPOSITIONAL = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_episodes=30_000,
                      lr_end=3e-4, lr_decay_start=30_000, lr_decay_episodes=42_000)
 
@@ -195,12 +215,12 @@ DEFAULT = dict(COMPOSITIONAL, p_no_packet=0.1, replay_start=0.25, replay_decay_e
 
 # The subgoal preset: the compositional recipe on a longer budget, the lr annealed over episodes
 # 36k-90k (schedule 6:16000,6-15 to 90,000 episodes, 280 s on one idle core).
-# With training seed 1 it met both of issue 7's length-10 targets (1.03 x the scripted steps,
+# With training seed 1 it met both length-10 targets of that search (1.03 x the scripted steps,
 # layer-1 pickup alignment 1.0); seed 0 gave 1.02 x but alignment 0.79 and seed 2 1.036 x but
 # 0.34 (evaluation seed 12345): whether the subgoal is marked still depends on the training seed.
 # Variants tried on seeds 0 and 2 (intrinsic_c 0.05, z_penalty 0.003, lr 1e-2 or 6e-3 decayed
 # from 16k, lr 1e-2 -> 1e-3 over 8k-32k, 64 agents with lr 1e-2 decayed from 16k) did not make
-# it robust (issue 7's closing runs; notebook 07 has the numbers).
+# it robust (notebook 07 has the numbers).
 SUBGOAL = dict(COMPOSITIONAL, lr_decay_start=36_000, lr_decay_episodes=54_000)
 
 PRESETS = {"dissertation": DISSERTATION, "default": DEFAULT, "dueling": DUELING,

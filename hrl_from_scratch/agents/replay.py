@@ -3,7 +3,10 @@
 Line 12 records the action sequence of every episode that reached the goal; the store keeps the
 shortest one per initial layout. Line 8 then lets a track "follow a good trajectory recorded for
 the same initial state" instead of the actor, at a ratio that decays over training (line 19).
-The store is plain arrays so that a checkpoint can hold it exactly.
+Line 2 gives the store a maximum size: once it holds max_size initial states, recording a new
+one drops the state recorded first (first in, first out; a shorter trajectory for a state
+already held replaces it in place). The store is plain arrays, in insertion order, so that a
+checkpoint can hold it exactly.
 """
 
 import numpy as np
@@ -18,9 +21,11 @@ def _key(layout):
 
 
 class TrajectoryStore:
-    """{initial layout: shortest successful action sequence}."""
+    """{initial layout: shortest successful action sequence}, at most max_size entries
+    (0: no limit)."""
 
-    def __init__(self):
+    def __init__(self, max_size=0):
+        self.max_size = check_int("max_size", max_size, low=0)
         self.best = {}
 
     def __len__(self):
@@ -33,6 +38,8 @@ class TrajectoryStore:
             k, n = _key(layouts[i]), int(steps[i])
             if k not in self.best or n < len(self.best[k]):
                 self.best[k] = np.array(actions[:n, i], dtype=np.int64)
+            if self.max_size and len(self.best) > self.max_size:
+                del self.best[next(iter(self.best))]       # the oldest initial state
 
     def get(self, layout):
         return self.best.get(_key(layout))
@@ -45,7 +52,7 @@ class TrajectoryStore:
         return [self.get(lay) if d < ratio else None for lay, d in zip(layouts, draws)]
 
     def state_dict(self):
-        keys = sorted(self.best)
+        keys = list(self.best)          # insertion order: the eviction order survives a reload
         n = max([len(v) for v in self.best.values()], default=0)
         acts = np.full((len(keys), n), -1, dtype=np.int64)
         for j, k in enumerate(keys):

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hrl_from_scratch.agents.action_choice import noisy_argmax_q
 from hrl_from_scratch.envs.vector import VectorTaxi
 
 
@@ -88,7 +89,10 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
             net[k].append(v)
         if info["done"].all():
             break
-        a = choose(pi, eps, rng, greedy)
+        if config.action_choice == "noisy_argmax_q":
+            a = noisy_argmax_q(Q, eps, rng, greedy)         # lines 7-8 literally
+        else:
+            a = choose(pi, eps, rng, greedy)
         t = len(env_rec["actions"])
         for i in np.flatnonzero(followed):
             if t < len(follow[i]):

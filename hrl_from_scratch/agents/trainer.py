@@ -62,7 +62,7 @@ class Trainer:
         self.opt = Adam(self.params, lr=self.config.lr)  # line 1
         self.opt_pred = Adam(self.pred_params, lr=self.config.lr)
         self.rng = np.random.default_rng([seed, 0])
-        self.store = TrajectoryStore()
+        self.store = TrajectoryStore(self.config.replay_max_size)
         self.updates = 0
         self.episodes = 0
         self.history = {k: [] for k in EPISODE_KEYS + UPDATE_KEYS}

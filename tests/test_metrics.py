@@ -154,6 +154,8 @@ def test_summarize_evaluation_by_hand():
     assert out["mean_scripted_steps"] == pytest.approx(40 / 3)
     assert out["boundary_alignment"] == [0.5] and out["best_alignment_layer"] == 0
     assert out["boundary_prf"][0]["tp"] == 1 and out["boundary_prf"][0]["fp"] == 1
+    # 2 firings (z 0.9 > 0.5), 1 within a step of its pickup; 3 pickups: P 1/2, R 1/3, F1 0.4
+    assert out["best_f1_layer"] == 0 and out["best_f1"] == pytest.approx(0.4)
     stats = out["indicators"][0]
     assert stats["mean"] == pytest.approx((28 * 0.5 + 2 * 0.9) / 30)
     assert stats["min"] == 0.5 and stats["max"] == 0.9
@@ -167,6 +169,7 @@ def test_summarize_without_references_or_indicators():
     out = summarize_evaluation([Trace.from_dict(d)])
     assert out["mean_ratio_to_oracle"] is None and out["mean_ratio_to_scripted"] is None
     assert out["boundary_alignment"] == [] and out["best_alignment_layer"] is None
+    assert out["best_f1_layer"] is None and out["best_f1"] is None
     with pytest.raises(ValueError, match="traces: expected at least one Trace"):
         summarize_evaluation([])
 
@@ -175,3 +178,12 @@ def test_best_layer_is_the_most_aligned_and_ties_go_to_the_lowest():
     aligned, off = spike(10, K), spike(10, K + 3)
     traces = [delivery_trace(K, np.stack([off, aligned, aligned], axis=1))]
     assert summarize_evaluation(traces)["best_alignment_layer"] == 1
+
+
+def test_best_f1_layer_is_the_crispest_indicator():
+    crisp = np.full(10, 0.1)
+    crisp[K] = 0.9
+    busy = np.full(10, 0.9)          # above 0.5 everywhere: recall 1, precision 1/10
+    out = summarize_evaluation([delivery_trace(K, np.stack([busy, crisp], axis=1))])
+    assert out["best_f1_layer"] == 1 and out["best_f1"] == 1.0
+    assert out["boundary_prf"][0]["f1"] == pytest.approx(2 * 0.1 / 1.1)

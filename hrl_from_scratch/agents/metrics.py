@@ -155,7 +155,10 @@ def summarize_evaluation(traces, oracle_steps=None, scripted_steps=None, thresho
 
     mean_ratio_to_oracle / _to_scripted: mean over episodes of T / that policy's steps on the
     same episode (unclipped); mean_scripted_steps lets the "<= 1.05 x scripted mean" target be
-    read directly. Per-layer lists: boundary_alignment, boundary_prf, firing_rates, indicators.
+    read directly. Per-layer lists: boundary_alignment, boundary_prf (the indicator thresholded
+    at `threshold` against the pickup within `tolerance` steps: precision, recall, F1, the
+    subgoal-discovery measure), firing_rates, indicators; best_f1_layer and best_f1 name the
+    layer whose indicator marks the pickup best and its F1.
     """
     if len(traces) == 0:
         raise ValueError("traces: expected at least one Trace, got none")
@@ -175,6 +178,9 @@ def summarize_evaluation(traces, oracle_steps=None, scripted_steps=None, thresho
     scored = [(a, -k) for k, a in enumerate(out["boundary_alignment"]) if a is not None]
     out["best_alignment_layer"] = -max(scored)[1] if scored else None  # ties: lowest layer
     out["boundary_prf"] = [boundary_prf(traces, k, threshold, tolerance) for k in layers]
+    f1 = [(p["f1"], -k) for k, p in enumerate(out["boundary_prf"]) if p["f1"] is not None]
+    out["best_f1_layer"] = -max(f1)[1] if f1 else None  # ties: lowest layer
+    out["best_f1"] = max(f1)[0] if f1 else None
     out["firing_rates"] = [firing_rates(traces, k, threshold, tolerance) for k in layers]
     out["indicators"] = [indicator_stats(traces, k) for k in layers]
     return out

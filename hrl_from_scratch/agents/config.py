@@ -201,9 +201,10 @@ COMPOSITIONAL = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_ep
 
 # The default preset (what `hrl-from-scratch demo` trains, 6:16000,6-15 to 72,000 episodes):
 # COMPOSITIONAL with a tenth of the episodes packet-free and Algorithm 1 line 8's replay.
-# Measured as above (`--preset default`), training seeds 0 / 1 / 2, evaluation seed 12345 (777
-# within 0.002): 100% success; mean steps over the scripted 1.000 / 1.056 / 1.061; layer-1
-# pickup alignment 1.00 / 1.00 / 0.54; no drop on Table 4's layout on any of them; 274-281 s of
+# Measured as above with the earlier per-layer segment critic and without z_bias and slope
+# annealing, training seeds 0 / 1 / 2, evaluation seed 12345 (777 within 0.002): 100% success;
+# mean steps over the scripted 1.000 / 1.056 / 1.061; layer-1 pickup alignment 1.00 / 1.00 /
+# 0.54; no drop on Table 4's layout on any of them; 274-281 s of
 # CPU each (loaded machine). With replay decayed over 40k episodes instead: 1.000 / 1.031 /
 # 1.064, alignment 1.00 / 0.88 / 0.66, 19 drops on seed 0.
 # Departure: p_no_packet 0.1 (the text's training episodes always have a packet): Table 5's
@@ -211,7 +212,13 @@ COMPOSITIONAL = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_ep
 # fails (COMPOSITIONAL's seeds 0, 2, 4); with empty tracks in training it patrols.
 # Departure: replay_start 0.25, decayed over 60k episodes (the text gives no ratio): it keeps
 # seed 2 off the plateau where the packet lies behind the base (p_no_packet alone: 79% success).
-DEFAULT = dict(COMPOSITIONAL, p_no_packet=0.1, replay_start=0.25, replay_decay_episodes=60_000)
+# Departure: z_bias -0.5 and the hard-sigmoid slope annealed from 1 to 5 over 64,000 episodes
+# (the text gives neither): indicators that start mostly shut and sharpen as training goes on
+# (docs/experiments/subgoal_discovery.md has the runs with and without them). With the Eq. (13)
+# telescoping critic and Eq. (7)'s segments, `--preset default` gives on training seeds 0 / 1 / 2
+# (evaluation as above): the numbers are in the experiments page.
+DEFAULT = dict(COMPOSITIONAL, p_no_packet=0.1, replay_start=0.25, replay_decay_episodes=60_000,
+               z_bias=-0.5, slope_end=5.0, slope_anneal_episodes=64_000)
 
 # The subgoal preset: the compositional recipe on a longer budget, the lr annealed over episodes
 # 36k-90k (schedule 6:16000,6-15 to 90,000 episodes, 280 s on one idle core).

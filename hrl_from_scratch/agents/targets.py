@@ -40,7 +40,8 @@ def lambda_returns(r, V, term, end, mask, gamma, lam):
 
 
 def segment_returns(r, boundary, end, mask, gamma):
-    """Eq. (7)'s segments: the discounted reward from t to the end of the segment containing t,
+    """Eq. (7): z^l_t = 1 selects FLUSH at t + 1, so a segment closes at its firing step; the
+    discounted reward from t to the end of the segment holding t is
     G_t = r_t + gamma (1 - end_t) (1 - boundary_t) G_{t+1}.
 
     boundary (T, B) marks the steps whose indicator fired: z^l_t = 1 selects FLUSH at t + 1

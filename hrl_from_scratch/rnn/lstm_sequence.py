@@ -52,7 +52,9 @@ def sequence_forward(p, x, h0, m0, peepholes):
     xW = x.reshape(T * B, D) @ p["W"]
     xW += p["b"]
     Y[...] = xW.reshape(T, B, 4, H).transpose(0, 2, 1, 3)
-    U4 = np.ascontiguousarray(_gate_major(p["U"], H))                 # (4, H, H)
+    # a copy, always: U4[:3] is halved in place below, and for H = 1 the gate-major view is
+    # already contiguous, so np.ascontiguousarray would hand back p["U"]'s own memory
+    U4 = _gate_major(p["U"], H).copy()                                # (4, H, H)
     hU = np.empty((4, B, H), dt)
     hs, ms = np.empty((T + 1, B, H), dt), np.empty((T + 1, B, H), dt)
     tanh_m = np.empty((T, B, H), dt)

@@ -1,7 +1,8 @@
 """The `hrl-from-scratch` command line (also `python -m hrl_from_scratch`).
 
-    hrl-from-scratch gradcheck [--case NAME]   every registered gradient check, as one table
-    hrl-from-scratch equations                 the index of Eqs. (1)-(13) and where they live
+    hrl-from-scratch gradcheck [--case NAME] [--verbose] [--list]
+                                               every registered gradient check, one line a case
+    hrl-from-scratch equations                 the index of Eqs. (1)-(13) and Algorithm 1
     hrl-from-scratch demo [--fast] [--out DIR] the main job: train the taxi agent with the
                                                curriculum, print Tables 3 and 5, write figures
     hrl-from-scratch train --length 6 [--max-length 15] --agents 8 --episodes N --seed S
@@ -10,47 +11,79 @@
     hrl-from-scratch bench [--quick] [--out FILE.md] [--threads N]
                                                timings beside PyTorch, as markdown tables
 
-Bad arguments print one line and exit 2 (argparse's convention); a failed check exits 1.
+Every argument is checked before any work starts (cli_checks.py): a bad one prints one line
+naming the flag, the value and what is expected, and exits 2 (argparse's convention); a failed
+gradient check exits 1.
 """
 
 import argparse
 import json
 import os
 import sys
+import time
 
+from hrl_from_scratch.cli_checks import (
+    MAX_AGENTS,
+    MAX_EPISODES,
+    MAX_EVAL_EPISODES,
+    ArgumentError,
+    check_checkpoint_file,
+    check_length,
+    check_out_folder,
+    check_range,
+    int_flag,
+    parse_hidden,
+    parse_schedule,
+    parse_set,
+    whole_batches,
+)
+from hrl_from_scratch.cli_tables import case_rows, case_summary, evaluation_text, format_table
 
-def _format_table(header, rows):
-    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
-    line = "  ".join("{:<%d}" % w for w in widths)
-    out = [line.format(*header), line.format(*("-" * w for w in widths))]
-    out.extend(line.format(*map(str, r)) for r in rows)
-    return "\n".join(out)
+SEED_MAX = 2**63 - 1
 
 
 def cmd_gradcheck(args):
     from hrl_from_scratch.cases import load_all_cases
-    from hrl_from_scratch.core.gradcheck import run_case
+    from hrl_from_scratch.core.gradcheck import case_module, closest_cases, run_case
 
     names = load_all_cases()
+    if args.list:
+        print(format_table(("case", "module"), [(n, case_module(n).rsplit(".", 1)[-1])
+                                                for n in names]))
+        return 0
     if args.case is not None and args.case not in names:
-        print(f"error: --case: expected one of {names}, got {args.case!r}", file=sys.stderr)
-        return 2
-    rows, failed = [], 0
-    for name in [args.case] if args.case else names:
-        for r in run_case(name):
-            failed += not r.passed
-            rows.append((r.case, r.name, f"{r.max_rel_error:.2e}", f"{r.tol:.0e}",
-                         "pass" if r.passed else "FAIL"))
-    print(_format_table(("case", "parameter or input", "max rel error", "tol", "result"), rows))
-    print(f"\n{len(rows) - failed} passed, {failed} failed")
-    return 1 if failed else 0
+        close = closest_cases(args.case)
+        hint = f"the closest are {', '.join(close)}" if close else "no name is close"
+        return _fail(f"--case: no case named {args.case!r}; {hint} (--list shows all "
+                     f"{len(names)})")
+    todo = [args.case] if args.case else names
+    width = max(len(n) for n in todo)
+    failed_cases, rows = 0, 0
+    for k, name in enumerate(todo, 1):
+        print(f"[{k:>{len(str(len(todo)))}}/{len(todo)}] {name:<{width}}  ", end="", flush=True)
+        t0 = time.perf_counter()
+        results = run_case(name)
+        bad = any(not r.passed for r in results)
+        failed_cases += bad
+        rows += len(results)
+        print(f"{case_summary(results)}  ({time.perf_counter() - t0:.1f} s)", flush=True)
+        if args.verbose or bad:
+            print("    " + case_rows(results).replace("\n", "\n    "), flush=True)
+    print(f"\n{len(todo)} cases, {rows} checks: {len(todo) - failed_cases} cases passed, "
+          f"{failed_cases} failed.\nA check compares the analytic gradient of one parameter or "
+          f"input with central differences; its number is the worst entry's relative error "
+          f"|a - n| / (|a| + |n|).")
+    return 1 if failed_cases else 0
 
 
 def cmd_equations(args):
-    from hrl_from_scratch.core.equations import EQUATIONS
+    from hrl_from_scratch.core.equations import ALGORITHM_1, EQUATIONS
 
     rows = [(f"({e.number})", e.statement, e.target or "-", e.status) for e in EQUATIONS]
-    print(_format_table(("eq.", "statement", "where it lives", "status"), rows))
+    print(format_table(("eq.", "statement", "where it lives", "status"), rows))
+    print("\nAlgorithm 1 (the taxi actor-critic), line by line")
+    print(format_table(("line", "statement", "where it lives"),
+                       [(a.line, a.statement, a.target) for a in ALGORITHM_1]))
     return 0
 
 
@@ -60,74 +93,110 @@ def _fail(message):
 
 
 def _check_common(args):
-    """One clear line for the argument errors shared by train and evaluate (None if fine)."""
-    if getattr(args, "length", 4) < 4:
-        return f"--length: expected an integer >= 4 (the shortest track), got {args.length}"
-    if getattr(args, "max_length", None) is not None and args.max_length < args.length:
-        return f"--max-length: expected >= --length {args.length}, got {args.max_length}"
-    if getattr(args, "agents", None) is not None and args.agents < 1:
-        return f"--agents: expected an integer >= 1, got {args.agents}"
-    if getattr(args, "episodes", 1) < 1:
-        return f"--episodes: expected an integer >= 1, got {args.episodes}"
-    if getattr(args, "seed", 0) < 0:
-        return f"--seed: expected an integer >= 0, got {args.seed}"
-    return None
+    """The ranges shared by train and evaluate; ArgumentError naming the flag."""
+    check_length("--length", getattr(args, "length", None))
+    if getattr(args, "max_length", None) is not None:
+        check_length("--max-length", args.max_length)
+        if args.max_length < args.length:
+            raise ArgumentError(f"--max-length: expected >= --length {args.length}, got "
+                                f"{args.max_length}")
+    check_range("--agents", getattr(args, "agents", None), 1, MAX_AGENTS)
+    check_range("--seed", getattr(args, "seed", None), 0, SEED_MAX)
 
 
 def cmd_demo(args):
     from hrl_from_scratch.demo import run_demo
 
     out = args.out or os.path.join("runs", "demo-fast" if args.fast else "demo")
+    try:
+        check_range("--seed", args.seed, 0, SEED_MAX)
+        if os.path.exists(out) and not os.path.isdir(out):
+            raise ArgumentError(f"--out: expected a folder, got {out!r}, which is a file")
+    except ArgumentError as e:
+        return _fail(str(e))
     run_demo(out, fast=args.fast, seed=args.seed, progress=not args.no_progress)
     return 0
 
 
-def cmd_train(args):
+def _train_setup(args):
+    """Every check of `train`, then the Trainer (fresh or resumed) and the episode target."""
     from hrl_from_scratch.agents.config import Config
     from hrl_from_scratch.agents.curriculum import Schedule
-    from hrl_from_scratch.agents.trainer import Trainer, checkpoint_path
+    from hrl_from_scratch.agents.trainer import Trainer
     from hrl_from_scratch.core.io import CheckpointError
 
-    problem = _check_common(args)
-    if problem:
-        return _fail(problem)
-    path = checkpoint_path(args.out)
-    try:
-        if args.resume:
-            if not os.path.exists(path):
-                return _fail(f"--resume: no checkpoint at {path!r} to resume from")
+    _check_common(args)
+    check_range("--episodes", args.episodes, 1, MAX_EPISODES)
+    check_range("--first-episodes", args.first_episodes, 0, MAX_EPISODES)
+    if args.first_episodes and args.max_length is None:
+        raise ArgumentError(f"--first-episodes: only used with --max-length (episodes on "
+                            f"--length before random lengths), got {args.first_episodes} "
+                            f"without it")
+    path = check_out_folder("--out", args.out, args.resume)
+    if args.resume:
+        try:
             trainer = Trainer.load(path)
-        else:
-            if args.schedule:
-                schedule = Schedule.parse(args.schedule)
-            elif args.max_length is None:
-                schedule = Schedule.fixed(args.length)
-            elif args.first_episodes:
-                schedule = Schedule.curriculum(args.first_episodes, args.length, args.max_length)
-            else:
-                schedule = Schedule.fixed(args.length, args.max_length)
-            overrides = {"arch": args.arch}
-            if args.agents is not None:
-                overrides["num_agents"] = args.agents
-            if args.hidden:
-                overrides["hidden_sizes"] = tuple(int(h) for h in args.hidden.split(","))
-            elif args.arch == "lstm":
-                overrides["hidden_sizes"] = (16,)
-            if args.gating:
-                overrides["gating"] = args.gating
-            if args.set:
-                for item in args.set:
-                    key, _, value = item.partition("=")
-                    overrides[key] = json.loads(value)
-            trainer = Trainer(Config.preset(args.preset, **overrides), schedule, args.seed)
-    except (ValueError, CheckpointError) as e:
+        except CheckpointError as e:
+            raise ArgumentError(f"--resume: {e}") from None
+        if args.episodes <= trainer.episodes:
+            raise ArgumentError(f"--episodes: counted from the start of the run, and {path!r} "
+                                f"has run {trainer.episodes}; expected more than that, got "
+                                f"{args.episodes}")
+        return trainer, path
+    if args.schedule:
+        schedule = parse_schedule(args.schedule)
+    elif args.max_length is None:
+        schedule = Schedule.fixed(args.length)
+    elif args.first_episodes:
+        schedule = Schedule.curriculum(args.first_episodes, args.length, args.max_length)
+    else:
+        schedule = Schedule.fixed(args.length, args.max_length)
+    overrides = {"arch": args.arch}
+    if args.agents is not None:
+        overrides["num_agents"] = args.agents
+    if args.hidden:
+        overrides["hidden_sizes"] = parse_hidden(args.hidden, args.arch)
+    elif args.arch == "lstm":
+        overrides["hidden_sizes"] = (16,)
+    if args.gating:
+        overrides["gating"] = args.gating
+    sets = parse_set(args.set)
+    overrides.update(sets)
+    try:
+        config = Config.preset(args.preset, **overrides)
+    except ValueError as e:    # a value out of its range: name the flag it came from
+        key = str(e).split(":", 1)[0]
+        flag = {"hidden_sizes": "--hidden", "num_agents": "--agents", "arch": "--arch"}.get(key)
+        flag = "--set" if key in sets else (flag or "--set")
+        raise ArgumentError(f"{flag}: {e}") from None
+    return Trainer(config, schedule, args.seed), path
+
+
+def cmd_train(args):
+    try:
+        trainer, path = _train_setup(args)
+    except ArgumentError as e:
         return _fail(str(e))
+    B, done = trainer.config.num_agents, trainer.episodes
+    target = whole_batches(args.episodes, done, B)
     print(f"training {trainer.config.arch} {trainer.config.hidden_sizes} on {trainer.schedule} "
-          f"with {trainer.config.num_agents} agents, seed {trainer.seed}; checkpoint: {path}")
-    trainer.train(args.episodes, out=args.out, progress=not args.no_progress)
-    s, r = trainer.recent()
-    print(f"done: {trainer.episodes} episodes, {trainer.updates} updates; last 200 episodes: "
-          f"success {s:.3f}, length/oracle {r:.3f}; checkpoint: {path}")
+          f"with {B} agents, seed {trainer.seed}; checkpoint: {path}")
+    if target != args.episodes:
+        print(f"note: every update runs one episode on each of the {B} agents, so --episodes "
+              f"{args.episodes} is rounded up to {target} ({(target - done) // B} updates"
+              f"{f' after the {done} already run' if done else ''})")
+    logged = len(trainer.history["success"])
+    trainer.train(target, out=args.out, progress=not args.no_progress)
+    ran = trainer.episodes - done
+    n = min(200, len(trainer.history["success"]) - logged)
+    if n:
+        s, r = trainer.recent(n)
+        result = (f"last {n} episodes with a packet: success {s:.3f}, steps/oracle {r:.3f} "
+                  f"(each capped at 2)")
+    else:
+        result = "no episode with a packet in this run"
+    print(f"done: {ran} episodes in this run ({trainer.episodes} in total), {trainer.updates} "
+          f"updates; {result}; checkpoint: {path}")
     return 0
 
 
@@ -136,28 +205,23 @@ def cmd_evaluate(args):
     from hrl_from_scratch.agents.trainer import Trainer
     from hrl_from_scratch.core.io import CheckpointError
 
-    problem = _check_common(args)
-    if problem:
-        return _fail(problem)
     try:
-        tr = Trainer.load(args.checkpoint)
-    except (CheckpointError, KeyError, ValueError) as e:
-        return _fail(f"CHECKPOINT: cannot read {args.checkpoint!r}: {e}")
+        _check_common(args)
+        check_range("--episodes", args.episodes, 1, MAX_EVAL_EPISODES)
+        check_checkpoint_file("CHECKPOINT", args.checkpoint)
+        try:
+            tr = Trainer.load(args.checkpoint)
+        except CheckpointError as e:
+            raise ArgumentError(f"CHECKPOINT: cannot read {args.checkpoint!r}: {e}") from None
+    except ArgumentError as e:
+        return _fail(str(e))
     report = evaluate_agent(tr.agent, tr.predictor, tr.config, args.length, args.episodes,
                             args.seed, no_packet=args.no_packet)
     if args.json:
         print(json.dumps(report))
         return 0
-    for k, v in report.items():
-        print(f"{k}: {json.dumps(v)}")
+    print(evaluation_text(report, tr.config.max_steps_factor * args.length))
     return 0
-
-
-def _nonneg_int(text):
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -170,14 +234,11 @@ class _Parser(argparse.ArgumentParser):
 def cmd_bench(args):
     from hrl_from_scratch.bench.timing import pin_numpy_threads
 
-    if args.threads < 1:
-        print(f"error: --threads: expected an integer >= 1, got {args.threads}", file=sys.stderr)
-        return 2
+    if not 1 <= args.threads <= 256:
+        return _fail(f"--threads: expected an integer from 1 to 256, got {args.threads}")
     folder = os.path.dirname(os.path.abspath(args.out)) if args.out is not None else None
     if folder is not None and not (os.path.isdir(folder) and os.access(folder, os.W_OK)):
-        print(f"error: --out: expected a file in an existing, writable folder, got {args.out!r}",
-              file=sys.stderr)
-        return 2
+        return _fail(f"--out: expected a file in an existing, writable folder, got {args.out!r}")
     pin_numpy_threads(args.threads)   # only effective before NumPy's first import: done here
     from hrl_from_scratch.bench.run import run_bench
 
@@ -200,49 +261,55 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("gradcheck", help="run the numerical gradient checks")
     p.add_argument("--case", default=None, help="run only this registered case")
+    p.add_argument("--verbose", action="store_true", help="every row of every case")
+    p.add_argument("--list", action="store_true", help="list the cases in the order they run")
     p.set_defaults(func=cmd_gradcheck)
     p = sub.add_parser("equations", help="print the equation index")
     p.set_defaults(func=cmd_equations)
     p = sub.add_parser("demo", help="the main job: train the taxi agent, print Tables 3 and 5")
     p.add_argument("--fast", action="store_true", help="a short run (for tests)")
     p.add_argument("--out", default=None, help="output folder (default runs/demo)")
-    p.add_argument("--seed", type=_nonneg_int, default=0)
+    p.add_argument("--seed", type=int_flag, default=0)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_demo)
     p = sub.add_parser("train", help="train a taxi actor-critic (Algorithm 1)")
-    p.add_argument("--length", type=_nonneg_int, default=6)
-    p.add_argument("--max-length", type=_nonneg_int, default=None,
+    p.add_argument("--length", type=int_flag, default=6)
+    p.add_argument("--max-length", type=int_flag, default=None,
                    help="random lengths length..max-length (after --first-episodes on length)")
-    p.add_argument("--first-episodes", type=_nonneg_int, default=0,
+    p.add_argument("--first-episodes", type=int_flag, default=0,
                    help="curriculum: episodes on --length before random lengths")
-    p.add_argument("--schedule", default=None, help="e.g. '6:16000,6-15' (overrides lengths)")
-    p.add_argument("--agents", type=_nonneg_int, default=None,
+    p.add_argument("--schedule", default=None, help="phases 'L[-M][:EPISODES],...', e.g. '6:16000,6-15' (16,000 "
+                        "episodes on length 6, then lengths 6-15); lengths 4 to 200; overrides "
+                        "--length and --max-length")
+    p.add_argument("--agents", type=int_flag, default=None,
                    help="parallel agents (default: the preset's, 32 for 'default')")
-    p.add_argument("--episodes", type=_nonneg_int, default=20_000,
-                   help="total episodes (all agents), counted from the start of the run")
-    p.add_argument("--seed", type=_nonneg_int, default=0)
+    p.add_argument("--episodes", type=int_flag, default=20_000,
+                   help="total episodes (all agents), counted from the start of the run; "
+                        "rounded up to whole batches of --agents")
+    p.add_argument("--seed", type=int_flag, default=0)
     p.add_argument("--out", required=True, help="folder for checkpoint.npz")
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
     p.add_argument("--arch", choices=("m3lstm", "lstm"), default="m3lstm")
     p.add_argument("--preset", choices=tuple(PRESETS), default="default")
     p.add_argument("--hidden", default=None, help="hidden sizes, e.g. '8,8' or '16'")
     p.add_argument("--gating", choices=("soft", "discrete"), default=None)
-    p.add_argument("--set", action="append", default=None, metavar="KEY=JSON",
-                   help="override any Config field, e.g. --set entropy_coef=0.02")
+    p.add_argument("--set", action="append", default=None, metavar="KEY=VALUE",
+                   help="override any Config field: JSON for numbers, true/false and "
+                        "lists, a bare word for strings (--set critic=dueling)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_train)
     p = sub.add_parser("evaluate", help="greedy evaluation of a checkpoint on fresh episodes")
     p.add_argument("checkpoint")
-    p.add_argument("--length", type=_nonneg_int, default=10)
-    p.add_argument("--episodes", type=_nonneg_int, default=1000)
-    p.add_argument("--seed", type=_nonneg_int, default=1)
+    p.add_argument("--length", type=int_flag, default=10)
+    p.add_argument("--episodes", type=int_flag, default=1000)
+    p.add_argument("--seed", type=int_flag, default=1)
     p.add_argument("--no-packet", action="store_true", help="episodes without a packet")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_evaluate)
     p = sub.add_parser("bench", help="time forward+backward passes beside PyTorch (markdown)")
     p.add_argument("--quick", action="store_true", help="fewer repeats (under two minutes)")
     p.add_argument("--out", default=None, metavar="FILE.md", help="also write the tables here")
-    p.add_argument("--threads", type=int, default=1, help="threads for NumPy and torch (1)")
+    p.add_argument("--threads", type=int_flag, default=1, help="threads for NumPy and torch (1)")
     p.set_defaults(func=cmd_bench)
     return parser
 

@@ -204,7 +204,8 @@ class Trainer:
         return float(np.mean(s)), float(np.mean(np.minimum(r, 2.0)))
 
     def train(self, episodes, out=None, progress=True, until_success=None, window=400):
-        """Run updates until `episodes` episodes in total (all agents). out: folder for
+        """Run updates until at least `episodes` episodes in total (all agents; every update
+        runs one episode per agent, so the count is rounded up to whole batches). out: folder for
         checkpoint.npz, written every config.checkpoint_every updates and at the end.
         until_success: stop early once the recent success rate (last `window`) reaches it."""
         episodes = check_int("episodes", episodes, low=0)
@@ -246,10 +247,25 @@ class Trainer:
 
     @classmethod
     def load(cls, path, schedule=None):
+        """The trainer saved at `path`; CheckpointError (naming the reason) for any other file."""
         ck = load_checkpoint(path)
         if ck.config.get("kind") != "taxi_actor_critic":
-            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is not a taxi actor-critic "
-                                  f"checkpoint")
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a checkpoint of this "
+                                  f"library but not of a taxi actor-critic trainer (kind "
+                                  f"{ck.config.get('kind')!r})")
+        try:
+            return cls._from_checkpoint(ck, schedule)
+        except KeyError as e:
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is not a checkpoint of this "
+                                  f"library's trainer: the entry {e} is missing") from None
+        except ValueError as e:
+            if isinstance(e, CheckpointError):
+                raise
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is not a checkpoint of this "
+                                  f"library's trainer: {e}") from None
+
+    @classmethod
+    def _from_checkpoint(cls, ck, schedule):
         sched = Schedule.parse(ck.config["schedule"]) if schedule is None else schedule
         tr = cls(Config.from_dict(ck.config["agent_config"]), sched, ck.config["seed"])
         section = lambda p: {k[len(p):]: v for k, v in ck.params.items() if k.startswith(p)}  # noqa: E731

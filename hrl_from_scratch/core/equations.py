@@ -1,8 +1,10 @@
-"""The index from each numbered equation (1)-(13) of the dissertation to the code implementing it.
+"""The index from each numbered equation (1)-(13) of the dissertation, and from each line of its
+Algorithm 1 (Sec. 3.4.3), to the code implementing it.
 
 `target` is a dotted path "package.module:Object.attribute"; None means the equation's issue has
-not landed yet and the entry shows as pending. tests/test_equations.py imports every target and
-checks that its docstring starts by citing the equation's number.
+not landed yet and the entry shows as pending. tests/test_equations.py imports every target,
+checks that an equation's docstring starts by citing the equation's number, and that every line
+of Algorithm 1 resolves to a function, class or method.
 """
 
 import importlib
@@ -27,7 +29,8 @@ EQUATIONS = [
              "hrl_from_scratch.rbm.cd:cd_gradient"),
     Equation(3, "P(s, a | theta) = prod_k p_k(s, a | theta_k) / sum_a' prod_k p_k(s, a' | theta_k)",
              "hrl_from_scratch.rbm.exact:poe_conditional"),
-    Equation(4, "P(v) = exp(-F(v)) / sum_v' exp(-F(v'))",
+    Equation(4, "P(v) = exp(-F(v)) / sum_v' exp(-F(v'))  (conditional form for the CRBM: "
+                "P(v | u) with F(v | u))",
              "hrl_from_scratch.rbm.exact:log_likelihood"),
     Equation(5, "F(v) = -log sum_h exp(-E(v, h))  (free energy)",
              "hrl_from_scratch.rbm.rbm:RBM.free_energy"),
@@ -40,16 +43,66 @@ EQUATIONS = [
              "hrl_from_scratch.rnn.m3lstm_step:hidden_update"),
     Equation(9, "(f, i, o, g, z) = (sigm, sigm, sigm, tanh, hard_sigm)(s_rec + s_td + s_bu + b)",
              "hrl_from_scratch.rnn.m3lstm_step:gates"),
-    Equation(10, "s_rec = U h_{t-1}^l; s_td = z_{t-1}^l U_td h_{t-1}^{l+1}; "
-                 "s_bu = z_t^{l-1} W h_t^{l-1}",
+    Equation(10, "s_rec = U^l h_{t-1}^l (the text's U_t^l read as U^l, one matrix for all t); "
+                 "s_td = z_{t-1}^l U_td h_{t-1}^{l+1}; s_bu = z_t^{l-1} W h_t^{l-1}",
              "hrl_from_scratch.rnn.m3lstm_step:pre_activation"),
     Equation(11, "V(s) = max_a (R(s) + gamma sum_s' P(s'|s,a) V(s')); Q-learning update",
              "hrl_from_scratch.agents.tabular:value_iteration"),
     Equation(12, "Q(s, a) = V(s) + A(s, a)  (dueling decomposition)",
              "hrl_from_scratch.core.layers:DuelingHead.forward"),
-    Equation(13, "V^s = sum_l V_l^s; "
-                 "V_l^s = sum_options V_{l-1,o}^s + sum_{t in segment} r gamma^t",
+    Equation(13, "V^s = sum_l V_l^s, read as a telescoping sum that counts every reward once: "
+                 "V_1 = discounted reward to the end of the current layer-1 segment; V_l "
+                 "(1 < l < L) = from the end of the current layer-(l-1) segment to the end of "
+                 "the current layer-l segment; V_L = the rest of the episode; "
+                 "Q = sum_l V_l + A - mean A regressed on the return the parts add up to",
              "hrl_from_scratch.agents.networks:CompositionalCritic.forward"),
+]
+
+
+@dataclass(frozen=True)
+class AlgorithmLine:
+    line: str
+    statement: str
+    target: str
+
+
+# Algorithm 1 ("High level pseudo code for training", Sec. 3.4.3), the text's wording shortened.
+ALGORITHM_1 = [
+    AlgorithmLine("1", "initialize networks: actor, critic, predictor; replay store; Adam",
+                  "hrl_from_scratch.agents.trainer:Trainer.__init__"),
+    AlgorithmLine("2", "lr 0.001, gamma 0.95, penalty -0.05, max steps, replay size and ratio",
+                  "hrl_from_scratch.agents.config:Config"),
+    AlgorithmLine("3", "for trail in trails", "hrl_from_scratch.agents.trainer:Trainer.train"),
+    AlgorithmLine("4", "initialize the world: track length, cart, packet and base positions",
+                  "hrl_from_scratch.envs.taxi_rules:sample_layout"),
+    AlgorithmLine("5", "for steps until goal or max steps",
+                  "hrl_from_scratch.agents.rollout:collect"),
+    AlgorithmLine("6", "s = the observable features of the factored state",
+                  "hrl_from_scratch.envs.taxi_rules:observe"),
+    AlgorithmLine("7", "q = max(Q(s, [a]) = V + A) with some noise added",
+                  "hrl_from_scratch.agents.rollout:choose"),
+    AlgorithmLine("8", "a = argmax(A(s)), or a = good trajectories(s_0, s)",
+                  "hrl_from_scratch.agents.replay:TrajectoryStore.choose"),
+    AlgorithmLine("9", "s' = world(a)", "hrl_from_scratch.envs.taxi_rules:transition"),
+    AlgorithmLine("10", "s'', r = S(s, a), the predictor",
+                  "hrl_from_scratch.agents.actor_critic:predictor_step"),
+    AlgorithmLine("11", "r' = r + c * error(s - s')",
+                  "hrl_from_scratch.agents.trainer:Trainer.update"),
+    AlgorithmLine("12", "if goal, break; record the trajectory (s_0, [a])",
+                  "hrl_from_scratch.agents.replay:TrajectoryStore.record"),
+    AlgorithmLine("13", "for reverse steps", "hrl_from_scratch.agents.targets:max_q_targets"),
+    AlgorithmLine("14", "q*(s, a, t) = r(t) + gamma * max(q(s, a, t + 1))",
+                  "hrl_from_scratch.agents.targets:max_q_targets"),
+    AlgorithmLine("15", "error(q, t) = q*(s, a, t) - Q(s, a, t)",
+                  "hrl_from_scratch.agents.losses:critic_loss"),
+    AlgorithmLine("16", "error(a, t) = a(t) - argmax(A(t))",
+                  "hrl_from_scratch.agents.losses:argmax_advantage_loss"),
+    AlgorithmLine("17", "error(s, t) = s(t) - S(t)",
+                  "hrl_from_scratch.agents.losses:predictor_loss"),
+    AlgorithmLine("18", "gradient descent on Q, A, S with the errors above",
+                  "hrl_from_scratch.core.optim:Adam.step"),
+    AlgorithmLine("19", "adjust the exploration noise and the replay mixing",
+                  "hrl_from_scratch.agents.trainer:Trainer.exploration"),
 ]
 
 

@@ -17,6 +17,7 @@ Every cell registers a case with `@register_case(name)`; `hrl-from-scratch gradc
 tests run the same registry, so a cell without a case stands out.
 """
 
+import difflib
 from dataclasses import dataclass
 
 import numpy as np
@@ -175,8 +176,23 @@ def registered_cases():
     return list(_REGISTRY)
 
 
+def case_module(name):
+    """The dotted name of the module that registered the case."""
+    return _REGISTRY[name].__module__
+
+
+def closest_cases(name, n=5):
+    """The registered names closest to `name` (difflib), for an error message."""
+    names = registered_cases()
+    close = difflib.get_close_matches(name, names, n=n, cutoff=0.6)
+    return close or [c for c in names if name.lower() in c][:n]
+
+
 def run_case(name):
     """Run one registered case and return its CheckResult rows."""
     if name not in _REGISTRY:
-        raise ValueError(f"case: expected one of {registered_cases()}, got {name!r}")
+        close = closest_cases(name)
+        hint = f"closest: {', '.join(close)}" if close else "none is close"
+        raise ValueError(f"case: no registered case {name!r} ({hint}; "
+                         f"{len(_REGISTRY)} cases registered)")
     return _REGISTRY[name]()

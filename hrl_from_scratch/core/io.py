@@ -10,7 +10,9 @@ Layout inside the archive (plain arrays only, no pickle):
 
 Writes are atomic: the archive goes to a temporary file in the same folder, is flushed to disk,
 and only then replaces the target with os.replace, so an interrupted write leaves the old
-checkpoint intact. Reads use allow_pickle=False, so a file that carries pickled objects is refused.
+checkpoint intact. Reads use allow_pickle=False, so a file that carries pickled objects is refused
+(unpickling can run arbitrary code); any file that is not a checkpoint is reported as "not a
+checkpoint of this library" with the reason.
 """
 
 import json
@@ -25,7 +27,8 @@ FORMAT = 1
 
 
 class CheckpointError(ValueError):
-    """A checkpoint file that cannot be read: missing, truncated, pickled, or of another format."""
+    """A checkpoint file that cannot be read: missing, a directory, truncated, pickled, or of
+    another format or architecture."""
 
 
 @dataclass
@@ -87,31 +90,63 @@ def save_checkpoint(path, params, config=None, rng=None, optim=None, extra=None)
     return path
 
 
-def load_checkpoint(path):
-    """Read a checkpoint written by save_checkpoint; any unreadable file raises CheckpointError."""
-    path = os.fspath(path)
+NOT_OURS = "is not a checkpoint of this library"
+
+
+def _refuse(path, reason):
+    return CheckpointError(f"checkpoint: {path!r} {NOT_OURS}: {reason}")
+
+
+def _check_is_archive(path):
+    """CheckpointError unless `path` is a file holding a zip archive (what np.savez writes)."""
+    if os.path.isdir(path):
+        found = sorted(f for f in os.listdir(path) if f.endswith(".npz"))
+        inside = f" (it holds {', '.join(found)})" if found else ""
+        raise CheckpointError(f"checkpoint: {path!r} is a directory; expected the checkpoint "
+                              f"file inside it, such as {os.path.join(path, 'checkpoint.npz')!r}"
+                              f"{inside}")
     if not os.path.isfile(path):
         raise CheckpointError(f"checkpoint: no such file {path!r}")
+    with open(path, "rb") as f:
+        head = f.read(8)
+    if head.startswith(b"\x93NUMPY"):
+        raise _refuse(path, "it is a single .npy array, not an .npz archive")
+    if not zipfile.is_zipfile(path):
+        what = "an empty file" if not head else f"a file starting with {head[:4]!r}"
+        raise _refuse(path, f"it is not a zip/.npz archive ({what}; truncated, or another "
+                            f"kind of file)")
+
+
+def load_checkpoint(path):
+    """Read a checkpoint written by save_checkpoint; any other file raises CheckpointError
+    saying why it is not one (not a zip/.npz, pickled content refused, entries missing)."""
+    path = os.fspath(path)
+    _check_is_archive(path)
     try:
         with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except ValueError as e:
-        if "pickle" not in str(e):
-            raise CheckpointError(f"checkpoint: {path!r} holds an unreadable array "
-                                  f"({_one_line(e)})") from None
-        raise CheckpointError(
-            f"checkpoint: {path!r} holds pickled objects, which are refused ({_one_line(e)})"
-        ) from None
-    except (zipfile.BadZipFile, EOFError, OSError) as e:
-        raise CheckpointError(f"checkpoint: {path!r} is truncated or not an .npz "
-                              f"({_one_line(e)})") from None
-    for key, a in arrays.items():
-        if not isinstance(a, np.ndarray):
-            raise CheckpointError(f"checkpoint: {path!r} entry {key!r} is not a .npy array")
+            arrays = {}
+            for k in data.files:
+                try:
+                    arrays[k] = data[k]
+                    if not isinstance(arrays[k], np.ndarray):
+                        raise _refuse(path, f"entry {k!r} is not a .npy array")
+                except ValueError as e:
+                    if isinstance(e, CheckpointError):
+                        raise
+                    if "pickle" in str(e):
+                        raise _refuse(path, f"entry {k!r} holds pickled Python objects, which "
+                                            f"are never loaded (they can run code)") from None
+                    raise _refuse(path, f"entry {k!r} is not a readable array "
+                                        f"({_one_line(e)})") from None
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as e:
+        if isinstance(e, CheckpointError):
+            raise
+        raise _refuse(path, f"the archive is truncated or damaged ({_one_line(e)})") from None
     fmt = arrays.get("__format__")
-    if fmt is None or fmt.shape != () or fmt.dtype.kind not in "iu" or int(fmt) != FORMAT:
-        raise CheckpointError(f"checkpoint: {path!r} is not a hrl_from_scratch checkpoint "
-                              f"of format {FORMAT}")
+    if fmt is None:
+        raise _refuse(path, f"it has no __format__ entry (it holds {_names(arrays)})")
+    if fmt.shape != () or fmt.dtype.kind not in "iu" or int(fmt) != FORMAT:
+        raise _refuse(path, f"its __format__ is {fmt!r}, expected {FORMAT}")
     config = _json_entry(path, arrays, "__config__", dict)
     rng_state = _json_entry(path, arrays, "__rng__", (dict, type(None)))
 
@@ -128,6 +163,12 @@ def load_checkpoint(path):
     )
 
 
+def _names(arrays, n=5):
+    names = sorted(arrays)
+    return ", ".join(names[:n]) + (f" and {len(names) - n} more" if len(names) > n else "") \
+        if names else "no arrays"
+
+
 def _one_line(e):
     return " ".join(str(e).split())
 
@@ -137,12 +178,12 @@ def _json_entry(path, arrays, key, kinds):
     try:
         value = json.loads(str(arrays[key]))
     except KeyError:
-        raise CheckpointError(f"checkpoint: {path!r} has no {key} entry") from None
+        raise _refuse(path, f"it has no {key} entry") from None
     except json.JSONDecodeError as e:
-        raise CheckpointError(f"checkpoint: {path!r} has a malformed {key} ({e})") from None
+        raise _refuse(path, f"its {key} entry is not valid JSON ({e})") from None
     if not isinstance(value, kinds):
-        raise CheckpointError(f"checkpoint: {path!r} has a {key} of type "
-                              f"{type(value).__name__}, expected a JSON object")
+        raise _refuse(path, f"its {key} entry is a JSON {type(value).__name__}, expected an "
+                            f"object")
     return value
 
 
@@ -152,14 +193,16 @@ def assign_params(params, saved, source="checkpoint"):
     A checkpoint from another architecture (other names or shapes) raises CheckpointError.
     """
     if set(saved) != set(params):
+        extra, missing = sorted(set(saved) - set(params)), sorted(set(params) - set(saved))
         raise CheckpointError(
-            f"{source}: parameter names {sorted(saved)} do not match this model's {sorted(params)}"
+            f"{source}: saved for another architecture: parameter names {sorted(saved)} do not "
+            f"match this model's {sorted(params)} (missing {missing}, unexpected {extra})"
         )
     for k, v in saved.items():
         if v.shape != params[k].shape:
             raise CheckpointError(
-                f"{source}: parameter {k!r} has shape {v.shape}, this model expects "
-                f"{params[k].shape}"
+                f"{source}: saved for another architecture: parameter {k!r} has shape "
+                f"{v.shape}, this model expects {params[k].shape}"
             )
     for k, v in saved.items():
         params[k][...] = v

@@ -157,7 +157,8 @@ class CRBM(Module):
         return (m + np.log(np.exp(terms - m).sum(axis=1, keepdims=True)))[:, 0]
 
     def log_likelihood(self, v, u):
-        """log p(v | u) = -F(v | u) - log Z(u) for every row (a density for Gaussian units)."""
+        """Eq. (4), conditional form: log P(v | u) = -F(v | u) - log sum_v' exp(-F(v' | u)), with
+        log Z(u) the log of that denominator, for every row (a density for Gaussian units)."""
         return -self.free_energy(v, u) - self.log_z(u)
 
     def hidden_posterior_over_states(self, v, u):

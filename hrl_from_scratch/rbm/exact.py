@@ -1,6 +1,6 @@
 """Exact quantities of RBMs small enough to enumerate (up to 20 units on the enumerated side).
 
-    log Z by enumerating v:   log Z = logsumexp_v -F(v)                       (Bernoulli v only)
+    log Z by enumerating v:   log Z = logsumexp_v -F(v)  (the denominator of Eq. 4; Bernoulli v)
     log Z by enumerating h:   log Z = logsumexp_h [ b.h + log sum_v exp(v.(W h) - visible term) ]
     log-likelihood (Eq. 4):   log P(v) = -F(v) - log Z
     its gradient:             d log P / d theta = -dF(v)/d theta + E_model[dF/d theta]
@@ -40,7 +40,8 @@ def log_z_by_hidden(rbm):
 
 
 def log_z_by_visible(rbm):
-    """log Z = logsumexp over all 2^D visible states of -F(v) (Eq. 5); Bernoulli visibles only."""
+    """log Z = logsumexp over all 2^D visible states of -F(v): the log of Eq. (4)'s denominator,
+    with F the free energy of Eq. (5); Bernoulli visibles only."""
     if rbm.layout.gaussian.any() or any(g.kind != "bernoulli" for g in rbm.layout.groups):
         raise ValueError("rbm: enumerating v needs Bernoulli visible units; use log_z_by_hidden")
     return _logsumexp(-rbm.free_energy(binary_states(rbm.n_visible)))

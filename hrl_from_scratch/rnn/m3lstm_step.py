@@ -68,6 +68,10 @@ def pre_activation(p, h_prev, h_above_prev, z_prev, h_below, z_below):
     Returns s = s_rec + s_td + s_bu + b (the argument of Eq. 9) and the ungated products
     td = h_{t-1}^{l+1} U_td (None on the top layer, which has no layer above) and bu = h_t^{l-1} W,
     which backward needs for the gradient of the gating indicators.
+
+    Departure: the text writes the recurrent weights as U_t^l; read as U^l, one matrix shared by
+    every step (as the other weights of Eq. 10 and every LSTM), since a matrix per time step could
+    not run on episodes longer than those trained on.
     """
     bu = h_below @ p["W"]
     s = h_prev @ p["U"] + z_below * bu + p["b"]

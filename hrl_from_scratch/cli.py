@@ -81,6 +81,9 @@ def cmd_equations(args):
 
     rows = [(f"({e.number})", e.statement, e.target or "-", e.status) for e in EQUATIONS]
     print(format_table(("eq.", "statement", "where it lives", "status"), rows))
+    for e in EQUATIONS:
+        if e.reading:
+            print(f"\n({e.number}) read as: {e.reading}")
     print("\nAlgorithm 1 (the taxi actor-critic), line by line")
     print(format_table(("line", "statement", "where it lives"),
                        [(a.line, a.statement, a.target) for a in ALGORITHM_1]))
@@ -278,7 +281,8 @@ def build_parser():
                    help="random lengths length..max-length (after --first-episodes on length)")
     p.add_argument("--first-episodes", type=int_flag, default=0,
                    help="curriculum: episodes on --length before random lengths")
-    p.add_argument("--schedule", default=None, help="phases 'L[-M][:EPISODES],...', e.g. '6:16000,6-15' (16,000 "
+    p.add_argument("--schedule", default=None,
+                   help="phases 'L[-M][:EPISODES],...', e.g. '6:16000,6-15' (16,000 "
                         "episodes on length 6, then lengths 6-15); lengths 4 to 200; overrides "
                         "--length and --max-length")
     p.add_argument("--agents", type=int_flag, default=None,

@@ -45,11 +45,10 @@ def _num(v, digits=3):
 
 # Per-layer fields of the report with their meaning (other per-layer fields print by name).
 LAYER_FIELDS = {
-    "boundary_alignment": "pickup alignment: share of won episodes whose indicator departs "
-                          "most from its median within 1 step of the pickup",
-    "boundary_prf.precision": "precision: share of steps with z > 0.5 that are the pickup "
-                              "(within 1 step)",
-    "boundary_prf.recall": "recall: share of pickups with z > 0.5 within 1 step",
+    "boundary_alignment": "share of won episodes whose z departs most from its median "
+                          "within 1 step of the pickup",
+    "boundary_prf.precision": "share of the steps with z > 0.5 that mark a pickup (1 step)",
+    "boundary_prf.recall": "share of the pickups marked by z > 0.5 within 1 step",
     "boundary_prf.f1": "F1 of that precision and recall",
     "firing_rates.pickup": "fires (z > 0.5) within 1 step of the pickup",
     "firing_rates.edge_turn": "fires within 1 step of a turn at the track's end",
@@ -67,7 +66,8 @@ def _layer_rows(report, n_layers):
     for key, value in report.items():
         if not (isinstance(value, list) and len(value) == n_layers and n_layers):
             continue
-        if all(isinstance(v, dict) or v is None for v in value):
+        if any(isinstance(v, dict) for v in value) and all(isinstance(v, dict) or v is None
+                                                           for v in value):
             subs = [k for v in value if v for k in v]
             for sub in dict.fromkeys(subs):
                 if sub in HIDDEN_SUBFIELDS:
@@ -94,12 +94,12 @@ def evaluation_text(report, step_cap):
                      "share of episodes that delivered the packet"))
     rows.append(("mean steps", _num(report["mean_steps"], 1),
                  f"steps per episode; the step cap is {step_cap}"))
-    for name, what in (("oracle", "the shortest possible"), ("scripted", "the scripted policy")):
+    for name, what in (("oracle", "shortest possible"), ("scripted", "scripted policy's")):
         ratio = report.get(f"mean_ratio_to_{name}")
         if ratio is not None:
             rows.append((f"steps / {name}", _num(ratio),
-                         f"mean of steps / {what}'s on the same episode "
-                         f"({_num(report.get(f'mean_{name}_steps'), 1)} steps on average)"))
+                         f"mean over episodes of steps / the {what} steps "
+                         f"({_num(report.get(f'mean_{name}_steps'), 1)} on average)"))
     lines = [head, "", format_table(("measure", "value", "meaning"), rows)]
     n_layers = len(report.get("indicators") or [])
     layer_rows = _layer_rows(report, n_layers)

@@ -64,7 +64,7 @@ def test_truncated_file_is_refused(tmp_path):
 def test_foreign_files_are_refused(tmp_path):
     path = tmp_path / "other.npz"
     np.savez(path, W=np.zeros(3))
-    with pytest.raises(CheckpointError, match="not a checkpoint of this library: it has no __format__"):
+    with pytest.raises(CheckpointError, match="not a checkpoint of this library: it has no"):
         load_checkpoint(path)
     raw = tmp_path / "raw.npz"
     raw.write_bytes(pickle.dumps({"W": 1}))

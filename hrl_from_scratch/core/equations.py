@@ -16,6 +16,7 @@ class Equation:
     number: int
     statement: str
     target: str | None
+    reading: str | None = None     # how the code reads an ambiguous statement
 
     @property
     def status(self):
@@ -50,12 +51,13 @@ EQUATIONS = [
              "hrl_from_scratch.agents.tabular:value_iteration"),
     Equation(12, "Q(s, a) = V(s) + A(s, a)  (dueling decomposition)",
              "hrl_from_scratch.core.layers:DuelingHead.forward"),
-    Equation(13, "V^s = sum_l V_l^s, read as a telescoping sum that counts every reward once: "
-                 "V_1 = discounted reward to the end of the current layer-1 segment; V_l "
-                 "(1 < l < L) = from the end of the current layer-(l-1) segment to the end of "
-                 "the current layer-l segment; V_L = the rest of the episode; "
-                 "Q = sum_l V_l + A - mean A regressed on the return the parts add up to",
-             "hrl_from_scratch.agents.networks:CompositionalCritic.forward"),
+    Equation(13, "V^s = sum_l V_l^s, telescoping: every reward counted once",
+             "hrl_from_scratch.agents.networks:CompositionalCritic.forward",
+             reading="V_1 predicts the discounted reward up to the end of the current layer-1 "
+                     "segment; V_l (1 < l < L) the reward from the end of the current layer-(l-1) "
+                     "segment to the end of the current layer-l segment; V_L the rest of the "
+                     "episode; so sum_l V_l is the return, and Q = sum_l V_l + A - mean_a A is "
+                     "regressed on that same return"),
 ]
 
 

@@ -122,12 +122,8 @@ def cmd_demo(args):
 
 
 def _train_setup(args):
-    """Every check of `train`, then the Trainer (fresh or resumed) and the episode target."""
-    from hrl_from_scratch.agents.config import Config
-    from hrl_from_scratch.agents.curriculum import Schedule
-    from hrl_from_scratch.agents.trainer import Trainer
-    from hrl_from_scratch.core.io import CheckpointError
-
+    """Every check of `train`, then the Trainer (fresh or resumed) and the episode target.
+    The trainer's modules are imported after the checks, so that a mistake is reported fast."""
     _check_common(args)
     check_range("--episodes", args.episodes, 1, MAX_EPISODES)
     check_range("--first-episodes", args.first_episodes, 0, MAX_EPISODES)
@@ -137,6 +133,9 @@ def _train_setup(args):
                             f"without it")
     path = check_out_folder("--out", args.out, args.resume)
     if args.resume:
+        from hrl_from_scratch.agents.trainer import Trainer
+        from hrl_from_scratch.core.io import CheckpointError
+
         try:
             trainer = Trainer.load(path)
         except CheckpointError as e:
@@ -146,6 +145,9 @@ def _train_setup(args):
                                 f"has run {trainer.episodes}; expected more than that, got "
                                 f"{args.episodes}")
         return trainer, path
+    from hrl_from_scratch.agents.config import Config
+    from hrl_from_scratch.agents.curriculum import Schedule
+
     if args.schedule:
         schedule = parse_schedule(args.schedule)
     elif args.max_length is None:
@@ -172,6 +174,8 @@ def _train_setup(args):
         flag = {"hidden_sizes": "--hidden", "num_agents": "--agents", "arch": "--arch"}.get(key)
         flag = "--set" if key in sets else (flag or "--set")
         raise ArgumentError(f"{flag}: {e}") from None
+    from hrl_from_scratch.agents.trainer import Trainer
+
     return Trainer(config, schedule, args.seed), path
 
 
@@ -204,14 +208,14 @@ def cmd_train(args):
 
 
 def cmd_evaluate(args):
-    from hrl_from_scratch.agents.evaluate import evaluate_agent
-    from hrl_from_scratch.agents.trainer import Trainer
-    from hrl_from_scratch.core.io import CheckpointError
-
     try:
         _check_common(args)
         check_range("--episodes", args.episodes, 1, MAX_EVAL_EPISODES)
         check_checkpoint_file("CHECKPOINT", args.checkpoint)
+        from hrl_from_scratch.agents.evaluate import evaluate_agent
+        from hrl_from_scratch.agents.trainer import Trainer
+        from hrl_from_scratch.core.io import CheckpointError
+
         try:
             tr = Trainer.load(args.checkpoint)
         except CheckpointError as e:

@@ -14,7 +14,11 @@ them to 1), in float64 and float32:
        The registered cases use points chosen to be well conditioned and hold single steps to
        1e-7; at random points the worst entry of a one-step cell reaches a few 1e-7 and moves
        with eps (rounding on tiny entries: MDLSTMCell 4.9e-7 at eps 1e-5, 2.6e-7 at 1e-4,
-       5.5e-6 at 1e-6), while a wrong backward is off by 1e-2 or more at any eps;
+       5.5e-6 at 1e-6), while a wrong backward is off by 1e-2 or more at any eps. A row that
+       fails is accepted only if each failing entry differs from its central difference by
+       less than that difference's own error, eps^2 + 1e-15 |L| / eps: at random points some
+       entries are 1e-11 to 1e-6 (or exactly 0, as the advantage of a single action), below what
+       a difference resolves (measured over 25 draws: 8 such rows, |a - n| <= 7.4e-9);
        (float32) they agree with the float64 gradients of the same point to 1e-3 of the
        largest entry (central differences in float32 would measure rounding, not the backward).
 
@@ -42,6 +46,9 @@ from hrl_from_scratch.core.gradcheck import (
     TOL_BPTT,
     check_module,
     flatten,
+    numerical_grad,
+    projection_loss,
+    rel_error,
     run_case,
     unflatten_like,
 )
@@ -409,14 +416,56 @@ def _id(param):
     return f"{cls_name.rsplit('.', 1)[-1]}-" + "".join(f"{n}{d[n]}" for n in DIMS)
 
 
+def _checked_array(module, inputs, name):
+    """The array a CheckResult row names: a parameter, 'input[k]' or 'input[k][j]'."""
+    if name in module.params:
+        return module.params[name]
+    k, _, j = name[len("input["):-1].partition("][")
+    leaves = flatten(inputs[int(k)])
+    return leaves[int(j) if j else 0]
+
+
+def analytic(module, inputs, seed):
+    """The projection R and the analytic gradients exactly as check_module draws them."""
+    out, cache = module.forward(*inputs)
+    rng = np.random.default_rng(seed)
+    R = unflatten_like(out, [None if o is None else rng.normal(size=np.shape(o))
+                             for o in flatten(out)])
+    dinputs, grads = module.backward(R, cache)
+    return R, dinputs, grads
+
+
+def at_difference_floor(module, inputs, row, eps, R, dinputs, grads):
+    """True when every entry of the row's array that fails the relative test differs from its
+    central difference by less than the difference's own error, eps^2 (truncation) +
+    1e-15 |L| / eps (rounding): such entries are too small for the difference to resolve.
+    R, dinputs, grads: from `analytic`, computed before check_module ran."""
+
+    def loss():
+        return projection_loss(module.forward(*inputs)[0], R)
+
+    x = _checked_array(module, inputs, row.name)
+    if row.name in grads:
+        a = grads[row.name]
+    else:
+        k, _, j = row.name[len("input["):-1].partition("][")
+        a = flatten(dinputs[int(k)])[int(j) if j else 0]
+    n = numerical_grad(loss, x, eps)
+    floor = eps ** 2 + 1e-15 * max(1.0, abs(loss())) / eps
+    bad = rel_error(a, n) > row.tol
+    return bool(np.all(np.abs(a - n)[bad] <= floor))
+
+
 @pytest.mark.parametrize("cls_draw", CLASS_DRAWS, ids=_id)
 def test_float64_no_writes_deterministic_and_gradients_check(cls_draw):
     cls_name, k = cls_draw
     module, inputs, eps, rng, d = build(cls_name, k, np.float64)
     label = _id(cls_draw)
     forward_backward_properties(module, inputs, np.random.default_rng(k), np.float64, label)
+    R, dinputs, grads = analytic(module, inputs, k)
     results = check_module(label, module, inputs, TOL_BPTT, np.random.default_rng(k), eps=eps)
-    failed = [(r.name, f"{r.max_rel_error:.2e}") for r in results if not r.passed]
+    failed = [(r.name, f"{r.max_rel_error:.2e}") for r in results if not r.passed
+              and not at_difference_floor(module, inputs, r, eps, R, dinputs, grads)]
     assert not failed, f"{label}: gradients fail the central-difference check {failed}"
 
 

@@ -1,0 +1,270 @@
+"""What every exercise checker shares: the cases, the comparison and the one-paragraph report.
+
+A checker runs the student's function on a list of Cases (small random inputs, odd shapes
+included) and compares every output with the library's own answer by the relative error of
+core/gradcheck.py,
+    |a - n| / max(1e-8, |a| + |n|),
+and, where the output is a gradient, also with central differences. It stops at the first case
+that goes wrong and says which output is wrong, where (the worst entry's index), by how much,
+and what the usual mistake behind that symptom is. A function that raises NotImplementedError
+(the stub) is "not attempted yet"; any other exception is reported in one sentence, never as a
+traceback.
+"""
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from hrl_from_scratch.core.gradcheck import rel_error
+
+TOL = 1e-6   # against the library: the same formulas in another order agree to about 1e-14
+STATUSES = ("passed", "failed", "not attempted")
+
+
+@dataclass
+class Case:
+    """One call of the student's function.
+
+    make() returns fresh positional arguments (the same ones every time it is called: it builds
+    them from a fixed seed), so the checker can tell whether the student wrote into them.
+    expected maps each output's name to the library's answer, in the order they are reported;
+    numeric maps some of those names to central differences.
+    """
+
+    label: str
+    make: Callable[[], tuple]
+    arg_names: tuple
+    expected: dict
+    numeric: dict = field(default_factory=dict)
+    hint: str = ""
+    numeric_label: str = "central differences"
+
+
+@dataclass
+class Mismatch:
+    """One output that disagrees with the library."""
+
+    name: str
+    problem: str                 # one sentence: what is wrong with it
+    max_rel_error: float | None = None
+    index: tuple | None = None
+    got: np.ndarray | None = None
+    want: np.ndarray | None = None
+
+
+@dataclass
+class Report:
+    """The outcome of one checker; prints as one paragraph (and as Markdown in a notebook)."""
+
+    exercise: str
+    status: str
+    text: str = ""               # everything after the status, as plain text
+    case: str | None = None      # the label of the case that failed
+    wrong: str | None = None     # the name of the first wrong output (or input written into)
+    also_wrong: tuple = ()
+    max_rel_error: float | None = None
+    index: tuple | None = None
+    hint: str = ""
+    numeric_error: float | None = None   # worst relative error against central differences
+
+    @property
+    def passed(self):
+        return self.status == "passed"
+
+    @property
+    def attempted(self):
+        return self.status != "not attempted"
+
+    def __str__(self):
+        status = {"passed": "passed", "failed": "FAILED",
+                  "not attempted": "not attempted yet"}[self.status]
+        return f"{self.exercise}: {status}. {self.text}".strip()
+
+    __repr__ = __str__
+
+    def _repr_markdown_(self):
+        status = {"passed": "passed", "failed": "failed",
+                  "not attempted": "not attempted yet"}[self.status]
+        return f"**`{self.exercise}`: {status}.** {self.text}".strip()
+
+
+def not_attempted(exercise):
+    return Report(exercise, "not attempted",
+                  "The stub still raises NotImplementedError: write the function body, then run "
+                  "this cell again.")
+
+
+def passed(exercise, n_cases, reference, worst, worst_numeric=None,
+           numeric_label="central differences", coverage="batch 1 and width 1 included"):
+    text = (f"All {n_cases} cases ({coverage}) agree with {reference}: "
+            f"worst relative error {worst:.1e}")
+    if worst_numeric is not None:
+        text += f"; against {numeric_label} {worst_numeric:.1e}"
+    return Report(exercise, "passed", text + ".", max_rel_error=worst,
+                  numeric_error=worst_numeric)
+
+
+def failed(exercise, case, wrong, problem, hint, also_wrong=(), max_rel_error=None, index=None):
+    text = f"In the case {case.label}, {wrong} is wrong: {problem}"
+    if also_wrong:
+        text += f" Also wrong: {', '.join(also_wrong)}."
+    if hint:
+        text += f" Hint: {hint}"
+    return Report(exercise, "failed", text, case.label, wrong, tuple(also_wrong), max_rel_error,
+                  index, hint)
+
+
+def fmt_index(index):
+    return "(" + ", ".join(str(int(k)) for k in index) + ("," if len(index) == 1 else "") + ")"
+
+
+def compare(name, got, want, tol=TOL, numeric=None, numeric_label="central differences"):
+    """None if `got` matches `want` within tol, else a Mismatch naming the worst entry."""
+    want = np.asarray(want, dtype=np.float64)
+    if got is None:
+        return Mismatch(name, "it is missing from what your function returned.")
+    try:
+        got = np.asarray(got, dtype=np.float64)
+    except (TypeError, ValueError):
+        return Mismatch(name, f"expected an array of shape {want.shape}, got "
+                              f"{type(got).__name__}.")
+    if got.shape != want.shape:
+        problem = f"it has shape {got.shape}, expected {want.shape}."
+        if got.ndim == 2 and got.shape == want.shape[::-1]:
+            problem += " That is the transposed shape: a transpose is missing or extra."
+        return Mismatch(name, problem, got=got, want=want)
+    if not np.all(np.isfinite(got)):
+        index = np.unravel_index(np.argmax(~np.isfinite(got)), got.shape)
+        return Mismatch(name, f"it holds NaN or inf, first at index {fmt_index(index)}.",
+                        np.inf, index, got, want)
+    err = rel_error(got, want)
+    k = np.unravel_index(np.argmax(err), err.shape) if err.size else ()
+    if err.size == 0 or err[k] <= tol:
+        return None
+    problem = (f"worst relative error {err[k]:.1e} at index {fmt_index(k)} (yours {got[k]:.6g}, "
+               f"the library's {want[k]:.6g}")
+    if numeric is not None and name in numeric:
+        problem += f", {numeric_label} {numeric[name][k]:.6g}"
+    problem += ")."
+    c = scale_of(got, want)
+    if not np.any(got):
+        problem += " Yours is zero everywhere."
+    elif c is not None:
+        problem += f" Yours is {c:.4g} times the expected value everywhere."
+    return Mismatch(name, problem, float(err[k]), tuple(int(i) for i in k), got, want)
+
+
+def scale_of(got, want, rtol=1e-6):
+    """c when got = c * want (c not 1) for every entry, else None."""
+    ww = float(np.sum(want * want))
+    if ww == 0.0:
+        return None
+    c = float(np.sum(got * want)) / ww
+    if abs(c - 1.0) < 1e-3 or np.max(rel_error(got, c * want)) > rtol:
+        return None
+    return c
+
+
+def near(c, value):
+    return c is not None and abs(c - value) <= 1e-6 * max(1.0, abs(value))
+
+
+def leaves(obj, path):
+    """(path, array) for every array reachable in obj: tuples, lists, dicts, a Module's params."""
+    if isinstance(obj, np.ndarray):
+        return [(path, obj)]
+    if isinstance(obj, (tuple, list)):
+        fields = getattr(obj, "_fields", None)
+        out = []
+        for k, item in enumerate(obj):
+            out += leaves(item, f"{path}.{fields[k]}" if fields else f"{path}[{k}]")
+        return out
+    if isinstance(obj, dict):
+        return [leaf for key, item in obj.items() for leaf in leaves(item, f"{path}[{key!r}]")]
+    if isinstance(getattr(obj, "params", None), dict):
+        return leaves(obj.params, f"{path}.params")
+    return []
+
+
+def written_into(args, pristine, names):
+    """The path of the first input array the call changed, or None."""
+    for arg, clean, name in zip(args, pristine, names):
+        for (path, a), (_, b) in zip(leaves(arg, name), leaves(clean, name)):
+            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
+                return path
+    return None
+
+
+def describe_exception(e):
+    """'TypeError: message (line 12 of your function)'."""
+    import traceback
+
+    frames = traceback.extract_tb(e.__traceback__)
+    where = f" (line {frames[-1].lineno} of {frames[-1].name})" if frames else ""
+    return f"{type(e).__name__}: {e}{where}"
+
+
+def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
+        coverage="batch 1 and width 1 included",
+        writes_problem="a backward pass reads its inputs and never writes into them.",
+        writes_hint="allocate new arrays instead of writing into the inputs."):
+    """Call fn on every case; the first failure becomes the report.
+
+    unpack(result) -> {name: array}, raising ValueError with a sentence if the result has the
+    wrong structure. diagnose(case, mismatch, got) -> the hint for that mismatch.
+    """
+    worst, worst_num = 0.0, None
+    for case in cases:
+        args, pristine = case.make(), case.make()
+        try:
+            result = fn(*args)
+        except NotImplementedError:
+            return not_attempted(exercise)
+        except Exception as e:   # a student's bug: report it in one sentence, no traceback
+            hint = case.hint
+            if "matmul" in str(e) or "not aligned" in str(e) or "broadcast" in str(e):
+                hint = join_hints("Two shapes do not fit: a transpose is missing or extra, or a "
+                                  "sum over the batch is missing.", hint)
+            text = f"In the case {case.label}, your function raised {describe_exception(e)}."
+            return Report(exercise, "failed", text + (f" Hint: {hint}" if hint else ""),
+                          case.label, "the call", hint=hint)
+        path = written_into(args, pristine, case.arg_names)
+        if path is not None:
+            return Report(exercise, "failed", f"In the case {case.label}, your function changed "
+                          f"its input {path}: {writes_problem} Hint: {writes_hint}", case.label,
+                          path, hint=writes_hint)
+        try:
+            got = unpack(result)
+        except ValueError as e:
+            return failed(exercise, case, "the return value", str(e), "")
+        bad = [m for name, want in case.expected.items()
+               if (m := compare(name, got.get(name), want, tol, case.numeric,
+                                case.numeric_label)) is not None]
+        if bad:
+            first = bad[0]
+            return failed(exercise, case, first.name, first.problem, diagnose(case, first, got),
+                          [m.name for m in bad[1:]], first.max_rel_error, first.index)
+        for name, want in case.expected.items():
+            worst = max(worst, float(rel_error(got[name], want).max()))
+            if name in case.numeric:
+                e = float(rel_error(got[name], case.numeric[name]).max())
+                worst_num = e if worst_num is None else max(worst_num, e)
+    return passed(exercise, len(cases), reference, worst, worst_num, cases[-1].numeric_label,
+                  coverage)
+
+
+def join_hints(*hints):
+    return " ".join(h for h in hints if h)
+
+
+def central_differences(loss, arrays, eps=1e-6):
+    """{name: d loss / d array} by core.gradcheck.numerical_grad, for arrays that loss() reads."""
+    from hrl_from_scratch.core.gradcheck import numerical_grad
+
+    return {name: numerical_grad(loss, a, eps) for name, a in arrays.items()}
+
+
+def random_state(rng, *shape):
+    """A float64 array of N(0, 1) entries, for inputs and upstream gradients."""
+    return rng.normal(size=shape)

@@ -106,7 +106,7 @@ def cases():
     return out
 
 
-def unpack(result):
+def unpack(result, case):
     if not (isinstance(result, tuple) and len(result) == 3):
         raise ValueError("expected the tuple (dx, dstate_prev, grads), got "
                          f"{type(result).__name__}" + (f" of length {len(result)}"

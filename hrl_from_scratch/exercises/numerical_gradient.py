@@ -100,7 +100,7 @@ def diagnose(case, mismatch, got):
 
 def check_numerical_gradient(fn):
     """Check numerical_grad(f, x, eps) against the library's and the exact derivative."""
-    return run(EXERCISE, fn, cases(), lambda g: {"grad": g}, diagnose,
+    return run(EXERCISE, fn, cases(), lambda g, case: {"grad": g}, diagnose,
                "core.gradcheck.numerical_grad", coverage="a vector, a matrix, shapes (1,) and "
                "(3, 1)",
                writes_problem="x must come back exactly as it was.",

@@ -39,6 +39,7 @@ class Case:
     numeric: dict = field(default_factory=dict)
     hint: str = ""
     numeric_label: str = "central differences"
+    info: dict = field(default_factory=dict)   # what unpack and diagnose need to know
 
 
 @dataclass
@@ -131,7 +132,7 @@ def compare(name, got, want, tol=TOL, numeric=None, numeric_label="central diffe
                               f"{type(got).__name__}.")
     if got.shape != want.shape:
         problem = f"it has shape {got.shape}, expected {want.shape}."
-        if got.ndim == 2 and got.shape == want.shape[::-1]:
+        if got.ndim >= 2 and got.shape == want.shape[::-1]:
             problem += " That is the transposed shape: a transpose is missing or extra."
         return Mismatch(name, problem, got=got, want=want)
     if not np.all(np.isfinite(got)):
@@ -211,7 +212,7 @@ def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
         writes_hint="allocate new arrays instead of writing into the inputs."):
     """Call fn on every case; the first failure becomes the report.
 
-    unpack(result) -> {name: array}, raising ValueError with a sentence if the result has the
+    unpack(result, case) -> {name: array}, raising ValueError with a sentence if the result has the
     wrong structure. diagnose(case, mismatch, got) -> the hint for that mismatch.
     """
     worst, worst_num = 0.0, None
@@ -235,7 +236,7 @@ def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
                           f"its input {path}: {writes_problem} Hint: {writes_hint}", case.label,
                           path, hint=writes_hint)
         try:
-            got = unpack(result)
+            got = unpack(result, case)
         except ValueError as e:
             return failed(exercise, case, "the return value", str(e), "")
         bad = [m for name, want in case.expected.items()

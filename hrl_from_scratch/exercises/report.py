@@ -159,7 +159,7 @@ def compare(name, got, want, tol=TOL, numeric=None, numeric_label="central diffe
 def scale_of(got, want, rtol=1e-6):
     """c when got = c * want (c not 1) for every entry, else None."""
     ww = float(np.sum(want * want))
-    if ww == 0.0:
+    if ww == 0.0 or want.size < 2:
         return None
     c = float(np.sum(got * want)) / ww
     if abs(c - 1.0) < 1e-3 or np.max(rel_error(got, c * want)) > rtol:

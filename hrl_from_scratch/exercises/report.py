@@ -265,7 +265,3 @@ def central_differences(loss, arrays, eps=1e-6):
 
     return {name: numerical_grad(loss, a, eps) for name, a in arrays.items()}
 
-
-def random_state(rng, *shape):
-    """A float64 array of N(0, 1) entries, for inputs and upstream gradients."""
-    return rng.normal(size=shape)

@@ -38,11 +38,11 @@ def stub(dz, s_z, slope):
 
 # s_z in units of 1/a: none within 0.1/a of a kink at +-1/a
 SPECS = [
-    ("slope a = 1, one row inside the window", 1.0, [[0.4]],
-     "Inside the window the hard sigmoid rises with slope a/2: ds_z = dz * a/2."),
     ("slope a = 1, rows on both sides of the window", 1.0, [[0.3], [-0.6], [1.5], [-2.0], [0.9]],
      "Outside the window |s_z| < 1/a the hard sigmoid is flat (z~ is 0 or 1), so no gradient "
      "gets through there: ds_z = 0. That is the straight-through window."),
+    ("slope a = 2, one row inside the window", 2.0, [[0.2]],
+     "Inside the window the hard sigmoid rises with slope a/2: ds_z = dz * a/2."),
     ("slope a = 2.5, some rows with 1/a < |s_z| < 1", 2.5,
      [[0.2], [-0.3], [0.6], [-0.8], [1.5], [0.1]],
      "At slope a the window is |s_z| < 1/a = 0.4 here, not |s_z| < 1."),
@@ -73,10 +73,9 @@ def wrong_versions(dz, s_z, a):
     """(hint, ds_z) of each typical mistake, to recognise them."""
     inside = np.abs(s_z) < 1.0 / a
     return [
-        ("The factor a/2 is missing: inside the window ds_z = dz * a/2 (the plain identity "
-         "ds_z = dz lacks it, and the window too).", dz * inside),
         ("That is the plain identity. This library's straight-through (the HM-LSTM's) also "
          "multiplies by the hard sigmoid's derivative: a/2 inside |s_z| < 1/a, 0 outside.", dz),
+        ("The factor a/2 is missing: inside the window ds_z = dz * a/2.", dz * inside),
         ("The window is ignored: outside |s_z| < 1/a the hard sigmoid is flat, so ds_z = 0 "
          "there.", dz * a / 2),
         ("The window is |s_z| < 1/a (it narrows as the slope grows), not |s_z| < 1.",
@@ -100,6 +99,6 @@ def check_straight_through_backward(fn):
     """Check straight_through_backward(dz, s_z, slope) against rnn.slope's."""
     return run(EXERCISE, fn, cases(), lambda r, case: {"ds_z": r}, diagnose,
                "rnn.slope.straight_through_backward and the soft indicator's exact derivative",
-               coverage="one row, slopes 1, 2.5 and 5, both sides of the window",
+               coverage="one row, slopes 1, 2, 2.5 and 5, both sides of the window",
                writes_hint="return a new array (np.where or a product) instead of writing "
                            "into dz.")

@@ -7,7 +7,7 @@ included), compares every output with the library's own implementation (and with
 differences where the output is a gradient) and returns a Report that prints as one paragraph:
 passed, failed (which output, the worst relative error, where, and a hint) or not attempted yet.
 
-    nb  checker                          your function              solution in the library
+    nb  checker                          your function            solution in the library
     00  check_numerical_gradient         numerical_grad           core.gradcheck.numerical_grad
     01  check_cd_gradient                cd_gradient              rbm.cd.cd_gradient
     03  check_lstm_step_backward         lstm_step_backward       LSTMCell.step_backward

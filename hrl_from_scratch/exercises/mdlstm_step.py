@@ -203,7 +203,7 @@ def diagnose(case, mismatch, got):
                                   "wrong before any gate: dm = dm_in + dh * o * "
                                   "(1 - tanh(m)^2).", case.hint)
         sl = cell.gate_slice(gate)
-        c = scale_of(mismatch.got[..., sl], mismatch.want[..., sl])
+        c = scale_of(mismatch.got[..., sl], mismatch.want[..., sl], min_size=1)
         scaled = f"Your {gate} slice is {c:.4g} times the library's. " if c is not None else ""
         return join_hints(f"The worst entry is in the {gate} slice. " + scaled + _gate_hint(gate),
                           case.hint)

@@ -26,7 +26,7 @@ Typical mistakes:
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import numerical_grad
-from hrl_from_scratch.exercises.report import Case, join_hints, near, run, scale_of
+from hrl_from_scratch.exercises.report import Case, join_hints, run
 
 EPS = 1e-4   # the checker's step: big enough that a one-sided difference is clearly worse
 
@@ -85,10 +85,12 @@ def _one_sided(case):
 def diagnose(case, mismatch, got):
     if mismatch.got is None or mismatch.got.shape != mismatch.want.shape:
         return join_hints("Return an array of x's shape (np.zeros_like(x) to start).", case.hint)
-    c = scale_of(mismatch.got, mismatch.want)
-    if near(c, 2.0):
+    def times(c):
+        return np.allclose(mismatch.got, c * mismatch.want, rtol=1e-6, atol=0)
+
+    if times(2.0):
         return "Divide by 2 eps: the two points x + eps and x - eps are 2 eps apart."
-    if near(c, -1.0):
+    if times(-1.0):
         return "The sign: it is f(x + eps) - f(x - eps), the upper point first."
     if np.allclose(mismatch.got, _one_sided(case), rtol=1e-9, atol=0):
         return ("That is the one-sided difference (f(x + eps) - f(x)) / eps, whose error is "

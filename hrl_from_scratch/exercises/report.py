@@ -156,10 +156,11 @@ def compare(name, got, want, tol=TOL, numeric=None, numeric_label="central diffe
     return Mismatch(name, problem, float(err[k]), tuple(int(i) for i in k), got, want)
 
 
-def scale_of(got, want, rtol=1e-6):
-    """c when got = c * want (c not 1) for every entry, else None."""
+def scale_of(got, want, rtol=1e-6, min_size=2):
+    """c when got = c * want (c not 1) for every entry, else None (also for fewer than min_size
+    entries, where any two numbers are a multiple of each other)."""
     ww = float(np.sum(want * want))
-    if ww == 0.0 or want.size < 2:
+    if ww == 0.0 or want.size < min_size:
         return None
     c = float(np.sum(got * want)) / ww
     if abs(c - 1.0) < 1e-3 or np.max(rel_error(got, c * want)) > rtol:

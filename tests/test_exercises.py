@@ -1,0 +1,304 @@
+"""The exercise checkers: each passes the library's own function, reports "not attempted" on its
+stub, and fails the typical mistakes with a report that names the wrong output and says why."""
+
+import numpy as np
+import pytest
+
+from hrl_from_scratch.agents.targets import lambda_returns
+from hrl_from_scratch.core.gradcheck import numerical_grad
+from hrl_from_scratch.exercises import (
+    cd_gradient,
+    cell_update,
+    dueling_head,
+    gae,
+    lstm_step,
+    mdlstm_step,
+    numerical_gradient,
+    straight_through,
+)
+from hrl_from_scratch.rbm.cd import cd_gradient as library_cd_gradient
+from hrl_from_scratch.rnn.lstm import LSTMState
+from hrl_from_scratch.rnn.m3lstm_step import cell_update as library_cell_update
+from hrl_from_scratch.rnn.slope import straight_through_backward
+
+CHECKERS = {
+    "numerical_grad": (numerical_gradient.check_numerical_gradient, numerical_grad),
+    "cd_gradient": (cd_gradient.check_cd_gradient, library_cd_gradient),
+    "lstm_step_backward": (lstm_step.check_lstm_step_backward,
+                           lambda cell, dstate, cache: cell.step_backward(dstate, cache)),
+    "mdlstm_step_backward": (mdlstm_step.check_mdlstm_direction_backward,
+                             lambda cell, dstate, cache: cell.step_backward(dstate, cache)),
+    "straight_through_backward": (straight_through.check_straight_through_backward,
+                                  straight_through_backward),
+    "cell_update": (cell_update.check_cell_update, library_cell_update),
+    "dueling_head_backward": (dueling_head.check_dueling_head_backward,
+                              lambda head, dQ, cache: head.backward(dQ, cache)),
+    "lambda_returns": (gae.check_gae, lambda_returns),
+}
+STUBS = {"numerical_grad": numerical_gradient.stub, "cd_gradient": cd_gradient.stub,
+         "lstm_step_backward": lstm_step.stub, "mdlstm_step_backward": mdlstm_step.stub,
+         "straight_through_backward": straight_through.stub, "cell_update": cell_update.stub,
+         "dueling_head_backward": dueling_head.stub, "lambda_returns": gae.stub}
+
+
+@pytest.mark.parametrize("name", CHECKERS)
+def test_the_library_passes_its_own_checker(name):
+    check, solution = CHECKERS[name]
+    report = check(solution)
+    assert report.passed, str(report)
+    assert report.max_rel_error < 1e-12
+    if report.numeric_error is not None:      # the reference itself agrees with the definition
+        assert report.numeric_error < 1e-5
+    assert str(report).startswith(f"{name}: passed.") and "\n" not in str(report)
+
+
+@pytest.mark.parametrize("name", CHECKERS)
+def test_the_stub_is_not_attempted_yet(name):
+    report = CHECKERS[name][0](STUBS[name])
+    assert report.status == "not attempted" and not report.attempted
+    assert str(report).startswith(f"{name}: not attempted yet.")
+    assert report._repr_markdown_().startswith(f"**`{name}`: not attempted yet.**")
+
+
+def expect_failure(report, wrong, *words):
+    """The report failed, names `wrong` as the wrong part, and its hint says each of `words`."""
+    text = str(report)
+    assert report.status == "failed", text
+    assert report.wrong == wrong, text
+    assert f"{wrong} is wrong" in text or f"input {wrong}" in text or wrong == "the call", text
+    for w in words:
+        assert w in report.hint, text
+    assert "\n" not in text and "Traceback" not in text
+
+
+# ---------------------------------------------------------------- 00: central differences
+
+def _central(f, x, eps, *, one_sided=False, divisor=2.0, restore=True, rows=False):
+    g = np.zeros_like(x)
+    flat, gflat = (x, g) if rows else (x.reshape(-1), g.reshape(-1))
+    base = f()
+    for k in range(len(flat)):
+        old = flat[k].copy() if rows else flat[k]
+        flat[k] = old + eps
+        up = f()
+        flat[k] = old - eps
+        down = base if one_sided else f()
+        if restore:
+            flat[k] = old
+        gflat[k] = (up - (base if one_sided else down)) / (eps if one_sided else divisor * eps)
+    return g
+
+
+def test_numerical_grad_mistakes():
+    check = numerical_gradient.check_numerical_gradient
+    expect_failure(check(lambda f, x, eps=1e-6: _central(f, x, eps, one_sided=True)), "grad",
+                   "one-sided")
+    expect_failure(check(lambda f, x, eps=1e-6: _central(f, x, eps, divisor=1.0)), "grad",
+                   "2 eps")
+    expect_failure(check(lambda f, x, eps=1e-6: _central(f, x, eps, restore=False)), "x",
+                   "x[k] = old")
+    expect_failure(check(lambda f, x, eps=1e-6: _central(f, x, eps, rows=True)), "grad",
+                   "whole row")
+    expect_failure(check(lambda f, x, eps=1e-6: -numerical_grad(f, x, eps)), "grad", "sign")
+
+
+# ---------------------------------------------------------------- 01: CD-k
+
+def _cd(variant):
+    def fn(rbm, v0, k, rng):
+        B, v = v0.shape[0], v0
+        steps = k + (variant == "k+1")
+        for _ in range(steps):
+            h, _ = rbm.sample_h(v, rng)
+            v_new = rbm.sample_v(h, rng)
+            v = v if variant == "chain still" else v_new
+        p0 = rbm.p_h_given_v(v0)
+        pk = rbm.sample_h(v, rng)[0] if variant == "samples" else rbm.p_h_given_v(v)
+        sign = -1.0 if variant == "sign" else 1.0
+        n = 1.0 if variant == "sum" else B
+        return {"W": sign * (v0.T @ p0 - v.T @ pk) / n, "a": sign * (v0 - v).sum(0) / n,
+                "b": sign * (p0 - pk).sum(0) / n}
+    return fn
+
+
+def test_cd_gradient_mistakes():
+    check = cd_gradient.check_cd_gradient
+    assert check(_cd("right")).passed
+    expect_failure(check(_cd("sign")), "grads['W']", "wrong sign")
+    expect_failure(check(_cd("sum")), "grads['W']", "Average over the batch")
+    expect_failure(check(_cd("k+1")), "grads['W']", "3 Gibbs steps instead of k = 2")
+    expect_failure(check(_cd("chain still")), "grads['W']", "never moved")
+    expect_failure(check(_cd("samples")), "grads['W']", "probabilities")
+
+
+# ---------------------------------------------------------------- 03: LSTM step
+
+def _lstm(variant):
+    def fn(cell, dstate, cache):
+        p = cell.params
+        x, h_prev, m_prev, f, i, o, g, m, tanh_m = cache
+        dh, dm_next = dstate
+        ds_o = dh * tanh_m * o * (1 - o)
+        dm = (0.0 if variant == "dm_next dropped" else dm_next) + dh * o * (1 - tanh_m ** 2)
+        ds_f = dm * m_prev * (1.0 if variant == "no f'" else f * (1 - f))
+        ds_i = dm * g * i * (1 - i)
+        ds_g = dm * i * (1.0 if variant == "no g'" else 1 - g * g)
+        dm_prev = dm_next * f if variant == "dm_prev from dm_next" else dm * f
+        ds = np.concatenate([ds_f, ds_i, ds_o, ds_g], axis=1)
+        dW = ds.T @ x if variant == "transpose" else x.T @ ds
+        grads = {"W": dW, "U": h_prev.T @ ds, "b": ds.sum(0)}
+        return ds @ p["W"].T, LSTMState(ds @ p["U"].T, dm_prev), grads
+    return fn
+
+
+def test_lstm_step_backward_mistakes():
+    check = lstm_step.check_lstm_step_backward
+    assert check(_lstm("right")).passed
+    expect_failure(check(_lstm("transpose")), "grads['W']", "dW = x^T ds")
+    assert "transposed shape" in str(check(_lstm("transpose")))
+    expect_failure(check(_lstm("no f'")), "grads['b']", "f slice", "f * (1 - f)")
+    expect_failure(check(_lstm("no g'")), "grads['b']", "g slice", "1 - g^2")
+    expect_failure(check(_lstm("dm_next dropped")), "grads['b']", "dm itself is wrong",
+                   "dm must start from dm_next")
+    expect_failure(check(_lstm("dm_prev from dm_next")), "dstate_prev.m", "carried to the "
+                   "previous step")
+
+
+def test_a_backward_that_writes_into_its_cache_is_caught():
+    def writes(cell, dstate, cache):
+        out = cell.step_backward(dstate, cache)
+        cache[3][...] = 0.0
+        return out
+
+    expect_failure(lstm_step.check_lstm_step_backward(writes), "cache[3]", "new arrays")
+
+
+def test_an_exception_or_a_wrong_structure_is_one_sentence():
+    report = lstm_step.check_lstm_step_backward(
+        lambda cell, dstate, cache: cell.params["W"] @ cache[0])
+    assert report.status == "failed" and "raised ValueError" in str(report)
+    assert "transpose" in report.hint and "Traceback" not in str(report)
+    report = lstm_step.check_lstm_step_backward(lambda cell, dstate, cache: None)
+    assert report.status == "failed" and report.wrong == "the return value"
+    assert "(dx, dstate_prev, grads)" in str(report)
+
+
+# ---------------------------------------------------------------- 04: one MDLSTM direction
+
+def _T(a):
+    return np.swapaxes(a, -1, -2)
+
+
+def _mdlstm(variant):
+    def fn(cell, dstate, cache):
+        p = cell.params
+        x, (preds, inv_n, f, i, o, g, tanh_m) = cache
+        dh, dm_in = dstate
+        dm = dm_in + dh * o * (1 - tanh_m ** 2)
+        share = 1.0 if variant == "no inv_n" else inv_n
+        dims = ("up", "left") if variant == "up and left only" else cell.dims
+        ds = {f"f_{k}": dm * share * preds[k].m * f[k] * (1 - f[k]) if k in dims else 0 * dm
+              for k in cell.dims}
+        ds.update(i=dm * g * i * (1 - i), o=dh * tanh_m * o * (1 - o), g=dm * i * (1 - g * g))
+        ds = np.concatenate([ds[k] for k in cell.gates], axis=-1)
+        grads = {"W": x.T @ ds if variant == ".T" else _T(x) @ ds, "b": ds.sum(axis=1)}
+        dpreds = {}
+        for k in cell.dims:
+            grads[f"U_{k}"] = _T(preds[k].h) @ ds
+            dpreds[k] = LSTMState(ds @ _T(p[f"U_{k}"]), dm * share * f[k] if k in dims
+                                  else 0 * dm)
+        return ds @ _T(p["W"]), dpreds, grads
+    return fn
+
+
+def test_mdlstm_direction_backward_mistakes():
+    check = mdlstm_step.check_mdlstm_direction_backward
+    assert check(_mdlstm("right")).passed
+    expect_failure(check(_mdlstm("no inv_n")), "grads['b']", "f_up slice", "2 times", "inv_n")
+    report = check(_mdlstm("up and left only"))
+    expect_failure(report, "grads['b']", "f_time", "cell.dims")
+    report = check(_mdlstm(".T"))
+    expect_failure(report, "the call", "transpose")
+
+
+# ---------------------------------------------------------------- 05: straight-through, cell
+
+def test_straight_through_backward_mistakes():
+    check = straight_through.check_straight_through_backward
+    expect_failure(check(lambda dz, s_z, a: dz), "ds_z", "plain identity")
+    expect_failure(check(lambda dz, s_z, a: dz * a / 2), "ds_z", "window is ignored")
+    expect_failure(check(lambda dz, s_z, a: dz * (np.abs(s_z) < 1 / a)), "ds_z", "a/2 is missing")
+    expect_failure(check(lambda dz, s_z, a: dz * a / 2 * (np.abs(s_z) < 1)), "ds_z",
+                   "not |s_z| < 1")
+
+
+def test_cell_update_mistakes():
+    check = cell_update.check_cell_update
+    expect_failure(check(lambda f, i, g, m, zF, zU, zC: (zF + zU) * (f * m + i * g) + zC * m),
+                   "m", "FLUSH row", "m_t = i * g")
+    expect_failure(check(lambda f, i, g, m, zF, zU, zC: zF * i * g + zU * (f * m + i * g)), "m",
+                   "COPY row")
+    expect_failure(check(lambda f, i, g, m, zF, zU, zC: (zF + zU) * i * g + zC * m), "m",
+                   "UPDATE row", "f * m_{t-1} + i * g")
+
+    def thresholded(f, i, g, m, zF, zU, zC):
+        return np.where(zF > 0.5, i * g, np.where(zU > 0.5, f * m + i * g, m))
+
+    expect_failure(check(thresholded), "m", "soft z")
+
+
+# ---------------------------------------------------------------- 06: dueling head, GAE
+
+def _dueling(variant):
+    def fn(head, dQ, h):
+        p = head.params
+        dV = dQ.mean(1, keepdims=True) if variant == "mean V" else dQ.sum(1, keepdims=True)
+        dA = dQ if variant == "no mean" else dQ - dQ.mean(1, keepdims=True)
+        grads = {"w_V": h.T @ dV, "b_V": dV.sum(0),
+                 "W_A": dA.T @ h if variant == "transpose" else h.T @ dA, "b_A": dA.sum(0)}
+        dh = dV @ p["w_V"].T + (0.0 if variant == "one stream" else dA @ p["W_A"].T)
+        return (dh,), grads
+    return fn
+
+
+def test_dueling_head_backward_mistakes():
+    check = dueling_head.check_dueling_head_backward
+    assert check(_dueling("right")).passed
+    expect_failure(check(_dueling("no mean")), "grads['b_A']", "mean subtraction")
+    expect_failure(check(_dueling("mean V")), "grads['b_V']", "not the mean")
+    expect_failure(check(_dueling("transpose")), "grads['W_A']", "h^T dA")
+    expect_failure(check(_dueling("one stream")), "dh", "both streams")
+
+
+def _gae(variant):
+    def fn(r, V, term, end, mask, gamma, lam):
+        T = r.shape[0]
+        A = np.zeros((T + 1,) + r.shape[1:])
+        for t in range(T) if variant == "forward loop" else reversed(range(T)):
+            term_t = 0.0 if variant == "no term" else term[t]
+            end_t = term[t] if variant == "no end" else end[t]
+            delta = r[t] + gamma * (1 - term_t) * V[t + 1] - V[t]
+            A[t] = np.where(mask[t], delta + gamma * lam * (1 - end_t) * A[t + 1], 0.0)
+        A = A[:T]
+        return A, (A if variant == "y = A" else np.where(mask, A + V[:T], 0.0))
+    return fn
+
+
+def test_gae_mistakes():
+    check = gae.check_gae
+    assert check(_gae("right")).passed
+    expect_failure(check(_gae("forward loop")), "A", "Loop backwards")
+    expect_failure(check(_gae("no term")), "A", "(1 - term_t)")
+    expect_failure(check(_gae("no end")), "A", "(1 - end_t)")
+    expect_failure(check(_gae("y = A")), "y", "A_t + V_t")
+
+
+def test_every_checker_is_exported_and_named_in_the_docs_page():
+    import pathlib
+
+    import hrl_from_scratch.exercises as ex
+
+    page = (pathlib.Path(__file__).resolve().parent.parent / "docs" / "exercises.md").read_text()
+    for name in ex.__all__:
+        if name.startswith("check_"):
+            assert callable(getattr(ex, name)) and name in page

@@ -110,3 +110,35 @@ assert np.allclose(Q.mean(axis=1, keepdims=True), V)
 #    epsilon plot: where is the best epsilon now, and why?
 # 2. Put a kink inside the checked region (a relu at 0) and see the check fail at that entry.
 # 3. Run `hrl-from-scratch gradcheck` and read the table for every cell of the project.
+
+# %% [markdown]
+# ### Write it yourself: the central difference
+# **Task.** `f` is a scalar function of no arguments that reads the array `x`. Estimate its
+# gradient entry by entry,
+# $\frac{\partial f}{\partial x_k} \approx \frac{f(x + \epsilon e_k) - f(x - \epsilon e_k)}{2\epsilon}$,
+# with $e_k$ the unit vector of entry $k$. Perturb `x` in place (that is what `f` reads), one
+# entry at a time, and put the old value back exactly before moving on.
+#
+# **Signature and shapes.** `my_numerical_grad(f, x, eps=1e-6) -> grad`: `x` is a float64 array
+# of any shape (a vector, a matrix, shape `(1,)`); `grad` has the shape of `x`.
+#
+# Replace the `raise` with your code and run the cell. `check_numerical_gradient` tries your
+# function on four functions with known derivatives, compares it with the library's
+# central differences and with the exact derivative, and says what is wrong if anything is
+# (a one-sided difference, a missing factor 2, `x` not put back, only the rows of a matrix visited).
+
+# %%
+from hrl_from_scratch.exercises import check_numerical_gradient
+
+
+def my_numerical_grad(f, x, eps=1e-6):
+    """Central differences: grad[k] = (f at x_k + eps - f at x_k - eps) / (2 eps), for every k."""
+    raise NotImplementedError("write my_numerical_grad")
+
+
+check_numerical_gradient(my_numerical_grad)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.core.gradcheck.numerical_grad`, which every gradient check of
+# the library is built on; `hrl-from-scratch gradcheck` runs it on every cell. Compare after trying:
+# `print(inspect.getsource(numerical_grad))`.

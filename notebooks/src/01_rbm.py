@@ -98,3 +98,35 @@ plt.show()
 # 1. Train with PCD-1 (`CDConfig(persistent=True, k=1)`) and compare the log-likelihood.
 # 2. Increase the weights' scale of `tiny` and watch CD-1's bias grow.
 # 3. Run AIS with 50 and 5000 temperatures: how does the error scale?
+
+# %% [markdown]
+# ### Write it yourself: the CD-k gradient
+# **Task.** Eq. (2): start a Gibbs chain at the data, $v_0 \to h_0 \to v_1 \to \dots \to v_k$, and
+# return the data statistics minus the chain statistics, averaged over the rows of the batch:
+# $\Delta W = \langle v\, p(h|v)^\top \rangle_0 - \langle v\, p(h|v)^\top \rangle_k$,
+# $\Delta a = \langle v \rangle_0 - \langle v \rangle_k$,
+# $\Delta b = \langle p(h|v) \rangle_0 - \langle p(h|v) \rangle_k$.
+# The chain runs on binary samples; the statistics use the probabilities
+# $p(h_j = 1 | v) = \mathrm{sigm}(b_j + (v W)_j)$ (`rbm.p_h_given_v`). One step of the chain is
+# `h, _ = rbm.sample_h(v, rng)` then `v = rbm.sample_v(h, rng)`: draw in exactly this order, k
+# times. The checker gives your function a generator seeded like the one it gives the library,
+# so the same draws give the same chain and the answers can be compared number for number.
+#
+# **Signature and shapes.** `my_cd_gradient(rbm, v0, k, rng) -> grads`: `v0` binary float
+# `(B, D)`; `rbm.params` holds `W` `(D, H)`, `a` `(D,)`, `b` `(H,)`; return the dict
+# `{"W": (D, H), "a": (D,), "b": (H,)}`.
+
+# %%
+from hrl_from_scratch.exercises import check_cd_gradient
+
+
+def my_cd_gradient(rbm, v0, k, rng):
+    """CD-k: data statistics minus the statistics after k Gibbs steps, as {"W", "a", "b"}."""
+    raise NotImplementedError("write my_cd_gradient")
+
+
+check_cd_gradient(my_cd_gradient)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.rbm.cd.cd_gradient` (with `rbm.cd.statistics`), the function
+# `train_rbm` calls for every minibatch; `inspect.getsource(cd_gradient)` shows it.

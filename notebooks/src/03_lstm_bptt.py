@@ -157,3 +157,42 @@ fig.suptitle(f"delayed recall, delay {DELAY}"); plt.show()
 #    result from the definition of truncation in `rnn/sequence.py`.
 # 4. `tests/test_lstm_torch.py` maps our gate order f, i, o, g onto torch's i, f, g, o. Break
 #    the mapping on purpose and see which assertion fails first.
+
+# %% [markdown]
+# ### Write it yourself: one LSTM step backward
+# **Task.** The forward step (`LSTMCell.step_forward`, no peepholes) splits
+# $s = x W + h_{t-1} U + b$ into the slices $f, i, o, g$ and computes
+# $f, i, o = \mathrm{sigm}(s_f), \mathrm{sigm}(s_i), \mathrm{sigm}(s_o)$, $g = \tanh(s_g)$,
+# $m_t = f \odot m_{t-1} + i \odot g$, $h_t = o \odot \tanh(m_t)$. Given $dh = \partial L/\partial h_t$
+# and $dm_{next} = \partial L/\partial m_t$ (what step $t+1$ sends back into this cell), return
+#
+# - $dm = dm_{next} + dh \odot o \odot (1 - \tanh^2 m_t)$
+# - $ds_o = dh \odot \tanh(m_t) \odot o(1-o)$, $ds_f = dm \odot m_{t-1} \odot f(1-f)$,
+#   $ds_i = dm \odot g \odot i(1-i)$, $ds_g = dm \odot i \odot (1-g^2)$
+# - $dm_{t-1} = dm \odot f$, $dh_{t-1} = ds\, U^\top$, $dx = ds\, W^\top$
+# - $dW = x^\top ds$, $dU = h_{t-1}^\top ds$, $db = \sum_{rows} ds$
+#
+# **Signature and shapes.** `my_lstm_step_backward(cell, dstate, cache) -> (dx, dstate_prev, grads)`,
+# the method `LSTMCell.step_backward(self, dstate, cache)` with the cell for `self`.
+# `cell.params`: `W` `(D, 4H)`, `U` `(H, 4H)`, `b` `(4H,)`; `gate_slice("f", H)` gives a gate's
+# columns. `dstate = LSTMState(dh, dm_next)`, each `(B, H)`;
+# `cache = (x, h_prev, m_prev, f, i, o, g, m, tanh_m)` with `x` `(B, D)` and the rest `(B, H)`.
+# Return `dx` `(B, D)`, `LSTMState(dh_prev, dm_prev)` and `{"W", "U", "b"}` of the parameters' shapes.
+# The checker also tells you in which gate's slice the worst error sits.
+
+# %%
+from hrl_from_scratch.exercises import check_lstm_step_backward
+from hrl_from_scratch.rnn.lstm import LSTMState, gate_slice
+
+
+def my_lstm_step_backward(cell, dstate, cache):
+    """(LSTMState(dh, dm_next), cache) -> (dx, LSTMState(dh_prev, dm_prev), {"W", "U", "b"})."""
+    raise NotImplementedError("write my_lstm_step_backward")
+
+
+check_lstm_step_backward(my_lstm_step_backward)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.rnn.lstm.LSTMCell.step_backward`
+# (`inspect.getsource(LSTMCell.step_backward)`), which the BPTT loop of `rnn/sequence.py` calls
+# once per step, in reverse.

@@ -209,3 +209,44 @@ fig.suptitle("training error over iterations"); plt.show()
 # 2. Train the literal counter with only one sublayer (`directions=("tl",)`). Does it still
 #    learn? Why might it, for this task, and why would an image task need all four?
 # 3. Make the memory variant harder with `p_tick=0.9` or K = 12. What breaks first?
+
+# %% [markdown]
+# ### Write it yourself: one MDLSTM direction's cell step backward
+# **Task.** Each directional sublayer runs the averaged-forget cell at every grid position: one
+# forget gate per incoming dimension $k$ (`up`, `left`, and `time` when the grid is recurrent in
+# time), $N$ predecessors, $s = x W + \sum_k h_k U_k + b$ sliced into $f_k \mid i \mid o \mid g$, and
+# $m = i \odot g + \frac{1}{N} \sum_k f_k \odot m_k$, $h = o \odot \tanh(m)$.
+# Given $dh$ and $dm_{in}$ (from the cells that read this one), return
+#
+# - $dm = dm_{in} + dh \odot o \odot (1 - \tanh^2 m)$
+# - $ds_o = dh \odot \tanh(m) \odot o(1-o)$, $ds_i = dm \odot g \odot i(1-i)$, $ds_g = dm \odot i \odot (1-g^2)$,
+#   $ds_{f_k} = dm \odot \frac{1}{N} m_k \odot f_k(1-f_k)$
+# - $dm_k = dm \odot \frac{1}{N} f_k$, $dh_k = ds\, U_k^\top$, $dx = ds\, W^\top$
+# - $dW = x^\top ds$, $dU_k = h_k^\top ds$, $db = \sum_{rows} ds$
+#
+# **Signature and shapes.** `my_mdlstm_step_backward(cell, dstate, cache) -> (dx, dpreds, grads)`,
+# the method `MDLSTMCell.step_backward(self, dstate, cache)` for a cell of one direction. Arrays
+# carry a leading direction axis of size 1; `M` rows are batch x cells; `G = (len(cell.dims) + 3) H`.
+# `cell.params`: `W` `(1, D, G)`, `U_<dim>` `(1, H, G)`, `b` `(1, G)`; `cell.gate_slice("f_up")` gives
+# a gate's columns. `dstate = LSTMState(dh, dm_in)`, each `(1, M, H)`;
+# `cache = (x, (preds, inv_n, f, i, o, g, tanh_m))`: `x` `(1, M, D)`, `preds` a dict
+# `{dim: LSTMState(h_k, m_k)}`, `inv_n` `(M, 1)`, `f` a dict `{dim: f_k}`, the rest `(1, M, H)`.
+# Return `dx` `(1, M, D)`, `{dim: LSTMState(dh_k, dm_k)}` and `{"W", "U_<dim>", "b"}`. Transpose
+# stacks with `np.swapaxes(a, -1, -2)` (`a.T` reverses all three axes).
+
+# %%
+from hrl_from_scratch.exercises import check_mdlstm_direction_backward
+from hrl_from_scratch.rnn.lstm import LSTMState
+
+
+def my_mdlstm_step_backward(cell, dstate, cache):
+    """(LSTMState(dh, dm_in), cache) -> (dx, {dim: LSTMState(dh_k, dm_k)}, grads)."""
+    raise NotImplementedError("write my_mdlstm_step_backward")
+
+
+check_mdlstm_direction_backward(my_mdlstm_step_backward)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.rnn.mdlstm_cell.MDLSTMCell.step_backward`, which calls
+# `recurrent_step_backward` for everything but $W$, $b$ and $dx$. `MDLSTM2D.backward` runs the
+# same step over the anti-diagonals of the sweep in reverse.

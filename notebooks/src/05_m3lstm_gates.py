@@ -614,3 +614,53 @@ plt.show()
 # 5. Replace straight-through by the plain identity (no a/2 factor, no window) and compare.
 # 6. Derive $\partial m_t / \partial z_{t-1}$ from the product form and find it in
 #    `layer_step_backward`.
+
+# %% [markdown]
+# ### Write it yourself: the straight-through backward of the indicator
+# **Task.** The indicator is $\tilde z = \mathrm{hard\_sigm}(s_z; a) = \max(0, \min(1, (a s_z + 1)/2))$
+# and, with discrete gating, $z = 1[\tilde z > 0.5]$. Straight-through passes the gradient through
+# the step as the identity and then applies the hard sigmoid's derivative:
+# $\frac{\partial L}{\partial s_z} = \frac{\partial L}{\partial z} \cdot \frac{a}{2}$ inside the
+# window $|s_z| < 1/a$, and $0$ outside.
+#
+# **Signature and shapes.** `my_straight_through_backward(dz, s_z, slope) -> ds_z`: `dz` and `s_z` of
+# one shape (`(B, 1)` in the M3LSTM), `slope` the float $a > 0$; `ds_z` has the shape of `s_z`.
+
+# %%
+from hrl_from_scratch.exercises import check_cell_update, check_straight_through_backward
+
+
+def my_straight_through_backward(dz, s_z, slope):
+    """dL/ds_z = dL/dz * a/2 inside |s_z| < 1/a, 0 outside."""
+    raise NotImplementedError("write my_straight_through_backward")
+
+
+check_straight_through_backward(my_straight_through_backward)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.rnn.slope.straight_through_backward` (with
+# `core.functional.hard_sigmoid_deriv`).
+#
+# ### Write it yourself: the product-form cell update
+# **Task.** Eq. (7) as one product. With the selectors $z_F = z^l_{t-1}$,
+# $z_U = (1 - z^l_{t-1}) z^{l-1}_t$, $z_C = (1 - z^l_{t-1})(1 - z^{l-1}_t)$ (FLUSH, UPDATE, COPY;
+# they sum to 1),
+# $m_t = z_F\, (i \odot g) + z_U\, (f \odot m_{t-1} + i \odot g) + z_C\, m_{t-1}$.
+# For binary $z$ this is Eq. (7) case by case; for soft $z$ it blends the cases and stays
+# differentiable in $z$. (Eq. (8) does the same for $h$: $h_t = (1 - z_C)\, o \odot \tanh(m_t) + z_C\, h_{t-1}$.)
+#
+# **Signature and shapes.** `my_cell_update(f, i, g, m_prev, zF, zU, zC) -> m`: `f, i, g, m_prev`
+# `(B, H)`; `zF, zU, zC` `(B, 1)`, broadcast over the `H` cells; `m` `(B, H)`.
+
+# %%
+def my_cell_update(f, i, g, m_prev, zF, zU, zC):
+    """Eq. (7): m = zF (i g) + zU (f m_prev + i g) + zC m_prev."""
+    raise NotImplementedError("write my_cell_update")
+
+
+check_cell_update(my_cell_update)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.rnn.m3lstm_step.cell_update`; `m3lstm_step.selectors` makes
+# $z_F, z_U, z_C$ and `layer_step_forward` composes Eqs. (10), (9), (7) and (8) into the step of
+# Eq. (6).

@@ -152,3 +152,51 @@ assert len(report["boundary_alignment"]) == 2
 
 # %%
 print(scripted_steps([TABLE2_LAYOUT]))
+
+# %% [markdown]
+# ### Write it yourself: the dueling head's backward
+# **Task.** Eq. (12) with the mean advantage subtracted: $V = h\, w_V + b_V$,
+# $A = h\, W_A + b_A$, $Q = V + (A - \mathrm{mean}_a A)$. Given $dQ$, return
+# $dV = \sum_a dQ$, $dA = dQ - \mathrm{mean}_a\, dQ$, $dw_V = h^\top dV$, $db_V = \sum_{rows} dV$,
+# $dW_A = h^\top dA$, $db_A = \sum_{rows} dA$, and $dh = dV\, w_V^\top + dA\, W_A^\top$.
+#
+# **Signature and shapes.** `my_dueling_head_backward(head, dQ, cache) -> ((dh,), grads)`, the
+# method `DuelingHead.backward(self, dQ, cache)` with the head for `self`: `dQ` `(B, n_actions)`,
+# `cache` is `h` `(B, n_in)`; `head.params`: `w_V` `(n_in, 1)`, `b_V` `(1,)`, `W_A`
+# `(n_in, n_actions)`, `b_A` `(n_actions,)`; `grads` has the same keys and shapes.
+
+# %%
+from hrl_from_scratch.exercises import check_dueling_head_backward, check_gae
+
+
+def my_dueling_head_backward(head, dQ, cache):
+    """Eq. (12) backward: dV = sum_a dQ, dA = dQ - mean_a dQ; returns ((dh,), grads)."""
+    raise NotImplementedError("write my_dueling_head_backward")
+
+
+check_dueling_head_backward(my_dueling_head_backward)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.core.layers.DuelingHead.backward`.
+#
+# ### Write it yourself: the GAE targets
+# **Task.** In reverse over each track: $\delta_t = r_t + \gamma (1 - term_t) V_{t+1} - V_t$,
+# $A_t = \delta_t + \gamma \lambda (1 - end_t) A_{t+1}$ with $A_T = 0$, and the critic's target
+# $y_t = A_t + V_t$; both are 0 where `mask` is False. `term` marks a delivery (no value after
+# it), `end` the last step of an episode (a delivery or max steps).
+#
+# **Signature and shapes.** `my_lambda_returns(r, V, term, end, mask, gamma, lam) -> (A, y)`:
+# `r, term, end` float `(T, B)`, `mask` bool `(T, B)`, `V` `(T + 1, B)` (the last row bootstraps
+# the window's cut), `gamma, lam` floats; `A, y` `(T, B)`.
+
+# %%
+def my_lambda_returns(r, V, term, end, mask, gamma, lam):
+    """GAE in reverse; returns (A, y = A + V), zero off the mask."""
+    raise NotImplementedError("write my_lambda_returns")
+
+
+check_gae(my_lambda_returns)
+
+# %% [markdown]
+# **Solution.** `hrl_from_scratch.agents.targets.lambda_returns`, which the actor-critic update
+# calls for the critic's targets.

@@ -129,6 +129,7 @@ GATE_HINTS = {
     "g": "ds_g = dm * i * (1 - g^2): the proposal g = tanh(s_g) needs tanh's derivative 1 - g^2.",
 }
 OUTPUT_HINTS = {
+    "grads['b']": "db = ds.sum(axis=0), shape (4H,), with ds the four slices f | i | o | g.",
     "grads['W']": "dW = x^T ds, shape (D, 4H).",
     "grads['U']": "dU = h_prev^T ds, shape (H, 4H) (h_prev, the state the step read).",
     "dx": "dx = ds W^T, shape (B, D).",

@@ -11,15 +11,15 @@ and what the usual mistake behind that symptom is. A function that raises NotImp
 traceback.
 """
 
+import traceback
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from hrl_from_scratch.core.gradcheck import rel_error
+from hrl_from_scratch.core.gradcheck import numerical_grad, rel_error
 
 TOL = 1e-6   # against the library: the same formulas in another order agree to about 1e-14
-STATUSES = ("passed", "failed", "not attempted")
 
 
 @dataclass
@@ -87,7 +87,10 @@ class Report:
     def _repr_markdown_(self):
         status = {"passed": "passed", "failed": "failed",
                   "not attempted": "not attempted yet"}[self.status]
-        return f"**`{self.exercise}`: {status}.** {self.text}".strip()
+        text = self.text
+        for char, escaped in (("*", "\\*"), ("_", "\\_"), ("<", "&lt;"), (">", "&gt;")):
+            text = text.replace(char, escaped)   # the hints' formulas are not Markdown
+        return f"**`{self.exercise}`: {status}.** {text}".strip()
 
 
 def not_attempted(exercise):
@@ -199,9 +202,7 @@ def written_into(args, pristine, names):
 
 
 def describe_exception(e):
-    """'TypeError: message (line 12 of your function)'."""
-    import traceback
-
+    """'TypeError: message (line 12 of your_function)'."""
     frames = traceback.extract_tb(e.__traceback__)
     where = f" (line {frames[-1].lineno} of {frames[-1].name})" if frames else ""
     return f"{type(e).__name__}: {e}{where}"
@@ -238,8 +239,9 @@ def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
                           path, hint=writes_hint)
         try:
             got = unpack(result, case)
-        except ValueError as e:
-            return failed(exercise, case, "the return value", str(e), "")
+        except Exception as e:   # ValueError from unpack's own checks, or a structure it trips on
+            problem = str(e) if isinstance(e, ValueError) else f"it has the wrong structure ({e})."
+            return failed(exercise, case, "the return value", problem, "")
         bad = [m for name, want in case.expected.items()
                if (m := compare(name, got.get(name), want, tol, case.numeric,
                                 case.numeric_label)) is not None]
@@ -262,7 +264,5 @@ def join_hints(*hints):
 
 def central_differences(loss, arrays, eps=1e-6):
     """{name: d loss / d array} by core.gradcheck.numerical_grad, for arrays that loss() reads."""
-    from hrl_from_scratch.core.gradcheck import numerical_grad
-
     return {name: numerical_grad(loss, a, eps) for name, a in arrays.items()}
 

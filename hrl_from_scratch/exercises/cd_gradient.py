@@ -31,6 +31,8 @@ Typical mistakes:
   another order than the one above (then the chain differs from the library's).
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import randomize_params
@@ -58,6 +60,7 @@ def named(grads):
     return {f"grads['{k}']": grads.get(k) for k in ("W", "a", "b")}
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     specs = [(3, 5, 4, 2), (1, 3, 2, 1), (4, 1, 3, 2), (6, 4, 1, 3), (5, 5, 4, 5)]
     out = []

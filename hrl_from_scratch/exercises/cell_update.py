@@ -26,6 +26,8 @@ Typical mistakes:
 - choosing the case with if / np.where on z: right for binary z, wrong for soft z.
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.core.functional import sigmoid
@@ -64,6 +66,7 @@ SPECS = [   # label, B, H, z_{t-1}^l, z_t^{l-1}
 ]
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     out = []
     for n, (label, B, H, z_prev, z_below) in enumerate(SPECS):

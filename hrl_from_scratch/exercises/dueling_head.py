@@ -26,6 +26,8 @@ Typical mistakes:
 - db_A or db_V as a batch mean instead of a sum.
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import randomize_params
@@ -68,6 +70,7 @@ def _numeric(head, dQ, h):
     return central_differences(loss, {**arrays, "dh": h})
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     specs = [(1, 3, 4), (3, 1, 2), (2, 4, 4), (5, 2, 1)]
     out = []

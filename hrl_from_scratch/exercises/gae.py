@@ -24,6 +24,8 @@ Typical mistakes:
 - y = A (the + V_t forgotten), or the mask not applied.
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.agents.targets import lambda_returns
@@ -89,6 +91,7 @@ SPECS = [   # label, T, B, ends (max steps), terms (deliveries), finished tracks
 ]
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     out = []
     for n, (label, T, B, ends, terms, stop, gamma, lam, hint) in enumerate(SPECS):

@@ -35,6 +35,8 @@ Typical mistakes:
 - db as the batch mean instead of the sum.
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import randomize_params, rel_error
@@ -89,6 +91,7 @@ PROBE_HINTS = {
 }
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     specs = [(1, 1, 1, "dh only"), (2, 3, 2, "dm_next only"), (3, 2, 3, "both"),
              (1, 4, 1, "both"), (4, 1, 2, "both")]

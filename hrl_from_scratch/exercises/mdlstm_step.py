@@ -40,6 +40,8 @@ Typical mistakes:
 - dm_in not added into dm, so the gradient from the cells that read this one is lost.
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import randomize_params, rel_error
@@ -112,6 +114,7 @@ PROBE_HINTS = {
 UP_LEFT, WITH_TIME = ("up", "left"), ("up", "left", "time")
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     specs = [(UP_LEFT, 1, 1, 1, [0.5], "dh only"),
              (UP_LEFT, 3, 2, 2, [1.0, 0.5, 0.5], "dm_in only"),

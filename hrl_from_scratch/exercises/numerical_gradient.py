@@ -23,6 +23,8 @@ Typical mistakes:
 - x[k] on a matrix is a whole row: iterate over every entry (x.reshape(-1) is a view of x).
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import numerical_grad
@@ -66,6 +68,7 @@ def _case(n, label, shape, fun, exact):
                 {"grad": exact(x)}, hint, numeric_label="the exact derivative")
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     return [_case(n, *spec) for n, spec in enumerate(FUNCTIONS)]
 

@@ -22,6 +22,8 @@ Typical mistakes:
 - the window |s_z| < 1 instead of |s_z| < 1/a (right only at slope 1).
 """
 
+import functools
+
 import numpy as np
 
 from hrl_from_scratch.core.functional import hard_sigmoid
@@ -65,6 +67,7 @@ def _case(n, label, slope, s_z, hint):
                 central_differences(loss, {"ds_z": s}), hint)
 
 
+@functools.cache   # the same cases every call: built once
 def cases():
     return [_case(n, *spec) for n, spec in enumerate(SPECS)]
 

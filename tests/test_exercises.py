@@ -302,3 +302,30 @@ def test_every_checker_is_exported_and_named_in_the_docs_page():
     for name in ex.__all__:
         if name.startswith("check_"):
             assert callable(getattr(ex, name)) and name in page
+
+
+NOTEBOOK_STUBS = {"00": ["numerical_grad"], "01": ["cd_gradient"], "03": ["lstm_step_backward"],
+                  "04": ["mdlstm_step_backward"],
+                  "05": ["straight_through_backward", "cell_update"],
+                  "06": ["dueling_head_backward", "lambda_returns"]}
+
+
+@pytest.mark.parametrize("number", NOTEBOOK_STUBS)
+def test_each_notebook_ends_with_its_exercises_stub_and_checker(number):
+    """The notebook's stub is the module's (same arguments, same docstring) and the notebook
+    calls the checker on it."""
+    import ast
+    import inspect
+    import pathlib
+
+    src = next((pathlib.Path(__file__).resolve().parent.parent / "notebooks" / "src")
+               .glob(f"{number}_*.py")).read_text()
+    tree = ast.parse(src)
+    defs = {node.name: node for node in tree.body if isinstance(node, ast.FunctionDef)}
+    for name in NOTEBOOK_STUBS[number]:
+        mine = defs[f"my_{name}"]
+        stub = ast.parse(inspect.getsource(STUBS[name])).body[0]
+        assert [a.arg for a in mine.args.args] == [a.arg for a in stub.args.args]
+        assert ast.get_docstring(mine) == ast.get_docstring(stub)
+        check = CHECKERS[name][0].__name__
+        assert f"{check}(my_{name})" in src

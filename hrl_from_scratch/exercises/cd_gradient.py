@@ -45,7 +45,7 @@ NAMES = ("grads['W']", "grads['a']", "grads['b']")
 
 
 def stub(rbm, v0, k, rng):
-    """CD-k: data statistics minus the statistics after k Gibbs steps; {"W", "a", "b"}."""
+    """Eq. (2): data statistics minus the statistics after k Gibbs steps, as {"W", "a", "b"}."""
     raise NotImplementedError("write cd_gradient")
 
 

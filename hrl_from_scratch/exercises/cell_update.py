@@ -44,7 +44,7 @@ OP_HINTS = {
 
 
 def stub(f, i, g, m_prev, zF, zU, zC):
-    """Eq. (7) as one product: m = zF (i g) + zU (f m_prev + i g) + zC m_prev."""
+    """Eq. (7): m = zF (i g) + zU (f m_prev + i g) + zC m_prev."""
     raise NotImplementedError("write cell_update")
 
 

@@ -48,7 +48,7 @@ NAMES = ("grads['b']", "grads['W']", "grads['U']", "dx", "dstate_prev.h", "dstat
 
 
 def stub(cell, dstate, cache):
-    """(dstate = LSTMState(dh, dm_next), cache) -> (dx, LSTMState(dh_prev, dm_prev), grads)."""
+    """(LSTMState(dh, dm_next), cache) -> (dx, LSTMState(dh_prev, dm_prev), {"W", "U", "b"})."""
     raise NotImplementedError("write lstm_step_backward")
 
 

@@ -60,7 +60,7 @@ EXERCISE = "mdlstm_step_backward"
 
 
 def stub(cell, dstate, cache):
-    """(dstate = LSTMState(dh, dm_in), cache) -> (dx, {dim: LSTMState(dh_k, dm_k)}, grads)."""
+    """(LSTMState(dh, dm_in), cache) -> (dx, {dim: LSTMState(dh_k, dm_k)}, grads)."""
     raise NotImplementedError("write mdlstm_step_backward")
 
 

@@ -36,7 +36,7 @@ EXERCISE = "numerical_grad"
 
 
 def stub(f, x, eps=1e-6):
-    """Central differences: grad[k] = (f() at x_k + eps - f() at x_k - eps) / (2 eps), every k."""
+    """Central differences: grad[k] = (f at x_k + eps - f at x_k - eps) / (2 eps), for every k."""
     raise NotImplementedError("write numerical_grad")
 
 

@@ -121,7 +121,7 @@ from hrl_from_scratch.exercises import check_cd_gradient
 
 
 def my_cd_gradient(rbm, v0, k, rng):
-    """CD-k: data statistics minus the statistics after k Gibbs steps, as {"W", "a", "b"}."""
+    """Eq. (2): data statistics minus the statistics after k Gibbs steps, as {"W", "a", "b"}."""
     raise NotImplementedError("write my_cd_gradient")
 
 

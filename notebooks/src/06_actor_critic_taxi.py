@@ -191,7 +191,8 @@ check_dueling_head_backward(my_dueling_head_backward)
 
 # %%
 def my_lambda_returns(r, V, term, end, mask, gamma, lam):
-    """GAE in reverse; returns (A, y = A + V), zero off the mask."""
+    """GAE in reverse: delta_t = r_t + gamma (1 - term_t) V_{t+1} - V_t,
+    A_t = delta_t + gamma lam (1 - end_t) A_{t+1}; returns (A, y = A + V), zero off the mask."""
     raise NotImplementedError("write my_lambda_returns")
 
 

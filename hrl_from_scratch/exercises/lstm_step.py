@@ -76,10 +76,9 @@ def _numeric(cell, dstate, cache):
         st, _ = cell.step_forward(x, LSTMState(h_prev, m_prev))
         return float(np.sum(st.h * dstate.h) + np.sum(st.m * dstate.m))
 
-    num = central_differences(loss, {"grads['W']": cell.params["W"], "grads['U']":
-                                     cell.params["U"], "grads['b']": cell.params["b"],
-                                     "dx": x, "dstate_prev.h": h_prev, "dstate_prev.m": m_prev})
-    return num
+    return central_differences(loss, {"grads['W']": cell.params["W"], "grads['U']":
+                                      cell.params["U"], "grads['b']": cell.params["b"],
+                                      "dx": x, "dstate_prev.h": h_prev, "dstate_prev.m": m_prev})
 
 
 PROBE_HINTS = {

@@ -236,7 +236,7 @@ fig.suptitle("training error over iterations"); plt.show()
 
 # %%
 from hrl_from_scratch.exercises import check_mdlstm_direction_backward
-from hrl_from_scratch.rnn.lstm import LSTMState
+from hrl_from_scratch.rnn.lstm import LSTMState  # noqa: F401  (for your dpreds)
 
 
 def my_mdlstm_step_backward(cell, dstate, cache):

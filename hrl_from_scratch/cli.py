@@ -44,7 +44,13 @@ SEED_MAX = 2**63 - 1
 
 def cmd_gradcheck(args):
     from hrl_from_scratch.cases import load_all_cases
-    from hrl_from_scratch.core.gradcheck import case_module, closest_cases, run_case
+    from hrl_from_scratch.core.gradcheck import (
+        TOL_BPTT,
+        TOL_STEP,
+        case_module,
+        closest_cases,
+        run_case,
+    )
 
     names = load_all_cases()
     if args.list:
@@ -70,9 +76,10 @@ def cmd_gradcheck(args):
         if args.verbose or bad:
             print("    " + case_rows(results).replace("\n", "\n    "), flush=True)
     print(f"\n{len(todo)} cases, {rows} checks: {len(todo) - failed_cases} cases passed, "
-          f"{failed_cases} failed.\nA check compares the analytic gradient of one parameter or "
-          f"input with central differences; its number is the worst entry's relative error "
-          f"|a - n| / (|a| + |n|).")
+          f"{failed_cases} failed.\nEach check compares the analytic gradient of one parameter "
+          f"or input with central differences; its number is the worst entry's relative error "
+          f"|a - n| / (|a| + |n|),\nheld to {TOL_STEP:.0e} for one step and {TOL_BPTT:.0e} "
+          f"through time or stacked layers.")
     return 1 if failed_cases else 0
 
 

@@ -27,7 +27,7 @@ checks properties 1-2 on the module (or loss function) and inputs the case built
 adapters the cases use (z frozen, the straight-through surrogate, the agent's losses) are covered
 at their own shapes.
 
-The draws are seeded; the default is 3 shapes per class (the suite's share: about 20 s).
+The draws are seeded; the default is 3 shapes per class (151 tests, about 25 s on 2 busy cores).
 A longer sweep: `HRL_PROPERTY_DRAWS=50 python -m pytest tests/test_properties.py`.
 """
 

@@ -174,7 +174,7 @@ def check_out_folder(flag, out, resume=False):
         parent = os.path.dirname(parent)
     if not (os.path.isdir(parent) and os.access(parent, os.W_OK)):
         raise ArgumentError(f"{flag}: expected a folder that can be created, got {out!r} "
-                            f"({parent!r} is not writable)")
+                            f"({parent!r} is not a writable folder)")
     ck = os.path.join(path, CHECKPOINT_NAME)
     if not resume and os.path.exists(ck):
         raise ArgumentError(f"{flag}: {out!r} already holds {CHECKPOINT_NAME} from an earlier "

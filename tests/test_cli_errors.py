@@ -15,6 +15,7 @@ from hrl_from_scratch.cli import main
 @pytest.fixture
 def no_work(monkeypatch):
     """Training or evaluating would be work: make it fail loudly instead of running."""
+    import hrl_from_scratch.demo  # noqa: F401  (imported first: it binds evaluate_agent)
     from hrl_from_scratch.agents import evaluate, trainer
 
     def refuse(*args, **kwargs):

@@ -35,7 +35,7 @@ def finish_axes(ax, title=None, xlabel=None, ylabel=None, legend=True, legend_lo
 
 
 def integer_ticks(ax, axis="x"):
-    """Ticks at whole numbers only, for discrete axes (steps, labels, actions); axis x, y or both."""
+    """Ticks at whole numbers only on a discrete axis (steps, labels, actions): x, y or both."""
     if axis not in ("x", "y", "both"):
         raise ValueError(f"axis: expected 'x', 'y' or 'both', got {axis!r}")
     for name in ("x", "y") if axis == "both" else (axis,):

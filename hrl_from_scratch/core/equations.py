@@ -82,7 +82,7 @@ ALGORITHM_1 = [
     AlgorithmLine("6", "s = the observable features of the factored state",
                   "hrl_from_scratch.envs.taxi_rules:observe"),
     AlgorithmLine("7", "q = max(Q(s, [a]) = V + A) with some noise added",
-                  "hrl_from_scratch.agents.rollout:choose"),
+                  "hrl_from_scratch.agents.action_choice:noisy_argmax_q"),
     AlgorithmLine("8", "a = argmax(A(s)), or a = good trajectories(s_0, s)",
                   "hrl_from_scratch.agents.replay:TrajectoryStore.choose"),
     AlgorithmLine("9", "s' = world(a)", "hrl_from_scratch.envs.taxi_rules:transition"),

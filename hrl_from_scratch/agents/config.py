@@ -213,12 +213,12 @@ COMPOSITIONAL = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_ep
 # Departure: replay_start 0.25, decayed over 60k episodes (the text gives no ratio): it keeps
 # seed 2 off the plateau where the packet lies behind the base (p_no_packet alone: 79% success).
 # Departure: z_bias -0.5 and the hard-sigmoid slope annealed from 1 to 5 over 64,000 episodes
-# (the text gives neither): indicators that start mostly shut and sharpen as training goes on
-# (docs/experiments/subgoal_discovery.md has the runs with and without them). With the Eq. (13)
-# telescoping critic and Eq. (7)'s segments, `--preset default` gives on training seeds 0 / 1 / 2
-# (evaluation as above): the numbers are in the experiments page.
+# (the text gives neither): indicators that start mostly shut and sharpen as training goes on.
+# Peepholes on, as Sec. 3.4.4 states: on training seeds 0 and 1 the best layer's F1 against the
+# pickup rose from 0.43 / 0.61 without them to 0.75 / 1.00 with them.
+# docs/experiments/subgoal_discovery.md has every run and the per-seed numbers.
 DEFAULT = dict(COMPOSITIONAL, p_no_packet=0.1, replay_start=0.25, replay_decay_episodes=60_000,
-               z_bias=-0.5, slope_end=5.0, slope_anneal_episodes=64_000)
+               z_bias=-0.5, slope_end=5.0, slope_anneal_episodes=64_000, peepholes=True)
 
 # The subgoal preset: the compositional recipe on a longer budget, the lr annealed over episodes
 # 36k-90k (schedule 6:16000,6-15 to 90,000 episodes, 280 s on one idle core).

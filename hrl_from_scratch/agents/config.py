@@ -214,9 +214,11 @@ COMPOSITIONAL = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_ep
 # seed 2 off the plateau where the packet lies behind the base (p_no_packet alone: 79% success).
 # Departure: z_bias -0.5 and the hard-sigmoid slope annealed from 1 to 5 over 64,000 episodes
 # (the text gives neither): indicators that start mostly shut and sharpen as training goes on.
-# Peepholes on, as Sec. 3.4.4 states: on training seeds 0 and 1 the best layer's F1 against the
-# pickup rose from 0.43 / 0.61 without them to 0.75 / 1.00 with them.
-# docs/experiments/subgoal_discovery.md has every run and the per-seed numbers.
+# Peepholes on, as Sec. 3.4.4 states: the better median of the best layer's F1 against the pickup
+# (training seeds 0 / 1 / 2: 0.749 / 1.000 / 0.721 with them, 0.433 / 0.613 / 1.000 without).
+# Measured as above (`--preset default`): 100% greedy success on length 10 on every seed, mean
+# steps over the scripted 1.024 / 1.025 / 1.011; length 30 (never trained): success 1.000 /
+# 1.000 / 0.901. docs/experiments/subgoal_discovery.md has every run.
 DEFAULT = dict(COMPOSITIONAL, p_no_packet=0.1, replay_start=0.25, replay_decay_episodes=60_000,
                z_bias=-0.5, slope_end=5.0, slope_anneal_episodes=64_000, peepholes=True)
 

@@ -2,11 +2,19 @@
 and the actor's softmax head, and a separate predictor of the next observation and the reward.
 
 The base is stepped one time step at a time during a rollout (the actions depend on its output)
-and keeps every step's cache, so the update is one BPTT pass over the whole episode:
+and records every step, so the update is one BPTT pass over the whole episode:
 
-    base.zero_state(B) -> state
-    base.step(x_t, state) -> (features (B, F), z (B, L) or None, state, step_cache)
-    base.backward(dfeatures (T, B, F), step_caches) -> grads (keyed like base.params)
+    run = base.start(B, T_max)                  # arrays for up to T_max steps, zero state
+    base.advance(run, x_t) -> (features (B, F), z (B, L) or None)
+    base.finish(run) -> cache                   # the cache of the steps taken
+    base.forward_sequence(x (T, B, D)) -> (features (T, B, F), cache)   # inputs known up front
+    base.backward(dfeatures (T, B, F), cache, dz=None) -> grads (keyed like base.params)
+
+For M3Base the run is the M3LSTM's SequenceRecorder, so the rollout's cache is the fast
+sequence path's (rnn/m3lstm_sequence.py) and backward is its BPTT. The readable reference stays:
+    base.zero_state(B) -> state;  base.step(x_t, state) -> (features, z, state, step_cache)
+steps through the loop of rnn/m3lstm_step.py, and backward given the list of step caches runs
+M3LSTM.backward_reference; tests hold the fast path to it within 1e-12.
 
 M3Base wraps rnn.m3lstm.M3LSTM (features = every layer's h concatenated, Fig. 23's heads read all
 levels); LSTMBase wraps rnn.lstm.LSTMCell, the flat baseline without indicators.
@@ -39,19 +47,37 @@ class M3Base:
         return self.net.initial_state(B)
 
     def step(self, x_t, state):
-        out, cache = self.net.forward(x_t[None], state)
+        """The reference step (the loop of rnn/m3lstm_step.py): (feats, z, state, step_cache)."""
+        out, cache = self.net.forward_reference(x_t[None], state)
         feats = self.net.concat_h(tuple(h[0] for h in out.h))
         z = np.concatenate([z[0] for z in out.z], axis=1)
         return feats, z, out.final, cache["steps"][0]
+
+    def start(self, B, T_max):
+        return self.net.recorder(B, T_max)
+
+    def advance(self, run, x_t):
+        h, z = run.step(x_t)
+        return np.concatenate(h, axis=1), np.concatenate(z, axis=1)
+
+    def finish(self, run):
+        return run.cache()
+
+    def forward_sequence(self, x):
+        out, cache = self.net.forward(x)
+        return self.net.concat_h(out.h), cache
 
     def layer_h(self, feats):
         """Split features (..., F) back into the per-layer h tuple."""
         return self.net.split_h(feats)
 
-    def backward(self, dfeats, step_caches, dz=None):
-        """BPTT from dfeatures (T, B, F) and optionally dz (T, B, L) on the indicators."""
+    def backward(self, dfeats, cache, dz=None):
+        """BPTT from dfeatures (T, B, F) and optionally dz (T, B, L) on the indicators. cache:
+        from finish or forward_sequence (the sequence path), or a list of reference step caches
+        (M3LSTM.backward_reference)."""
         T, B = dfeats.shape[:2]
-        cache = {"steps": list(step_caches), "z_given": False, "T": T, "B": B}
+        if isinstance(cache, list):
+            cache = {"steps": cache, "z_given": False, "T": T, "B": B}
         dz = None if dz is None else tuple(dz[..., [k]] for k in range(self.n_layers))
         dout = M3Output(self.net.split_h(dfeats), dz, None)
         _, grads = self.net.backward(dout, cache)
@@ -75,6 +101,21 @@ class LSTMBase:
     def step(self, x_t, state):
         new, cache = self.cell.step_forward(x_t, state)
         return new.h, None, new, cache
+
+    def start(self, B, T_max):
+        return {"state": self.zero_state(B), "caches": []}
+
+    def advance(self, run, x_t):
+        f, _, run["state"], c = self.step(x_t, run["state"])
+        run["caches"].append(c)
+        return f, None
+
+    def finish(self, run):
+        return run["caches"]
+
+    def forward_sequence(self, x):
+        run = self.start(x.shape[1], x.shape[0])
+        return np.stack([self.advance(run, x_t)[0] for x_t in x]), self.finish(run)
 
     def layer_h(self, feats):
         return (feats,)
@@ -185,12 +226,7 @@ class Predictor:
     def forward(self, x):
         """x (T, B, 8) -> (p_next_obs (T, B, 4), r_hat (T, B), cache)."""
         T, B, _ = x.shape
-        state, feats, caches = self.base.zero_state(B), [], []
-        for t in range(T):
-            f, _, state, c = self.base.step(x[t], state)
-            feats.append(f)
-            caches.append(c)
-        feats = np.stack(feats)
+        feats, caches = self.base.forward_sequence(x)
         y, o_cache = self.out.forward(feats.reshape(T * B, -1))
         y = y.reshape(T, B, 5)
         return sigmoid(y[..., :4]), y[..., 4], (caches, o_cache, T, B)

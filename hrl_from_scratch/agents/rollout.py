@@ -24,7 +24,7 @@ class Rollout:
     x: np.ndarray           # (T + 1, B, D) network inputs
     feats: np.ndarray       # (T + 1, B, F) base features
     z: np.ndarray | None    # (T + 1, B, L) indicators
-    caches: list            # T + 1 base step caches
+    caches: object          # the base's cache of the T + 1 steps (networks.py), for backward
     actions: np.ndarray     # (T, B) int
     rewards: np.ndarray     # (T, B) environment reward r
     obs_next: np.ndarray    # (T, B, 4) observation after action t
@@ -42,16 +42,17 @@ class Rollout:
         return self.actions.shape[0]
 
 
-def make_input(config, obs, prev_a, prev_r):
-    parts = [obs]
+def make_input(config, obs, prev_a, prev_r, out=None):
+    """x_t = [s_t, one-hot a_{t-1}, r_{t-1}] (B, D), written into out (zeros) when given."""
+    B = obs.shape[0]
+    x = np.zeros((B, config.input_size)) if out is None else out
+    x[:, :4] = obs
     if config.prev_action_input:
-        onehot = np.zeros((obs.shape[0], 4))
-        valid = prev_a >= 0
-        onehot[np.flatnonzero(valid), prev_a[valid]] = 1.0
-        parts.append(onehot)
+        valid = np.flatnonzero(prev_a >= 0)
+        x[valid, 4 + prev_a[valid]] = 1.0
     if config.prev_reward_input:
-        parts.append(prev_r[:, None])
-    return np.concatenate(parts, axis=1)
+        x[:, -1] = prev_r
+    return x
 
 
 def choose(pi, eps, rng, greedy):
@@ -64,6 +65,21 @@ def choose(pi, eps, rng, greedy):
     return np.where(explore < eps, rand, sampled)
 
 
+def episode_buffers(T_max, B, config, F, L):
+    """Per-episode arrays for up to T_max network steps (T_max - 1 env steps), filled row by row
+    and cut to the episode's length at the end."""
+    D, T = config.input_size, T_max - 1
+    net = {"x": np.zeros((T_max, B, D)), "feats": np.empty((T_max, B, F)),
+           "z": np.empty((T_max, B, L)) if L else None,
+           "Q": np.empty((T_max, B, 4)), "pi": np.empty((T_max, B, 4))}
+    env = {"actions": np.empty((T, B), np.int64), "rewards": np.empty((T, B)),
+           "obs_next": np.empty((T, B, 4)), "term": np.empty((T, B), bool),
+           "end": np.empty((T, B), bool), "mask": np.empty((T, B), bool)}
+    oracle = {k: np.empty((T, B), np.int64) for k in ("pos", "packet", "base")}
+    oracle["carrying"] = np.empty((T, B), bool)
+    return net, env, oracle
+
+
 def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, record_q=False):
     """Run one episode per layout in lockstep. follow: optional list (B) of action arrays or None
     (a stored good trajectory for the same initial state, line 8). Returns a Rollout, plus
@@ -73,39 +89,42 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
                      delivery_reward=config.delivery_reward, step_penalty=config.step_penalty)
     env.max_steps = config.max_steps_factor * env.lengths
     obs, info = env.reset(seed=0, options={"layouts": layouts})
-    state = agent.base.zero_state(B)
+    T_max = int(env.max_steps.max()) + 1           # every track has ended after max_steps
+    run = agent.base.start(B, T_max)
+    net, rec, oracle = episode_buffers(T_max, B, config, agent.base.n_features,
+                                       agent.base.n_layers)
     prev_a, prev_r = np.full(B, -1), np.zeros(B)
     follow = [None] * B if follow is None else follow
     followed = np.array([f is not None for f in follow])
-    net = {k: [] for k in ("x", "feats", "z", "caches", "Q", "pi")}
-    env_rec = {k: [] for k in ("actions", "rewards", "obs_next", "term", "end", "mask")}
-    oracle = {k: [] for k in ("pos", "carrying", "packet", "base")}
+    t = 0
     while True:
-        x = make_input(config, obs, prev_a, prev_r)
-        f, z, state, c = agent.base.step(x, state)
+        x = make_input(config, obs, prev_a, prev_r, out=net["x"][t])
+        f, z = agent.base.advance(run, x)
         Q, _, pi, _ = agent.heads(f)
-        for k, v in zip(net, (x, f, z, c, Q, pi)):
-            net[k].append(v)
+        net["feats"][t], net["Q"][t], net["pi"][t] = f, Q, pi
+        if z is not None:
+            net["z"][t] = z
         if info["done"].all():
             break
         a = choose(pi, eps, rng, greedy)
-        t = len(env_rec["actions"])
         for i in np.flatnonzero(followed):
             if t < len(follow[i]):
                 a[i] = follow[i][t]
         for k in oracle:
-            oracle[k].append(info[k])
-        mask = ~info["done"]
+            oracle[k][t] = info[k]
+        rec["mask"][t] = ~info["done"]
         obs, r, term, trunc, info = env.step(a)
-        for k, v in zip(env_rec, (a, r, obs, term, term | trunc, mask)):
-            env_rec[k].append(v)
+        rec["actions"][t], rec["rewards"][t], rec["obs_next"][t] = a, r, obs
+        rec["term"][t], rec["end"][t] = term, term | trunc
         prev_a, prev_r = a, r
-    e = {k: np.stack(v) for k, v in env_rec.items()}
-    ro = Rollout(np.stack(net["x"]), np.stack(net["feats"]),
-                 None if net["z"][0] is None else np.stack(net["z"]), net["caches"],
+        t += 1
+    T = t
+    e = {k: v[:T] for k, v in rec.items()}
+    n = {k: None if v is None else v[:T + 1] for k, v in net.items()}
+    ro = Rollout(n["x"], n["feats"], n["z"], agent.base.finish(run),
                  e["actions"], e["rewards"], e["obs_next"], e["term"].astype(float),
-                 e["end"].astype(float), e["mask"], {k: np.stack(v) for k, v in oracle.items()},
+                 e["end"].astype(float), e["mask"], {k: v[:T] for k, v in oracle.items()},
                  list(layouts), info["elapsed"].copy(), e["term"].any(axis=0), followed)
     if record_q:
-        return ro, np.stack(net["Q"]), np.stack(net["pi"])
+        return ro, n["Q"], n["pi"]
     return ro

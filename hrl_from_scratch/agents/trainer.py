@@ -144,11 +144,7 @@ class Trainer:
         return ro
 
     def _features(self, net, x):
-        state, feats = net.base.zero_state(x.shape[1]), []
-        for t in range(x.shape[0]):
-            f, _, state, _ = net.base.step(x[t], state)
-            feats.append(f)
-        return np.stack(feats)
+        return net.base.forward_sequence(x)[0]
 
     def _refresh_target(self):
         for name, part in self.agent.parts.items():

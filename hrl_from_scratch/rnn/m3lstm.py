@@ -44,7 +44,11 @@ from hrl_from_scratch.core.validate import (
     check_int,
     check_rng,
 )
-from hrl_from_scratch.rnn.m3lstm_sequence import sequence_backward, sequence_forward
+from hrl_from_scratch.rnn.m3lstm_sequence import (
+    SequenceRecorder,
+    sequence_backward,
+    sequence_forward,
+)
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices, layer_step_backward, layer_step_forward
 from hrl_from_scratch.rnn.slope import GATINGS
 
@@ -193,6 +197,19 @@ class M3LSTM(Module):
         self._check_state("state", state, x_t.shape[0])
         new_state, _ = self._step(x_t, state, self._check_slope(slope))
         return new_state.h, new_state.z, new_state
+
+    def recorder(self, batch, T_max, state0=None, slope=None):
+        """A stepper of the fast sequence path for callers that choose each input from the last
+        output (rollouts): rec.step(x_t) -> (h tuple (B, H_l), z tuple (B, 1)) for up to T_max
+        steps, then backward(dout, rec.cache()) is the sequence path's BPTT over the steps taken
+        (rnn/m3lstm_sequence.SequenceRecorder). Checks its arguments here, once; rec.step does
+        not check x_t (see SequenceRecorder)."""
+        batch = check_int("batch", batch, low=1)
+        T_max = check_int("T_max", T_max, low=1)
+        state = self.initial_state(batch) if state0 is None else self._check_state("state0",
+                                                                                    state0, batch)
+        return SequenceRecorder(self, T_max, batch, state, self._check_slope(slope),
+                                self.params["W1"].dtype)
 
     # ---------------------------------------------------------------- sequence
     def forward(self, x, state0=None, slope=None, z_given=None):

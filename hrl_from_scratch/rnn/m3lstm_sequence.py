@@ -31,6 +31,7 @@ The reference is M3LSTM.forward_reference / backward_reference, the loop over th
 tests hold this file to it within 1e-12 (sums run in another order, sigm and tanh come from exp).
 """
 
+import copy
 from typing import NamedTuple
 
 import numpy as np
@@ -88,6 +89,14 @@ class _Layer:
         self.tmp = np.empty((B, H), dt)          # scratch for the forward step's products
         if "p_f" in self.p:
             self.p_half = {k_: 0.5 * self.p[k_] for k_ in ("p_f", "p_i", "p_o")}
+
+    def first(self, T):
+        """A copy whose arrays are views of the first T steps (a recorder's T_max >= T)."""
+        view = copy.copy(self)
+        view.R, view.M, view.Z = self.R[:T + 1], self.M[:T + 1], self.Z[:T + 1]
+        view.Y, view.TM, view.IG = self.Y[:T], self.TM[:T], self.IG[:T]
+        view.ZU, view.ZC = self.ZU[:T], self.ZC[:T]
+        return view
 
 
 def _rowdot(a, b):
@@ -148,49 +157,105 @@ def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
     return ly.Z[t + 1]
 
 
-def sequence_forward(net, x, state0, slope, z_given):
-    """Eqs. (6)-(10) over x (T, B, D) from state0 (an M3State); z_given None or a tuple over
-    layers of (T, B, 1). Returns (h tuple (T, B, H_l), z tuple (T, B, 1), final (h, m, z) tuples,
-    cache)."""
-    T, B, D = x.shape
-    dt = np.result_type(x, net.params["W1"])
-    layers = [_Layer(net, k, T, B, dt) for k in range(net.L)]
-    for k, ly in enumerate(layers):
-        ly.R[0, :, :ly.H], ly.M[0], ly.Z[0] = state0.h[k], state0.m[k], state0.z[k]
-        if ly.Ha:
-            np.multiply(state0.z[k], state0.h[k + 1], out=ly.R[0, :, ly.td])
-    p1, H1 = layers[0].p, layers[0].H
-    A = x.reshape(T * B, D) @ p1["W"]
-    A += p1["b"]
-    A[:, :3 * H1] *= 0.5
-    A = A.reshape(T, B, -1)
-    one = np.ones((B, 1), dt)
-    with np.errstate(over="ignore"):     # sigm and tanh from exp: overflow to inf is the limit
-        for t in range(T):
-            z_below = one                                        # z_t^0 = 1
+class SequenceRecorder:
+    """The forward above one step at a time, for a caller whose next input depends on the last
+    output (a rollout: the action at step t is chosen from h_t). Arrays for up to T_max steps are
+    made once; step t writes row t of them, exactly as sequence_forward's loop does, so that
+    cache() is the cache sequence_forward would have returned for the steps taken and
+    sequence_backward runs on it directly.
+
+        rec = SequenceRecorder(net, T_max, B, state0, slope)
+        h, z = rec.step(x_t)            # tuples over layers of (B, H_l) and (B, 1) views
+        cache = rec.cache()             # for sequence_backward (net.backward)
+
+    step does not check x_t: it is called from the library's own loops with arrays they made
+    (M3LSTM.recorder checks B, state0 and slope once; M3LSTM.step is the checked single step).
+    """
+
+    def __init__(self, net, T_max, B, state0, slope, dt=np.float64):
+        self.net, self.slope, self.T_max, self.B, self.t = net, slope, T_max, B, 0
+        self.layers = [_Layer(net, k, T_max, B, dt) for k in range(net.L)]
+        self.x = np.empty((T_max, B, net.input_size), dt)
+        for k, ly in enumerate(self.layers):
+            ly.R[0, :, :ly.H], ly.M[0], ly.Z[0] = state0.h[k], state0.m[k], state0.z[k]
+            if ly.Ha:
+                np.multiply(state0.z[k], state0.h[k + 1], out=ly.R[0, :, ly.td])
+        self.one = np.ones((B, 1), dt)
+        p1 = self.layers[0].p
+        self.W1, self.b1, self.H1 = p1["W"], p1["b"], self.layers[0].H
+
+    def step(self, x_t, z_given_t=None):
+        """Layer 1's bottom-up input a = x_t W^1 + b^1 (f, i, o columns halved), then one step."""
+        if self.t >= self.T_max:
+            raise ValueError(f"step: expected at most T_max = {self.T_max} steps, got one more")
+        a = self.x[self.t]
+        a[...] = x_t
+        a = a @ self.W1
+        a += self.b1
+        a[:, :3 * self.H1] *= 0.5
+        return self.advance(a, z_given_t)
+
+    def advance(self, a_1, z_given_t=None):
+        """Step t of every layer, bottom to top, from layer 1's (halved) input a_1 (B, n_1);
+        z_given_t: None or a tuple over layers of (B, 1). Returns the h and z tuples of step t."""
+        t, layers = self.t, self.layers
+        if t >= self.T_max:
+            raise ValueError(f"step: expected at most T_max = {self.T_max} steps, got one more")
+        z_below = self.one                                       # z_t^0 = 1
+        with np.errstate(over="ignore"):     # sigm and tanh from exp: overflow to inf is the limit
             for k, ly in enumerate(layers):
-                zg = z_given[k][t] if (z_given is not None and ly.has_z) else None
-                a_in = A[t] if k == 0 else ly.b_half
-                z = _layer_forward(ly, t, a_in, z_below, zg, slope, net.gating)
+                zg = z_given_t[k] if (z_given_t is not None and ly.has_z) else None
+                z = _layer_forward(ly, t, a_1 if k == 0 else ly.b_half, z_below, zg, self.slope,
+                                   self.net.gating)
                 h = ly.R[t + 1, :, :ly.H]
-                if k + 1 < net.L:                                # z_t^l h_t^l, up
+                if k + 1 < len(layers):                          # z_t^l h_t^l, up
                     above = layers[k + 1]
                     np.multiply(z, h, out=above.R[t, :, above.bu])
                 if k > 0:                                        # z_t^{l-1} h_t^l, down, at t+1
                     below = layers[k - 1]
                     np.multiply(below.Z[t + 1], h, out=below.R[t + 1, :, below.td])
                 z_below = z
-    h_seq = tuple(np.ascontiguousarray(ly.R[1:, :, :ly.H]) for ly in layers)
-    z_seq = tuple(ly.Z[1:].copy() for ly in layers)
-    final = (tuple(h[-1].copy() for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
-             tuple(z[-1].copy() for z in z_seq))
-    steps = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
-                            ly.Y[t, :, ly.sl["z"]] if ly.has_z else None, slope)
-                   for ly in layers)
-             for t in range(T)]
-    cache = {"steps": steps, "layers": layers, "x": x, "slope": slope,
-             "z_given": z_given is not None, "T": T, "B": B}
-    return h_seq, z_seq, final, cache
+        self.t += 1
+        return (tuple(ly.R[t + 1, :, :ly.H] for ly in layers),
+                tuple(ly.Z[t + 1] for ly in layers))
+
+    def outputs(self):
+        """(h tuple (T, B, H_l), z tuple (T, B, 1), final (h, m, z) tuples) of the steps taken."""
+        T, layers = self.t, self.layers
+        h_seq = tuple(np.ascontiguousarray(ly.R[1:T + 1, :, :ly.H]) for ly in layers)
+        z_seq = tuple(ly.Z[1:T + 1].copy() for ly in layers)
+        final = (tuple(h[-1].copy() for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
+                 tuple(z[-1].copy() for z in z_seq))
+        return h_seq, z_seq, final
+
+    def cache(self, z_given=False):
+        """sequence_forward's cache over the steps taken (views of the arrays, no copy)."""
+        T = self.t
+        if T == 0:
+            raise ValueError("cache: expected at least one step, got none")
+        layers = [ly.first(T) for ly in self.layers]
+        steps = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
+                                ly.Y[t, :, ly.sl["z"]] if ly.has_z else None, self.slope)
+                       for ly in layers)
+                 for t in range(T)]
+        return {"steps": steps, "layers": layers, "x": self.x[:T], "slope": self.slope,
+                "z_given": z_given, "T": T, "B": self.B}
+
+
+def sequence_forward(net, x, state0, slope, z_given):
+    """Eqs. (6)-(10) over x (T, B, D) from state0 (an M3State); z_given None or a tuple over
+    layers of (T, B, 1). Returns (h tuple (T, B, H_l), z tuple (T, B, 1), final (h, m, z) tuples,
+    cache)."""
+    T, B, D = x.shape
+    rec = SequenceRecorder(net, T, B, state0, slope, np.result_type(x, net.params["W1"]))
+    rec.x[...] = x
+    A = x.reshape(T * B, D) @ rec.W1          # layer 1's bottom-up term for all steps at once
+    A += rec.b1
+    A[:, :3 * rec.H1] *= 0.5
+    A = A.reshape(T, B, -1)
+    for t in range(T):
+        rec.advance(A[t], None if z_given is None else tuple(zg[t] for zg in z_given))
+    return (*rec.outputs(), rec.cache(z_given is not None))
 
 
 def _factors(ly, ts, z_below, slope, z_free, with_below):

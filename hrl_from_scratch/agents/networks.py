@@ -204,6 +204,12 @@ class ActorCritic:
         logits, a_cache = self.actor.forward(feats)
         return Q, logits, softmax(logits), (c_cache, a_cache)
 
+    def policy(self, feats):
+        """pi = softmax(logits) alone, for the rollout's action choice (features (N, F) made by
+        the base, so the actor's input check is skipped)."""
+        p = self.actor.params
+        return softmax(feats @ p["W"] + p["b"])
+
     def heads_backward(self, dQ, dlogits, caches, dV_l=None):
         c_cache, a_cache = caches
         if dV_l is None:

@@ -71,7 +71,7 @@ def episode_buffers(T_max, B, config, F, L):
     D, T = config.input_size, T_max - 1
     net = {"x": np.zeros((T_max, B, D)), "feats": np.empty((T_max, B, F)),
            "z": np.empty((T_max, B, L)) if L else None,
-           "Q": np.empty((T_max, B, 4)), "pi": np.empty((T_max, B, 4))}
+           "pi": np.empty((T_max, B, 4))}
     env = {"actions": np.empty((T, B), np.int64), "rewards": np.empty((T, B)),
            "obs_next": np.empty((T, B, 4)), "term": np.empty((T, B), bool),
            "end": np.empty((T, B), bool), "mask": np.empty((T, B), bool)}
@@ -83,7 +83,8 @@ def episode_buffers(T_max, B, config, F, L):
 def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, record_q=False):
     """Run one episode per layout in lockstep. follow: optional list (B) of action arrays or None
     (a stored good trajectory for the same initial state, line 8). Returns a Rollout, plus
-    (Q, pi) per network step when record_q."""
+    (Q, pi) per network step when record_q. Each step runs the base and the actor only (the
+    critic's Q is not needed to act; record_q computes it for all steps at the end)."""
     B = len(layouts)
     env = VectorTaxi([lay.length for lay in layouts], max_steps=None,
                      delivery_reward=config.delivery_reward, step_penalty=config.step_penalty)
@@ -100,8 +101,8 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
     while True:
         x = make_input(config, obs, prev_a, prev_r, out=net["x"][t])
         f, z = agent.base.advance(run, x)
-        Q, _, pi, _ = agent.heads(f)
-        net["feats"][t], net["Q"][t], net["pi"][t] = f, Q, pi
+        pi = agent.policy(f)
+        net["feats"][t], net["pi"][t] = f, pi
         if z is not None:
             net["z"][t] = z
         if info["done"].all():
@@ -126,5 +127,7 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
                  e["end"].astype(float), e["mask"], {k: v[:T] for k, v in oracle.items()},
                  list(layouts), info["elapsed"].copy(), e["term"].any(axis=0), followed)
     if record_q:
-        return ro, n["Q"], n["pi"]
+        T1, F = T + 1, agent.base.n_features
+        Q = agent.heads(n["feats"].reshape(T1 * B, F))[0].reshape(T1, B, 4)
+        return ro, Q, n["pi"]
     return ro

@@ -38,7 +38,7 @@ import numpy as np
 
 from hrl_from_scratch.core.functional import tanh_into
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices
-from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
+from hrl_from_scratch.rnn.slope import straight_through_backward
 
 # backward computes its step-independent factors for blocks of steps of about this many entries
 # per (B, H) array (the whole sequence at 5 units; a few steps at 128, so that they stay in cache)
@@ -87,6 +87,8 @@ class _Layer:
         self.Z, self.ZU, self.ZC = (np.empty((T + 1, B, 1), dt), np.empty((T, B, 1), dt),
                                     np.empty((T, B, 1), dt))
         self.tmp = np.empty((B, H), dt)          # scratch for the forward step's products
+        self.zFU = np.empty((B, 1), dt)
+        self.peepholes = "p_f" in self.p
         if "p_f" in self.p:
             self.p_half = {k_: 0.5 * self.p[k_] for k_ in ("p_f", "p_i", "p_o")}
 
@@ -114,14 +116,15 @@ def _halve_fio(a, H):
 
 def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
     """Eqs. (10), (9), (7), (8) for one layer at step t; writes Y[t], M[t+1], TM[t], IG[t],
-    Z[t+1], ZU[t], ZC[t] and h_t into R[t+1, :, :H]. a_in: A[t] (layer 1) or the halved bias."""
-    H, sl = ly.H, ly.sl
+    Z[t+1], ZU[t], ZC[t] and h_t into R[t+1, :, :H]. a_in: A[t] (layer 1) or the halved bias.
+    With zF + zU = 1 - zC the cell of Eq. (7) is m = (1 - zC) i g + (zU f + zC) m_prev."""
+    H, tmp = ly.H, ly.tmp
     y = np.matmul(ly.R[t], ly.V_half, out=ly.Y[t])          # s / 2 in the f, i, o columns
     y += a_in
-    f, i, o, g = y[:, sl["f"]], y[:, sl["i"]], y[:, sl["o"]], y[:, sl["g"]]
+    f, i, o, g = y[:, :H], y[:, H:2 * H], y[:, 2 * H:3 * H], y[:, 3 * H:4 * H]
     m_prev, m, tanh_m, ig = ly.M[t], ly.M[t + 1], ly.TM[t], ly.IG[t]
-    h_prev, h, z_prev = ly.R[t, :, :H], ly.R[t + 1, :, :H], ly.Z[t]
-    if "p_f" in ly.p:
+    h_prev, h, z_prev, z = ly.R[t, :, :H], ly.R[t + 1, :, :H], ly.Z[t], ly.Z[t + 1]
+    if ly.peepholes:
         f += ly.p_half["p_f"] * m_prev
         i += ly.p_half["p_i"] * m_prev
         sig = y[:, :2 * H]
@@ -132,29 +135,37 @@ def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
         tanh_into(y[:, :4 * H], y[:, :4 * H])
     sig += 1.0
     sig *= 0.5                                               # f, i (and o): (1 + tanh(a/2)) / 2
-    if ly.has_z:
-        ly.Z[t + 1] = indicator(y[:, sl["z"]], slope, gating)[1] if z_given is None else z_given
-    else:
-        ly.Z[t + 1] = 0.0
-    zF, zU, zC = z_prev, ly.ZU[t], ly.ZC[t]
-    np.multiply(1.0 - z_prev, z_below, out=zU)
-    np.multiply(1.0 - z_prev, 1.0 - z_below, out=zC)
+    if not ly.has_z:
+        z[...] = 0.0
+    elif z_given is not None:
+        z[...] = z_given
+    else:                                                    # hard_sigm(s_z) = clip((a s_z + 1) / 2)
+        np.multiply(y[:, 4 * H:], slope, out=z)
+        z += 1.0
+        z *= 0.5
+        np.minimum(np.maximum(z, 0.0, out=z), 1.0, out=z)
+        if gating == "discrete":
+            z[...] = z > 0.5
+    zU, zC, zFU = ly.ZU[t], ly.ZC[t], ly.zFU
+    np.subtract(1.0, z_prev, out=zFU)
+    np.multiply(zFU, z_below, out=zU)                        # zU = (1 - z_prev) z_below
+    np.subtract(zFU, zU, out=zC)                             # zC = (1 - z_prev)(1 - z_below)
+    np.subtract(1.0, zC, out=zFU)                            # zF + zU
     np.multiply(i, g, out=ig)
-    np.multiply(f, m_prev, out=m)
-    m += ig
-    m *= zU
-    m += np.multiply(zF, ig, out=ly.tmp)
-    m += np.multiply(zC, m_prev, out=ly.tmp)     # m = zF (i g) + zU (f m_prev + i g) + zC m_prev
-    if "p_o" in ly.p:
+    np.multiply(f, zU, out=m)
+    m += zC
+    m *= m_prev
+    m += np.multiply(ig, zFU, out=tmp)           # m = (zU f + zC) m_prev + (zF + zU) i g
+    if ly.peepholes:
         o += ly.p_half["p_o"] * m
         tanh_into(o, o)
         o += 1.0
         o *= 0.5
     tanh_into(m, tanh_m)
     np.multiply(o, tanh_m, out=h)
-    h *= 1.0 - zC
-    h += np.multiply(zC, h_prev, out=ly.tmp)     # h = (1 - zC) o tanh(m) + zC h_prev
-    return ly.Z[t + 1]
+    h *= zFU
+    h += np.multiply(zC, h_prev, out=tmp)        # h = (1 - zC) o tanh(m) + zC h_prev
+    return z
 
 
 class SequenceRecorder:
@@ -228,18 +239,21 @@ class SequenceRecorder:
                  tuple(z[-1].copy() for z in z_seq))
         return h_seq, z_seq, final
 
-    def cache(self, z_given=False):
-        """sequence_forward's cache over the steps taken (views of the arrays, no copy)."""
+    def cache(self, z_given=False, views=False):
+        """sequence_forward's cache over the steps taken (views of the arrays, no copy);
+        cache["steps"] (the per-step StepViews that notebooks read) only with views=True."""
         T = self.t
         if T == 0:
             raise ValueError("cache: expected at least one step, got none")
         layers = [ly.first(T) for ly in self.layers]
-        steps = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
-                                ly.Y[t, :, ly.sl["z"]] if ly.has_z else None, self.slope)
-                       for ly in layers)
-                 for t in range(T)]
-        return {"steps": steps, "layers": layers, "x": self.x[:T], "slope": self.slope,
-                "z_given": z_given, "T": T, "B": self.B}
+        cache = {"layers": layers, "x": self.x[:T], "slope": self.slope, "z_given": z_given,
+                 "T": T, "B": self.B}
+        if views:
+            cache["steps"] = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
+                                             ly.Y[t, :, ly.sl["z"]] if ly.has_z else None,
+                                             self.slope) for ly in layers)
+                              for t in range(T)]
+        return cache
 
 
 def sequence_forward(net, x, state0, slope, z_given):
@@ -255,7 +269,7 @@ def sequence_forward(net, x, state0, slope, z_given):
     A = A.reshape(T, B, -1)
     for t in range(T):
         rec.advance(A[t], None if z_given is None else tuple(zg[t] for zg in z_given))
-    return (*rec.outputs(), rec.cache(z_given is not None))
+    return (*rec.outputs(), rec.cache(z_given is not None, views=True))
 
 
 def _factors(ly, ts, z_below, slope, z_free, with_below):

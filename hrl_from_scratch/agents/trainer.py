@@ -153,19 +153,21 @@ class Trainer:
 
     def q_star_error(self, ro, Q):
         """Fig. 33: mean |Q(s_t, a_t) - Q*(s_t, a_t)| over valid steps, Q* of the oracle MDP."""
-        T, B = ro.actions.shape
+        T = ro.actions.shape[0]
+        lengths = np.array([lay.length for lay in ro.layouts])
         total, n = 0.0, 0
-        for b in range(B):
-            L = ro.layouts[b].length
+        for L in np.unique(lengths).tolist():     # the tracks of one length share one Q*
             if L not in self._qstar:
                 mdp = OracleMDP(L, self.config.delivery_reward, self.config.step_penalty)
                 self._qstar[L] = (mdp, value_iteration(mdp, self.config.gamma)[0])
             mdp, Qs = self._qstar[L]
-            m = ro.mask[:, b]
-            o = {k: v[m, b] for k, v in ro.oracle.items()}
+            cols = np.flatnonzero(lengths == L)
+            m = ro.mask[:, cols]
+            o = {k: v[:, cols][m] for k, v in ro.oracle.items()}
             idx = mdp.index(o["pos"], o["carrying"], o["packet"], o["base"])
-            a = ro.actions[m, b]
-            total += float(np.abs(Q[:T][m, b, a] - Qs[idx, a]).sum())
+            a = ro.actions[:, cols][m]
+            Q_a = Q[:T][:, cols][m][np.arange(len(a)), a]
+            total += float(np.abs(Q_a - Qs[idx, a]).sum())
             n += int(m.sum())
         return total / max(n, 1)
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from hrl_from_scratch.core.functional import tanh_into
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices
-from hrl_from_scratch.rnn.slope import straight_through_backward
+from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
 
 # backward computes its step-independent factors for blocks of steps of about this many entries
 # per (B, H) array (the whole sequence at 5 units; a few steps at 128, so that they stay in cache)
@@ -137,15 +137,8 @@ def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
     sig *= 0.5                                               # f, i (and o): (1 + tanh(a/2)) / 2
     if not ly.has_z:
         z[...] = 0.0
-    elif z_given is not None:
-        z[...] = z_given
-    else:                                                    # hard_sigm(s_z) = clip((a s_z + 1) / 2)
-        np.multiply(y[:, 4 * H:], slope, out=z)
-        z += 1.0
-        z *= 0.5
-        np.minimum(np.maximum(z, 0.0, out=z), 1.0, out=z)
-        if gating == "discrete":
-            z[...] = z > 0.5
+    else:
+        z[...] = indicator(y[:, 4 * H:], slope, gating)[1] if z_given is None else z_given
     zU, zC, zFU = ly.ZU[t], ly.ZC[t], ly.zFU
     np.subtract(1.0, z_prev, out=zFU)
     np.multiply(zFU, z_below, out=zU)                        # zU = (1 - z_prev) z_below

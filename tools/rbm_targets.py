@@ -5,6 +5,8 @@
                                                   the recipe before crbm_exact.py, for comparison)
     OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-order 19   (level 1 sees 19 frames, the
                                                   window that reaches the whole-past ceiling)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py --jobs 2   (the 5 bars-and-stripes seeds two
+                                                  at a time; the same numbers)
 """
 
 import argparse
@@ -16,18 +18,22 @@ from hrl_from_scratch.rbm import RBM, cart_eval, exact
 from hrl_from_scratch.rbm.cd import CDConfig, train_rbm
 from hrl_from_scratch.rbm.datasets import bars_and_stripes
 from hrl_from_scratch.rbm.stack import CRBMStack, StackConfig
+from hrl_from_scratch.sweep import add_sweep_arguments, run_seeds
 
 TRAIN_LENGTHS = range(4, 11)
 HELD_OUT_LENGTHS = (5, 7, 9, 20)
 
 
-def bas_target():
-    data, lls = bars_and_stripes(3), []
-    for seed in range(5):
-        rng = np.random.default_rng(seed)
-        rbm = RBM(9, 16, rng).init_visible_bias(data)
-        train_rbm(rbm, data, rng, CDConfig(), progress=False)
-        lls.append(exact.log_likelihood(rbm, data))
+def bas_seed(seed):
+    """The exact log-likelihood of one seed's RBM on bars-and-stripes 3x3."""
+    data, rng = bars_and_stripes(3), np.random.default_rng(seed)
+    rbm = RBM(9, 16, rng).init_visible_bias(data)
+    train_rbm(rbm, data, rng, CDConfig(), progress=False)
+    return exact.log_likelihood(rbm, data)
+
+
+def bas_target(jobs=1, backend="loky"):
+    lls = list(run_seeds(bas_seed, range(5), jobs, backend))
     print(f"bars-and-stripes 3x3, 16 hidden, default recipe: per seed {np.round(lls, 3)}, "
           f"median {np.median(lls):.3f} nats (target >= -3.0, optimum {-np.log(14):.3f})")
 
@@ -95,6 +101,7 @@ if __name__ == "__main__":
                         help="train level 1 of the stack with CD-1 instead of the exact gradient")
     parser.add_argument("--level1-order", type=int, default=None,
                         help="frames in level 1's history (default: StackConfig's)")
+    add_sweep_arguments(parser)
     args = parser.parse_args()
-    bas_target()
+    bas_target(args.jobs, args.backend)
     cart_targets(args.level1_cd, args.level1_order)

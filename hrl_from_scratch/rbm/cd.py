@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from tqdm.auto import tqdm
 
+from hrl_from_scratch.core.functional import sigmoid_into
 from hrl_from_scratch.core.validate import check_array, check_float, check_int, check_rng
 
 
@@ -40,6 +41,8 @@ class CDConfig:
     weight_decay: float = 1e-4
     anneal: bool = True           # lr constant for the first half, then linearly to zero
     sample_visible: bool | None = None  # None: sample Bernoulli visibles, mean for Gaussian ones
+    record: bool = True           # train_rbm's history (free energy, reconstruction error of the
+    #                               whole data set about 50 times); False: an empty history
 
     def __post_init__(self):
         check_int("k", self.k, low=1)
@@ -83,11 +86,49 @@ def cd_gradient(rbm, v0, k, rng, chain=None, sample_visible=None):
     return CDEstimate({name: positive[name] - negative[name] for name in positive}, v)
 
 
+def _sigm(x):
+    """sigm(x) in place (core/functional.sigmoid_into; within 5e-16 of functional.sigmoid)."""
+    with np.errstate(over="ignore"):
+        return sigmoid_into(x, x)
+
+
+def bernoulli_cd_gradient(params, v0, k, rng, chain=None):
+    """cd_gradient for an RBM whose visible units are all Bernoulli, without its checks: the
+    minibatch step of train_rbm, which checked the data once. The same chain, the same random
+    draws in the same order, and the positive p(h | v_0) reused for CD's first h sample (it is
+    the same number); tests hold it to cd_gradient within 1e-12."""
+    W, a, b = params["W"], params["a"], params["b"]
+    n = v0.shape[0]
+
+    def p_h(v):                                # p(h | v) = sigm(v W + b)
+        x = v @ W
+        x += b
+        return _sigm(x)
+
+    p0 = p_h(v0)
+    v, p = (v0, p0) if chain is None else (chain, None)
+    for _ in range(k):
+        p = p_h(v) if p is None else p
+        h = (rng.random(p.shape) < p).astype(W.dtype)
+        x = h @ W.T
+        x += a
+        v = (rng.random(v0.shape) < _sigm(x)).astype(W.dtype)
+        p = None
+    pk = p_h(v)
+    dW = v0.T @ p0
+    dW -= v.T @ pk
+    dW /= n
+    sums = np.add.reduce                                   # np.mean's sum without its wrapper
+    return CDEstimate({"W": dW, "a": (sums(v0, 0) - sums(v, 0)) / n,
+                       "b": (sums(p0, 0) - sums(pk, 0)) / n}, v)
+
+
 def train_rbm(rbm, data, rng, config=None, progress=True):
     """Minibatch CD-k / PCD training with momentum and weight decay; returns per-epoch records.
 
     Each record holds the epoch, the mean free energy of the data and the reconstruction error
-    (a poor measure of learning, per the guide, but a cheap sign of life). Raises
+    (a poor measure of learning, per the guide, but a cheap sign of life); config.record=False
+    skips them (about a quarter of a 10-epoch fit at batch 10). Raises
     FloatingPointError naming the update if a parameter becomes NaN or inf.
     """
     config = CDConfig() if config is None else config
@@ -97,20 +138,28 @@ def train_rbm(rbm, data, rng, config=None, progress=True):
     velocity = {name: np.zeros_like(p) for name, p in rbm.params.items()}
     chain = data[rng.integers(0, n, size=min(config.batch_size, n))] if config.persistent else None
     history = []
+    # the plain RBM (Bernoulli visibles, sampled) takes the unchecked minibatch step
+    lean = not rbm.layout.gaussian.any() and config.sample_visible in (None, True) and all(
+        g.kind == "bernoulli" for g in rbm.layout.groups)
     for epoch in tqdm(range(config.epochs), desc="CD training", disable=not progress):
         mom = config.momentum[0] if epoch < config.momentum_switch else config.momentum[1]
         lr = config.lr * (min(1.0, 2.0 * (1.0 - epoch / config.epochs)) if config.anneal else 1.0)
         order = rng.permutation(n)
         for start in range(0, n, config.batch_size):
             batch = data[order[start:start + config.batch_size]]
-            est = cd_gradient(rbm, batch, config.k, rng,
-                              chain=chain[: batch.shape[0]] if config.persistent else None,
-                              sample_visible=config.sample_visible)
+            part = chain[: batch.shape[0]] if config.persistent else None
+            if lean:
+                est = bernoulli_cd_gradient(rbm.params, batch, config.k, rng, part)
+            else:
+                est = cd_gradient(rbm, batch, config.k, rng, chain=part,
+                                  sample_visible=config.sample_visible)
             if config.persistent:
-                chain = np.concatenate([est.chain, chain[batch.shape[0]:]], axis=0)
+                chain = est.chain if len(est.chain) == len(chain) else np.concatenate(
+                    [est.chain, chain[batch.shape[0]:]], axis=0)
             apply_update(rbm.params, velocity, est.grads, lr, mom, config.weight_decay,
                          where=f"epoch {epoch}, batch starting at row {start}")
-        if epoch == config.epochs - 1 or epoch % max(1, config.epochs // 50) == 0:
+        if config.record and (epoch == config.epochs - 1
+                              or epoch % max(1, config.epochs // 50) == 0):
             recon = rbm.p_v_given_h(rbm.p_h_given_v(data))
             history.append({"epoch": epoch, "free_energy": float(rbm.free_energy(data).mean()),
                             "recon_error": float(np.mean((data - recon) ** 2))})
@@ -120,9 +169,16 @@ def train_rbm(rbm, data, rng, config=None, progress=True):
 def apply_update(params, velocity, grads, lr, momentum, weight_decay, where):
     """velocity = momentum * velocity + lr * (grad - weight_decay * W); param += velocity."""
     for name in params:
-        step = grads[name] - (weight_decay * params[name] if name in ("W", "A", "B") else 0.0)
-        velocity[name] = momentum * velocity[name] + lr * step
-        new = params[name] + velocity[name]
+        step = grads[name]
+        if weight_decay and name in ("W", "A", "B"):
+            step = step - weight_decay * params[name]
+        vel = velocity[name]
+        if momentum:
+            vel *= momentum
+            vel += lr * step
+        else:
+            np.multiply(step, lr, out=vel)
+        new = params[name] + vel
         if not np.all(np.isfinite(new)):
             raise FloatingPointError(f"CD update of {name!r} became NaN or inf at {where}; "
                                      f"lower the learning rate (lr={lr})")

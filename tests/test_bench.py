@@ -8,7 +8,7 @@ same function as our networks.
 import numpy as np
 import pytest
 
-from hrl_from_scratch.bench import recurrent, run, throughput, timing
+from hrl_from_scratch.bench import against, recurrent, run, throughput, timing
 from hrl_from_scratch.bench.recurrent import Size
 from hrl_from_scratch.cli import main
 
@@ -22,6 +22,12 @@ def tiny(monkeypatch):
     monkeypatch.setattr(throughput, "RBM_SIZES", (("tiny", 4, 3, 5),))
     monkeypatch.setattr(throughput, "TAXI_STEPS_PER_CALL", 3)
     monkeypatch.setattr(throughput, "AC_PRESETS", (("dissertation", "2x5 M3LSTM, 8 agents"),))
+    monkeypatch.setattr(against, "AC_LENGTH", 6)
+    monkeypatch.setattr(against, "RBM_SETTINGS", {**against.RBM_SETTINGS, "epochs": 1})
+
+
+def _no_sklearn(*args):
+    raise ImportError("sklearn")
 
 
 def test_median_time_is_the_median_and_respects_the_budget():
@@ -43,12 +49,14 @@ def test_interleaved_timing_runs_each_callable_in_turn():
 def test_table_without_torch_says_not_installed(tiny, monkeypatch):
     monkeypatch.setattr(run, "import_torch", lambda: None)
     monkeypatch.setattr(throughput, "actor_critic_update", lambda *args: None)
+    monkeypatch.setattr(against, "digits", _no_sklearn)
     text = run.run_bench(quick=True)
     rows = [line for line in text.splitlines() if line.startswith("| ") and "tiny" in line]
     assert len(rows) == 4 * 2 + 2            # 4 networks x 2 dtypes, RBM x 2 dtypes
     for line in rows[:8]:
         assert line.count("not installed") == 3
     assert "torch not installed" in text and "not built" in text
+    assert "scikit-learn not installed" in text
     assert text.count("VectorTaxi step") == len(throughput.TAXI_BATCHES)
 
 
@@ -63,6 +71,10 @@ def test_table_with_torch_has_ratios(tiny):
         assert ratio == pytest.approx(ours / theirs, rel=0.02, abs=0.01)
     assert "torch.set_num_threads(1)" in text
     assert "| actor-critic update | preset 'dissertation'" in text and "updates/s" in text
+    vs = {line.split(" | ")[0]: line.split(" | ") for line in text.splitlines()
+          if line.startswith("| actor-critic update, preset") or line.startswith("| RBM fit")}
+    assert len(vs) == 2 and all("x the episodes/s" in c[3] or "of the time" in c[3]
+                                for c in vs.values())
 
 
 @pytest.mark.parametrize("name", ["M3LSTM soft", "M3LSTM discrete", "MDLSTM sweep"])

@@ -5,6 +5,9 @@
 Table 1: forward + backward time per call (one batch of B sequences), median of repeats, ours and
 torch, in float64 and float32, and the ratio ours / torch (below 1: ours is faster).
 Table 2: throughput of the RBM, the environment and the actor-critic update.
+Table 3: against what a user would pick instead (bench/against.py): the actor-critic update beside
+its PyTorch twin (bench/torch_agent.py), episodes per second, and the RBM fit beside
+scikit-learn's BernoulliRBM, time and held-out pseudo-likelihood.
 The header states the machine, the library versions, both thread counts and the load average,
 because timings on a shared machine mean little without them.
 """
@@ -15,7 +18,7 @@ import time
 
 import numpy as np
 
-from hrl_from_scratch.bench import recurrent, throughput
+from hrl_from_scratch.bench import against, recurrent, throughput
 from hrl_from_scratch.bench.timing import (
     import_torch,
     median_time,
@@ -113,6 +116,39 @@ def throughput_rows(quick, log):
     return rows
 
 
+def against_rows(torch, quick, log):
+    """The actor-critic against its torch twin, the RBM fit against scikit-learn's."""
+    repeats, warmup, budget = _repeats(quick)
+    rows = []
+    log(f"actor-critic update ({against.AC_PRESET}, length {against.AC_LENGTH}) vs torch twin")
+    ours, theirs, B = against.actor_critic_pair(torch)
+    what = (f"actor-critic update, preset {against.AC_PRESET!r}, length {against.AC_LENGTH}, "
+            f"{B} agents")
+    if theirs is None:
+        t, runs = median_time(ours, repeats, warmup, budget)
+        rows.append((what, f"{B / t:,.1f} episodes/s", NOT_INSTALLED, NOT_INSTALLED, runs,
+                     "-", "torch not installed"))
+    else:
+        (t, t_torch), runs = median_times_interleaved((ours, theirs), repeats if quick else 15,
+                                                      warmup, budget)
+        rows.append((what, f"{B / t:,.1f} episodes/s", f"{B / t_torch:,.1f} episodes/s",
+                     f"{(B / t) / (B / t_torch):.2f}x the episodes/s", runs, "-",
+                     "bench/torch_agent.py (torch autograd)"))
+    log("RBM fit vs sklearn BernoulliRBM")
+    ours, theirs, score = against.rbm_fit_pair()
+    s = against.RBM_SETTINGS
+    what = (f"RBM fit, digits 64-{s['n_hidden']}, PCD-1, lr {s['lr']}, batch "
+            f"{s['batch_size']}, {s['epochs']} epochs")
+    if theirs is None:
+        rows.append((what, "-", NOT_INSTALLED, NOT_INSTALLED, 0, "-", "scikit-learn not installed"))
+    else:
+        (t, t_sk), runs = median_times_interleaved((ours, theirs), repeats, warmup, budget)
+        pl, pl_sk = score(*ours()), score(*theirs())
+        rows.append((what, f"{_ms(t)} ms", f"{_ms(t_sk)} ms", f"{t / t_sk:.2f} of the time",
+                     runs, f"{pl:.2f} vs {pl_sk:.2f}", "sklearn.neural_network.BernoulliRBM"))
+    return rows
+
+
 def markdown_table(head, rows):
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     lines.extend("| " + " | ".join(map(str, r)) + " |" for r in rows)
@@ -128,10 +164,15 @@ def run_bench(quick=False, threads=1, log=None):
     head = header(torch, threads, quick)
     rec = recurrent_rows(torch, quick, log)
     thr = throughput_rows(quick, log)
+    vs = against_rows(torch, quick, log)
     parts = ["## hrl-from-scratch bench", "", *head, "",
              "### Forward + backward per call (one batch of B sequences)", "",
              markdown_table(("network", "size", "dtype", "ours (ms)", "torch (ms)",
                              "ours / torch", "runs", "torch side"), rec), "",
              "### Throughput", "",
-             markdown_table(("what", "size", "dtype", "rate", "per call (ms)"), thr), ""]
+             markdown_table(("what", "size", "dtype", "rate", "per call (ms)"), thr), "",
+             "### Against what a user would pick instead", "",
+             markdown_table(("what", "ours", "theirs", "ours / theirs", "runs",
+                             "held-out pseudo-likelihood (ours vs theirs, nats)", "theirs"), vs),
+             ""]
     return "\n".join(parts)

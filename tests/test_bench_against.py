@@ -1,0 +1,58 @@
+"""The bench's comparisons compute what they claim: the PyTorch twin of the agent gives the
+library's losses and gradients on the same rollout, and the pseudo-likelihood is exact."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from hrl_from_scratch.agents.actor_critic import gradients, predictor_step
+from hrl_from_scratch.agents.config import Config
+from hrl_from_scratch.agents.curriculum import Schedule
+from hrl_from_scratch.agents.rollout import collect
+from hrl_from_scratch.bench.against import pseudo_likelihood
+from hrl_from_scratch.envs.taxi_rules import sample_layout
+
+
+def test_torch_twin_has_the_libraries_gradients():
+    torch = pytest.importorskip("torch")
+    from hrl_from_scratch.bench.torch_agent import TorchAgent
+
+    config = Config.preset("default", num_agents=6, hidden_sizes=(4, 3), intrinsic_c=0.05)
+    twin = TorchAgent(config, Schedule.fixed(7), seed=3)
+    agent, predictor = twin.trainer.agent, twin.trainer.predictor
+    rng = np.random.default_rng(5)
+    layouts = [sample_layout(rng, 7, "default", 0.2) for _ in range(6)]
+    ro = collect(agent, config, layouts, rng, eps=0.3)
+    l_p, g_p, err = predictor_step(predictor, ro)
+    losses, g, _ = gradients(agent, ro, config, ro.rewards + config.intrinsic_c * err)
+    fields = ("x", "actions", "rewards", "obs_next", "term", "end", "mask")
+    loss, l_pred = twin.losses({k: getattr(ro, k) for k in fields})
+    (loss + l_pred).backward()
+    assert float(loss.detach()) == pytest.approx(sum(losses.values()), abs=1e-12)
+    assert float(l_pred.detach()) == pytest.approx(l_p, abs=1e-12)
+    for params, grads in ((twin.p, g), (twin.q, g_p)):
+        assert set(params) == set(grads)
+        for k in grads:
+            np.testing.assert_allclose(params[k].grad.numpy(), grads[k], rtol=0, atol=1e-12)
+    assert torch.get_num_threads() >= 1
+
+
+def test_pseudo_likelihood_is_the_exact_conditional():
+    """Against log p(v_i | v_-i) from the enumerated joint of a tiny RBM."""
+    rng = np.random.default_rng(0)
+    D, H = 4, 3
+    W, a, b = rng.normal(size=(D, H)), rng.normal(size=D), rng.normal(size=H)
+    states = np.array(list(itertools.product([0.0, 1.0], repeat=D)))
+    logp = states @ a + np.logaddexp(0, b + states @ W).sum(axis=1)   # -F(v)
+    v = states[[3, 9, 14]]
+    want = []
+    for row in v:
+        total = 0.0
+        for i in range(D):
+            other = row.copy()
+            other[i] = 1 - other[i]
+            lp = logp[[int("".join(str(int(x)) for x in s), 2) for s in (row, other)]]
+            total += lp[0] - np.logaddexp(lp[0], lp[1])
+        want.append(total)
+    assert pseudo_likelihood(W, a, b, v) == pytest.approx(np.mean(want), abs=1e-12)

@@ -208,7 +208,12 @@ class ActorCritic:
         """pi = softmax(logits) alone, for the rollout's action choice (features (N, F) made by
         the base, so the actor's input check is skipped)."""
         p = self.actor.params
-        return softmax(feats @ p["W"] + p["b"])
+        e = feats @ p["W"]
+        e += p["b"]
+        e -= e.max(axis=1, keepdims=True)        # functional.softmax, its steps in place
+        np.exp(e, out=e)
+        e /= e.sum(axis=1, keepdims=True)
+        return e
 
     def heads_backward(self, dQ, dlogits, caches, dV_l=None):
         c_cache, a_cache = caches

@@ -307,21 +307,20 @@ def _layer_backward(ly, t, fac, j, dH, dM, dZ, dS, dR, G, zz):
     """One backward step of one layer at step t, whose factors are fac[...][j]. dH, dM, dZ hold
     the total gradients on h_t, m_t, z_t (dout added); they are overwritten with those on h_{t-1},
     m_{t-1}, z_{t-1} (selector and recurrent parts). Returns (e_td, e_bu) for the neighbours."""
-    K = {name: a[j] for name, a in fac.items()}
-    H, sl = ly.H, ly.sl
+    H = ly.H
     dm, dh = G[:, :H], G[:, H:]
     dh[...] = dH
-    np.multiply(dh, K["C"], out=dm)
+    np.multiply(dh, fac["C"][j], out=dm)
     dm += dM
     ds = dS[t]
-    np.multiply(dm, K["f"], out=ds[:, sl["f"]])
-    np.multiply(dm, K["i"], out=ds[:, sl["i"]])
-    np.multiply(dh, K["o"], out=ds[:, sl["o"]])
-    np.multiply(dm, K["g"], out=ds[:, sl["g"]])
-    if "Dz" in K:
-        np.multiply(dZ, K["Dz"], out=ds[:, sl["z"]])
-    np.matmul(K["P"], G[:, :, None], out=zz)               # selector parts of dz_prev, dz_below
-    np.multiply(dm, K["Km"], out=dM)                        # dm_{t-1}
+    np.multiply(dm, fac["f"][j], out=ds[:, :H])
+    np.multiply(dm, fac["i"][j], out=ds[:, H:2 * H])
+    np.multiply(dh, fac["o"][j], out=ds[:, 2 * H:3 * H])
+    np.multiply(dm, fac["g"][j], out=ds[:, 3 * H:4 * H])
+    if ly.has_z:
+        np.multiply(dZ, fac["Dz"][j], out=ds[:, 4 * H:])
+    np.matmul(fac["P"][j], G[:, :, None], out=zz)          # selector parts of dz_prev, dz_below
+    np.multiply(dm, fac["Km"][j], out=dM)                   # dm_{t-1}
     np.matmul(ds, ly.V.T, out=dR)
     np.multiply(dh, ly.ZC[t], out=dH)
     dH += dR[:, :H]                                       # dh_{t-1} = dh zC + ds U^T

@@ -87,9 +87,9 @@ def cd_gradient(rbm, v0, k, rng, chain=None, sample_visible=None):
 
 
 def _sigm(x):
-    """sigm(x) in place (core/functional.sigmoid_into; within 5e-16 of functional.sigmoid)."""
-    with np.errstate(over="ignore"):
-        return sigmoid_into(x, x)
+    """sigm(x) in place (core/functional.sigmoid_into; within 5e-16 of functional.sigmoid); inside
+    np.errstate(over="ignore") (bernoulli_cd_gradient's): exp overflows to inf, sigm to 0."""
+    return sigmoid_into(x, x)
 
 
 def bernoulli_cd_gradient(params, v0, k, rng, chain=None):
@@ -97,7 +97,11 @@ def bernoulli_cd_gradient(params, v0, k, rng, chain=None):
     minibatch step of train_rbm, which checked the data once. The same chain, the same random
     draws in the same order, and the positive p(h | v_0) reused for CD's first h sample (it is
     the same number); tests hold it to cd_gradient within 1e-12."""
-    W, a, b = params["W"], params["a"], params["b"]
+    with np.errstate(over="ignore"):
+        return _bernoulli_cd(params["W"], params["a"], params["b"], v0, k, rng, chain)
+
+
+def _bernoulli_cd(W, a, b, v0, k, rng, chain):
     n = v0.shape[0]
 
     def p_h(v):                                # p(h | v) = sigm(v W + b)
@@ -141,7 +145,8 @@ def train_rbm(rbm, data, rng, config=None, progress=True):
     # the plain RBM (Bernoulli visibles, sampled) takes the unchecked minibatch step
     lean = not rbm.layout.gaussian.any() and config.sample_visible in (None, True) and all(
         g.kind == "bernoulli" for g in rbm.layout.groups)
-    for epoch in tqdm(range(config.epochs), desc="CD training", disable=not progress):
+    epochs = range(config.epochs)                # tqdm only when shown: it costs ~10 ms to make
+    for epoch in tqdm(epochs, desc="CD training") if progress else epochs:
         mom = config.momentum[0] if epoch < config.momentum_switch else config.momentum[1]
         lr = config.lr * (min(1.0, 2.0 * (1.0 - epoch / config.epochs)) if config.anneal else 1.0)
         order = rng.permutation(n)
@@ -179,7 +184,7 @@ def apply_update(params, velocity, grads, lr, momentum, weight_decay, where):
         else:
             np.multiply(step, lr, out=vel)
         new = params[name] + vel
-        if not np.all(np.isfinite(new)):
+        if not np.isfinite(new).all():
             raise FloatingPointError(f"CD update of {name!r} became NaN or inf at {where}; "
                                      f"lower the learning rate (lr={lr})")
         params[name] = new

@@ -12,7 +12,9 @@ so that Eq. (10) is one product per layer and step: s_t^l = r_t^l V^l + b^l. Lay
 term is z^0 h^0 W^1 = x_t W^1 (z^0 = 1), which does not depend on the recurrence:
     A = X W^1 + b^1        all T steps as one (T B, D) x (D, n_1) product before the loop.
 One tanh per step gives f, i, o and g: sigm(a) = (1 + tanh(a / 2)) / 2, with the f, i, o columns
-of V, A and b halved once (exact: a power of two; the peepholes are halved too).
+of V, A and b halved once (exact: a power of two; the peepholes are halved too). np.tanh itself:
+with NumPy 2.4 on this machine it takes 3.9 us on a (32, 8) array and 10.9 us on (32, 32), where
+core/functional.tanh_into's exp form (five passes) takes 17.6 and 28.3 us.
 Backward (BPTT). The factors of m3lstm_step.layer_step_backward that do not depend on the
 upstream gradients are computed for many steps at once (see _factors: the whole sequence at small
 sizes, blocks of a few steps at 128 units so that they stay in cache), so that a backward step of
@@ -36,7 +38,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hrl_from_scratch.core.functional import tanh_into
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices
 from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
 
@@ -128,11 +129,11 @@ def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
         f += ly.p_half["p_f"] * m_prev
         i += ly.p_half["p_i"] * m_prev
         sig = y[:, :2 * H]
-        tanh_into(sig, sig)
-        tanh_into(g, g)
+        np.tanh(sig, out=sig)
+        np.tanh(g, out=g)
     else:
         sig = y[:, :3 * H]
-        tanh_into(y[:, :4 * H], y[:, :4 * H])
+        np.tanh(y[:, :4 * H], out=y[:, :4 * H])
     sig += 1.0
     sig *= 0.5                                               # f, i (and o): (1 + tanh(a/2)) / 2
     if not ly.has_z:
@@ -151,10 +152,10 @@ def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
     m += np.multiply(ig, zFU, out=tmp)           # m = (zU f + zC) m_prev + (zF + zU) i g
     if ly.peepholes:
         o += ly.p_half["p_o"] * m
-        tanh_into(o, o)
+        np.tanh(o, out=o)
         o += 1.0
         o *= 0.5
-    tanh_into(m, tanh_m)
+    np.tanh(m, out=tanh_m)
     np.multiply(o, tanh_m, out=h)
     h *= zFU
     h += np.multiply(zC, h_prev, out=tmp)        # h = (1 - zC) o tanh(m) + zC h_prev
@@ -206,19 +207,18 @@ class SequenceRecorder:
         if t >= self.T_max:
             raise ValueError(f"step: expected at most T_max = {self.T_max} steps, got one more")
         z_below = self.one                                       # z_t^0 = 1
-        with np.errstate(over="ignore"):     # sigm and tanh from exp: overflow to inf is the limit
-            for k, ly in enumerate(layers):
-                zg = z_given_t[k] if (z_given_t is not None and ly.has_z) else None
-                z = _layer_forward(ly, t, a_1 if k == 0 else ly.b_half, z_below, zg, self.slope,
-                                   self.net.gating)
-                h = ly.R[t + 1, :, :ly.H]
-                if k + 1 < len(layers):                          # z_t^l h_t^l, up
-                    above = layers[k + 1]
-                    np.multiply(z, h, out=above.R[t, :, above.bu])
-                if k > 0:                                        # z_t^{l-1} h_t^l, down, at t+1
-                    below = layers[k - 1]
-                    np.multiply(below.Z[t + 1], h, out=below.R[t + 1, :, below.td])
-                z_below = z
+        for k, ly in enumerate(layers):
+            zg = z_given_t[k] if (z_given_t is not None and ly.has_z) else None
+            z = _layer_forward(ly, t, a_1 if k == 0 else ly.b_half, z_below, zg, self.slope,
+                               self.net.gating)
+            h = ly.R[t + 1, :, :ly.H]
+            if k + 1 < len(layers):                              # z_t^l h_t^l, up
+                above = layers[k + 1]
+                np.multiply(z, h, out=above.R[t, :, above.bu])
+            if k > 0:                                            # z_t^{l-1} h_t^l, down, at t+1
+                below = layers[k - 1]
+                np.multiply(below.Z[t + 1], h, out=below.R[t + 1, :, below.td])
+            z_below = z
         self.t += 1
         return (tuple(ly.R[t + 1, :, :ly.H] for ly in layers),
                 tuple(ly.Z[t + 1] for ly in layers))

@@ -27,7 +27,7 @@ def run_seeds(fn, seeds, jobs=1, backend="loky"):
         for seed in seeds:
             yield fn(seed)
         return
-    from joblib import Parallel, delayed   # only sweeps need it
+    from joblib import Parallel, delayed  # only sweeps need it
 
     parallel = Parallel(n_jobs=min(jobs, len(seeds)), backend=backend, return_as="generator")
     yield from parallel(delayed(fn)(seed) for seed in seeds)

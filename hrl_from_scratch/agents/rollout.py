@@ -72,12 +72,12 @@ def episode_buffers(T_max, B, config, F, L):
     net = {"x": np.zeros((T_max, B, D)), "feats": np.empty((T_max, B, F)),
            "z": np.empty((T_max, B, L)) if L else None,
            "pi": np.empty((T_max, B, 4))}
-    env = {"actions": np.empty((T, B), np.int64), "rewards": np.empty((T, B)),
-           "obs_next": np.empty((T, B, 4)), "term": np.empty((T, B), bool),
-           "end": np.empty((T, B), bool), "mask": np.empty((T, B), bool)}
+    env_rec = {"actions": np.empty((T, B), np.int64), "rewards": np.empty((T, B)),
+               "obs_next": np.empty((T, B, 4)), "term": np.empty((T, B), bool),
+               "end": np.empty((T, B), bool), "mask": np.empty((T, B), bool)}
     oracle = {k: np.empty((T, B), np.int64) for k in ("pos", "packet", "base")}
     oracle["carrying"] = np.empty((T, B), bool)
-    return net, env, oracle
+    return net, env_rec, oracle
 
 
 def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, record_q=False):
@@ -92,7 +92,7 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
     obs, info = env.reset(seed=0, options={"layouts": layouts})
     T_max = int(env.max_steps.max()) + 1           # every track has ended after max_steps
     run = agent.base.start(B, T_max)
-    net, rec, oracle = episode_buffers(T_max, B, config, agent.base.n_features,
+    net, env_rec, oracle = episode_buffers(T_max, B, config, agent.base.n_features,
                                        agent.base.n_layers)
     prev_a, prev_r = np.full(B, -1), np.zeros(B)
     follow = [None] * B if follow is None else follow
@@ -113,14 +113,14 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
                 a[i] = follow[i][t]
         for k in oracle:
             oracle[k][t] = info[k]
-        rec["mask"][t] = ~info["done"]
+        env_rec["mask"][t] = ~info["done"]
         obs, r, term, trunc, info = env.step(a)
-        rec["actions"][t], rec["rewards"][t], rec["obs_next"][t] = a, r, obs
-        rec["term"][t], rec["end"][t] = term, term | trunc
+        env_rec["actions"][t], env_rec["rewards"][t], env_rec["obs_next"][t] = a, r, obs
+        env_rec["term"][t], env_rec["end"][t] = term, term | trunc
         prev_a, prev_r = a, r
         t += 1
     T = t
-    e = {k: v[:T] for k, v in rec.items()}
+    e = {k: v[:T] for k, v in env_rec.items()}
     n = {k: None if v is None else v[:T + 1] for k, v in net.items()}
     ro = Rollout(n["x"], n["feats"], n["z"], agent.base.finish(run),
                  e["actions"], e["rewards"], e["obs_next"], e["term"].astype(float),

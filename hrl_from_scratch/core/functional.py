@@ -77,7 +77,8 @@ def tanh_deriv(x):
 
 def hard_sigmoid(x, slope=1.0):
     """hard_sigm(x) = max(0, min(1, (slope * x + 1) / 2)), the indicator nonlinearity of Eq. (9)."""
-    return np.minimum(np.maximum((slope * np.asarray(x) + 1.0) / 2.0, 0.0), 1.0)  # = np.clip, faster
+    # np.clip's values without its Python wrapper (a third of the time on small arrays)
+    return np.minimum(np.maximum((slope * np.asarray(x) + 1.0) / 2.0, 0.0), 1.0)
 
 
 def hard_sigmoid_deriv(x, slope=1.0):

@@ -16,7 +16,6 @@ from typing import NamedTuple
 import numpy as np
 from tqdm.auto import tqdm
 
-from hrl_from_scratch.core.functional import sigmoid_into
 from hrl_from_scratch.core.validate import check_array, check_float, check_int, check_rng
 
 
@@ -86,37 +85,36 @@ def cd_gradient(rbm, v0, k, rng, chain=None, sample_visible=None):
     return CDEstimate({name: positive[name] - negative[name] for name in positive}, v)
 
 
-def _sigm(x):
-    """sigm(x) in place (core/functional.sigmoid_into; within 5e-16 of functional.sigmoid); inside
-    np.errstate(over="ignore") (bernoulli_cd_gradient's): exp overflows to inf, sigm to 0."""
-    return sigmoid_into(x, x)
-
-
 def bernoulli_cd_gradient(params, v0, k, rng, chain=None):
     """cd_gradient for an RBM whose visible units are all Bernoulli, without its checks: the
     minibatch step of train_rbm, which checked the data once. The same chain, the same random
     draws in the same order, and the positive p(h | v_0) reused for CD's first h sample (it is
-    the same number); tests hold it to cd_gradient within 1e-12."""
+    the same number); tests hold it to cd_gradient within 1e-12. sigm as in
+    core/functional.sigmoid_into (within 5e-16 of functional.sigmoid), with the bias added in the
+    same pass as the sign flip; exp may overflow to inf there, which gives the limit 0."""
     with np.errstate(over="ignore"):
         return _bernoulli_cd(params["W"], params["a"], params["b"], v0, k, rng, chain)
 
 
 def _bernoulli_cd(W, a, b, v0, k, rng, chain):
-    n = v0.shape[0]
+    n, minus_a, minus_b = v0.shape[0], -a, -b
+
+    def sigm_of(x, minus_bias):
+        """sigm(x + bias) = 1 / (1 + exp(-x - bias)) in place: four passes over x."""
+        np.subtract(minus_bias, x, out=x)
+        np.exp(x, out=x)
+        x += 1.0
+        return np.reciprocal(x, out=x)
 
     def p_h(v):                                # p(h | v) = sigm(v W + b)
-        x = v @ W
-        x += b
-        return _sigm(x)
+        return sigm_of(v @ W, minus_b)
 
     p0 = p_h(v0)
     v, p = (v0, p0) if chain is None else (chain, None)
     for _ in range(k):
         p = p_h(v) if p is None else p
         h = (rng.random(p.shape) < p).astype(W.dtype)
-        x = h @ W.T
-        x += a
-        v = (rng.random(v0.shape) < _sigm(x)).astype(W.dtype)
+        v = (rng.random(v0.shape) < sigm_of(h @ W.T, minus_a)).astype(W.dtype)
         p = None
     pk = p_h(v)
     dW = v0.T @ p0

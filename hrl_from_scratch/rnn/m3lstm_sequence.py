@@ -29,6 +29,8 @@ products moved to the other side). The weight gradients are one product each aft
 the stored r_t^l and ds_t^l of all T B rows: dV^l = R^T dS (split into dU, dU_td, dW), db = sum dS,
 dW^1 = X^T dS^1 and dx = dS^1 W^1^T (at 128 units one product over the T B rows takes about 0.7x
 the time of T per-step products with inner dimension B = 32).
+A caller that chooses each input from the last output (a rollout) steps the same forward with
+SequenceRecorder (M3LSTM.recorder), whose cache this backward takes as it is.
 The reference is M3LSTM.forward_reference / backward_reference, the loop over the step functions;
 tests hold this file to it within 1e-12 (sums run in another order, sigm and tanh come from exp).
 """

@@ -92,3 +92,28 @@ def test_predictor_gradients_equal_the_reference(name):
     assert_close(err, err_ref, "error")
     for k in grads_ref:
         assert_close(grads[k], grads_ref[k], k)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(batch=0, T_max=3), "batch"), (dict(batch=2, T_max=0), "T_max"),
+    (dict(batch=2, T_max=3, slope=-1.0), "slope"),
+    (dict(batch=2, T_max=3, state0="zeros"), "state0"),
+])
+def test_recorder_checks_its_arguments_once(kwargs, name):
+    from hrl_from_scratch.rnn.m3lstm import M3LSTM
+
+    net = M3LSTM(3, (4, 2), np.random.default_rng(0))
+    with pytest.raises(ValueError, match=name):
+        net.recorder(**kwargs)
+
+
+def test_recorder_refuses_a_step_past_T_max():
+    from hrl_from_scratch.rnn.m3lstm import M3LSTM
+
+    net = M3LSTM(3, (4,), np.random.default_rng(0))
+    rec = net.recorder(2, 2)
+    x = np.zeros((2, 3))
+    rec.step(x), rec.step(x)
+    with pytest.raises(ValueError, match="T_max"):
+        rec.step(x)
+    assert rec.cache()["T"] == 2

@@ -97,6 +97,7 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
     prev_a, prev_r = np.full(B, -1), np.zeros(B)
     follow = [None] * B if follow is None else follow
     followed = np.array([f is not None for f in follow])
+    replaying = np.flatnonzero(followed)
     t = 0
     while True:
         x = make_input(config, obs, prev_a, prev_r, out=net["x"][t])
@@ -108,7 +109,7 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
         if info["done"].all():
             break
         a = choose(pi, eps, rng, greedy)
-        for i in np.flatnonzero(followed):
+        for i in replaying:
             if t < len(follow[i]):
                 a[i] = follow[i][t]
         for k in oracle:

@@ -246,14 +246,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def cmd_bench(args):
-    from hrl_from_scratch.bench.timing import pin_numpy_threads
-
     if not 1 <= args.threads <= 256:
         return _fail(f"--threads: expected an integer from 1 to 256, got {args.threads}")
     folder = os.path.dirname(os.path.abspath(args.out)) if args.out is not None else None
     if folder is not None and not (os.path.isdir(folder) and os.access(folder, os.W_OK)):
         return _fail(f"--out: expected a file in an existing, writable folder, got {args.out!r}")
-    pin_numpy_threads(args.threads)   # only effective before NumPy's first import: done here
     from hrl_from_scratch.bench.run import run_bench
 
     text = run_bench(quick=args.quick, threads=args.threads,
@@ -329,7 +326,22 @@ def build_parser():
     return parser
 
 
+def _pin_bench_threads(argv):
+    """`bench --threads N`: set the BLAS thread count now, because building the parser imports
+    NumPy (through the presets) and BLAS reads the count once, at NumPy's first import."""
+    from hrl_from_scratch.bench.timing import pin_numpy_threads
+
+    peek = argparse.ArgumentParser(add_help=False)
+    peek.add_argument("--threads", type=int, default=1)
+    known, _ = peek.parse_known_args(argv[1:])
+    if 1 <= known.threads <= 256:   # out of range: the real parser's check reports it
+        pin_numpy_threads(known.threads)
+
+
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["bench"]:
+        _pin_bench_threads(argv)
     args = build_parser().parse_args(argv)
     return args.func(args)
 

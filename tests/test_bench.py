@@ -94,3 +94,19 @@ def test_cli_bench_writes_the_table(tiny, tmp_path, capsys, monkeypatch):
     printed = capsys.readouterr().out
     assert out.read_text().strip() == printed.strip()
     assert "| network | size | dtype |" in printed
+
+
+def test_cli_bench_threads_reach_blas_before_numpy_is_imported():
+    """`bench --threads 3` must set the BLAS variables before anything imports NumPy."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import os, sys\n"
+            "from hrl_from_scratch.cli import main\n"
+            "main(['bench', '--threads', '3', '--out', '/no/such/folder/x.md'])\n"
+            "print(os.environ.get('OMP_NUM_THREADS'))\n")
+    env = {k: v for k, v in os.environ.items() if k not in timing.THREAD_VARS}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "3"

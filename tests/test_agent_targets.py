@@ -132,3 +132,23 @@ def test_schedule_phases():
     assert Schedule.parse(s.to_text()).phases == s.phases
     with pytest.raises(ValueError, match="min_length"):
         Schedule([(None, 3, 6)])
+
+
+def test_z_penalty_starts_late(monkeypatch):
+    import hrl_from_scratch.agents.trainer as trainer_module
+    from hrl_from_scratch.agents.config import Config
+
+    seen, real = [], trainer_module.gradients
+
+    def spy(agent, ro, config, r_prime, target=None):
+        seen.append(config.z_penalty)
+        return real(agent, ro, config, r_prime, target)
+
+    monkeypatch.setattr(trainer_module, "gradients", spy)
+    small = dict(hidden_sizes=(3, 3), num_agents=4, z_penalty=0.5, z_penalty_start=8)
+    tr = trainer_module.Trainer(Config(**small), Schedule.fixed(6), seed=0)
+    for _ in range(3):
+        tr.update()
+    assert seen == [0.0, 0.0, 0.5]                 # episodes 0, 4: off; from episode 8: on
+    with pytest.raises(ValueError, match="z_penalty_start"):
+        Config(z_penalty_start=-1)

@@ -45,6 +45,7 @@ class Config:
     # the top layer then only updates when the layer below fires, or copies).
     top_indicator: bool = True
     z_penalty: float = 0.0            # Departure when > 0: L1 cost on the indicators (sparsity)
+    z_penalty_start: int = 0          # episodes (all agents) before which the cost is off
     prev_action_input: bool = False   # Departure (default preset): feed a_{t-1} one-hot, see below
     prev_reward_input: bool = False   # Departure (default preset): feed r_{t-1}
     critic: str = "dueling"           # "compositional": Eq. (13), one value head per layer
@@ -95,6 +96,7 @@ class Config:
         check_choice("actor_loss", self.actor_loss, ACTOR_LOSSES)
         check_choice("action_choice", self.action_choice, ACTION_CHOICES)
         check_int("replay_max_size", self.replay_max_size, low=0)
+        check_int("z_penalty_start", self.z_penalty_start, low=0)
         check_choice("start", self.start, ("default", "random"))
         for h in self.hidden_sizes:
             check_int("hidden_sizes", h, low=1)

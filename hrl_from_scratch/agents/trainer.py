@@ -120,7 +120,8 @@ class Trainer:
         target = None
         if self.target is not None:
             target = (self.target, self._features(self.target, ro.x))
-        losses, grads, diag = gradients(self.agent, ro, c, r_prime, target)           # 13-16
+        c_loss = c if self.episodes >= c.z_penalty_start else c.replace(z_penalty=0.0)
+        losses, grads, diag = gradients(self.agent, ro, c_loss, r_prime, target)      # 13-16
         total = sum(losses.values()) + l_p
         if not np.isfinite(total):
             raise FloatingPointError(f"update {k}: the loss is {total} (critic "

@@ -1,0 +1,96 @@
+"""Figures of the RBM lessons: CD's bias, the training curve, the filters, and the CRBM stack's
+activations while it acts (Sec. 3.2.1). Each function returns a new Figure (viz/style.py)."""
+
+import math
+
+import numpy as np
+
+from hrl_from_scratch.core.validate import check_array, check_int
+from hrl_from_scratch.viz.style import colorbar, finish_axes, integer_ticks, new_figure
+
+
+def plot_cd_bias(ks, errors):
+    """The relative error of the CD-k gradient against the exact one, over k (log scale)."""
+    ks = check_array("ks", np.asarray(ks), ndim=1, dtype_kind="i")
+    errors = check_array("errors", np.asarray(errors, dtype=float), shape=(len(ks),))
+    fig, ax = new_figure(figsize=(5.0, 3.2))
+    ax.semilogy(ks, errors, "o-", label="CD-$k$ estimate, many chains")
+    ax.set_xticks(ks)
+    finish_axes(ax, title="CD-$k$ approaches the exact gradient as $k$ grows",
+                xlabel="Gibbs steps $k$",
+                ylabel=r"$\|\hat g_{CD} - g\| \, / \, \|g\|$")
+    return fig
+
+
+def plot_training_curve(history, log_likelihood=None, optimum=None):
+    """Mean free energy of the training data per epoch (from train_rbm's records); the final
+    exact log-likelihood and its optimum in the legend when given."""
+    if not history:
+        raise ValueError("history: expected train_rbm's per-epoch records, got none")
+    epochs = np.array([r["epoch"] for r in history])
+    F = np.array([r["free_energy"] for r in history])
+    fig, ax = new_figure(figsize=(5.0, 3.2))
+    label = r"mean $F(v)$ of the data"
+    if log_likelihood is not None:
+        label += f"\n(final log-likelihood {log_likelihood:.3f}"
+        label += f", optimum {optimum:.3f})" if optimum is not None else ")"
+    ax.plot(epochs, F, label=label)
+    integer_ticks(ax, "x")
+    finish_axes(ax, title="Free energy of the training data", xlabel="epoch",
+                ylabel=r"$\langle F(v) \rangle_{data}$ (nats)")
+    return fig
+
+
+def plot_rbm_filters(W, shape, title="RBM filters", ncols=8):
+    """Each hidden unit's weights W[:, j] drawn as an image of the visible layout `shape`
+    (3 x 3 for bars-and-stripes, 8 x 8 for digits), one tile per unit, one shared colour scale."""
+    W = check_array("W", np.asarray(W, dtype=float), ndim=2)
+    rows, cols = (check_int("shape", s, low=1) for s in shape)
+    if rows * cols != W.shape[0]:
+        raise ValueError(f"shape: expected rows x cols = {W.shape[0]} visible units, got {shape}")
+    n_hidden = W.shape[1]
+    ncols = min(check_int("ncols", ncols, low=1), n_hidden)
+    nrows = math.ceil(n_hidden / ncols)
+    fig, axes = new_figure(nrows, ncols, figsize=(1.1 * ncols + 1.2, 1.25 * nrows + 0.6),
+                           squeeze=False)
+    vmax = float(np.abs(W).max()) or 1.0
+    image = None
+    for j, ax in enumerate(axes.ravel()):
+        ax.set_xticks([]), ax.set_yticks([])
+        if j >= n_hidden:
+            ax.set_axis_off()
+            continue
+        image = ax.imshow(W[:, j].reshape(rows, cols), cmap="RdBu_r", vmin=-vmax, vmax=vmax)
+        ax.set_title(f"$h_{{{j + 1}}}$", fontsize=9)
+    fig.suptitle(title)
+    colorbar(fig, image, axes, r"weight $W_{ij}$")
+    return fig
+
+
+def plot_crbm_activations(actions, label1, label2, action_names, label1_names, label2_names,
+                          title="The stack acting with its top label pinned (Sec. 3.2.1)"):
+    """Sec. 3.2.1's figure: over the steps of one episode, the brightness of every action unit
+    and the activations of the level-1 and level-2 policy units (T x units arrays)."""
+    panels = [("action", actions, action_names), ("level-1 policy", label1, label1_names),
+              ("level-2 policy", label2, label2_names)]
+    T = None
+    for name, values, names in panels:
+        values = check_array(name, np.asarray(values, dtype=float), ndim=2)
+        if values.shape[1] != len(names):
+            raise ValueError(f"{name}: expected {len(names)} units (one per name), "
+                             f"got {values.shape[1]}")
+        if T is not None and values.shape[0] != T:
+            raise ValueError(f"{name}: expected {T} steps like the actions, got {values.shape[0]}")
+        T = values.shape[0]
+    fig, axes = new_figure(3, 1, figsize=(8.0, 5.0), sharex=True,
+                           height_ratios=[len(p[2]) for p in panels])
+    for ax, (name, values, names) in zip(axes, panels):
+        image = ax.imshow(np.asarray(values, dtype=float).T, aspect="auto", cmap="gray", vmin=0.0, vmax=1.0,
+                          interpolation="nearest")
+        ax.set_yticks(range(len(names)), names, fontsize=8)
+        finish_axes(ax, title=name, legend=False)
+        colorbar(fig, image, ax, "probability")
+    integer_ticks(axes[-1], "x")
+    finish_axes(axes[-1], xlabel="step $t$", legend=False)
+    fig.suptitle(title)
+    return fig

@@ -16,7 +16,7 @@ def plot_cd_bias(ks, errors):
     fig, ax = new_figure(figsize=(5.0, 3.2))
     ax.semilogy(ks, errors, "o-", label="CD-$k$ estimate, many chains")
     ax.set_xticks(ks)
-    finish_axes(ax, title="CD-$k$ approaches the exact gradient as $k$ grows",
+    finish_axes(ax, title="CD-$k$ against the exact gradient",
                 xlabel="Gibbs steps $k$",
                 ylabel=r"$\|\hat g_{CD} - g\| \, / \, \|g\|$")
     return fig

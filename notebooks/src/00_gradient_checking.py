@@ -1,6 +1,9 @@
 # %% [markdown]
 # # 00 Gradient checking
 #
+# *Running time: about 4 s (measured with `jupyter nbconvert --execute`, full mode). `HRL_FAST=1`
+# changes nothing in this lesson: every number below is the full run's.*
+#
 # **Background.** Every network in this project has a backward pass written by hand. A hand-written
 # backward pass is a derivation, and derivations have typos. The cheapest proof that a backward
 # pass is right is to compare it with the definition of a derivative, evaluated numerically.
@@ -16,7 +19,6 @@
 # - The dueling head of Eq. (12): $Q = V + (A - \mathrm{mean}_a A)$.
 
 # %%
-import matplotlib.pyplot as plt
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import (
@@ -27,9 +29,55 @@ from hrl_from_scratch.core.gradcheck import (
     rel_error,
 )
 from hrl_from_scratch.core.layers import DuelingHead, Linear
+from hrl_from_scratch.viz.gradcheck_figures import plot_step_size_error
+from hrl_from_scratch.viz.source import show_source
+from hrl_from_scratch.viz.style import show_figures_inline
+
+show_figures_inline()
 
 # %% [markdown]
-# ## Finite differences on a function we can differentiate by hand
+# ## The code that implements them
+# The central difference, exactly as every check of the project computes it: each entry is
+# nudged up and down in place and restored.
+
+# %%
+show_source(numerical_grad)
+
+# %% [markdown]
+# The relative error. The floor of $10^{-8}$ in the denominator keeps an entry whose true
+# gradient is zero from dividing by zero.
+
+# %%
+show_source(rel_error)
+
+# %% [markdown]
+# `check_module` ties them together for any Module: a fixed random $R$ shaped like the output,
+# $L = \sum out \odot R$, backward fed $R$, and a central difference for every entry of every
+# parameter and input.
+
+# %%
+show_source(check_module)
+
+# %% [markdown]
+# A layer to check: `Linear` computes $y = xW + b$; its backward is the three lines of the
+# chain rule, $\partial L/\partial x = \delta W^\top$, $\partial L/\partial W = x^\top \delta$,
+# $\partial L/\partial b = \sum_{batch} \delta$.
+
+# %%
+show_source(Linear.backward)
+
+# %% [markdown]
+# Eq. (12), the dueling head, and its backward: the mean subtraction's Jacobian
+# $I - \frac{1}{n}\mathbf{1}\mathbf{1}^\top$ is symmetric, so its transpose subtracts the mean
+# of the upstream gradient.
+
+# %%
+show_source(DuelingHead.forward)
+show_source(DuelingHead.backward)
+
+# %% [markdown]
+# ## Checks
+# ### Finite differences on a function we can differentiate by hand
 # $f(x) = \sum \sin(x)^2$ has $f'(x) = 2 \sin x \cos x$. The error of the central difference
 # falls as $\epsilon^2$ until rounding takes over; then it grows again as $1/\epsilon$.
 # That is why every check runs in float64: in float32 rounding dominates before $\epsilon$ is
@@ -47,22 +95,13 @@ for dtype in (np.float64, np.float32):
                                         eps=dtype(e))).max()
         for e in epsilons
     ]
-plt.loglog(epsilons, errors["float64"], "o-", label="float64")
-plt.loglog(epsilons, errors["float32"], "s-", label="float32")
-plt.xlabel("epsilon"); plt.ylabel("max relative error"); plt.legend(); plt.title("central differences")
-plt.show()
-
-# %% [markdown]
-# ## Checks
-# Best error in float64 is far below float32's best.
-
-# %%
 best64, best32 = min(errors["float64"]), min(errors["float32"])
-print(f"best float64: {best64:.1e}   best float32: {best32:.1e}")
+eps64 = epsilons[int(np.argmin(errors["float64"]))]
+print(f"best float64: {best64:.1e} at eps = {eps64:.0e}   best float32: {best32:.1e}")
 assert best64 < 1e-9 < best32
 
 # %% [markdown]
-# ## Checking modules of the library
+# ### Checking modules of the library
 # `check_module` perturbs every entry of every parameter and every input. Every parameter is
 # randomised first, biases included: with a zero bias, a missing bias term in backward is invisible.
 
@@ -77,7 +116,7 @@ for module in (Linear(4, 3, rng), DuelingHead(6, 4, rng)):
     assert all(r.passed for r in results)
 
 # %% [markdown]
-# ## A wrong backward is caught
+# ### A wrong backward is caught
 # Here the bias gradient forgets to sum over the batch, a common slip.
 
 # %%
@@ -93,8 +132,8 @@ print({k: f"{r.max_rel_error:.1e}" for k, r in bad.items()})
 assert not bad["b"].passed and bad["W"].passed
 
 # %% [markdown]
-# ## Results
-# The dueling head's V is the mean of Q over actions, the identifiable form of Eq. (12):
+# ### The dueling head's V is the mean of Q over actions
+# The identifiable form of Eq. (12):
 
 # %%
 head = DuelingHead(6, 4, rng)
@@ -103,6 +142,22 @@ Q, _ = head.forward(h)
 V, A = head.value_and_advantage(h)
 print("Q =\n", Q.round(3), "\nV =", V.ravel().round(3))
 assert np.allclose(Q.mean(axis=1, keepdims=True), V)
+
+# %% [markdown]
+# ## Results: the error of a central difference against its step
+
+# %%
+plot_step_size_error(epsilons, errors)
+
+# %% [markdown]
+# ## What we found
+# - In float64 the central difference is best at about 2e-11 relative error, near
+#   $\epsilon = 3 \cdot 10^{-6}$ (the default `EPS` is $10^{-6}$); float32 never gets below about
+#   1.5e-5, because its rounding error, divided by $\epsilon$, swamps the difference.
+# - `Linear` and the dueling head agree with central differences to at most 9e-8 (the
+#   dueling head's input; every parameter at most 9e-9), inside the one-step tolerance $10^{-7}$.
+# - A bias gradient averaged instead of summed fails its check at once (relative error 0.67)
+#   while `W` still passes: a check per parameter tells you *which* gradient is wrong.
 
 # %% [markdown]
 # ## Exercises

@@ -1,34 +1,72 @@
 # %% [markdown]
 # # 01 Restricted Boltzmann machines
 #
+# *Running time: about 7 s (measured with `jupyter nbconvert --execute`, full mode). `HRL_FAST=1`
+# changes nothing in this lesson: every number below is the full run's.*
+#
 # **Background.** An RBM (Sec. 3.1.1.1) is a product of experts: each binary hidden unit is one
-# expert, and the bipartite graph makes the hidden units independent given the visibles. Exact
-# maximum likelihood needs the partition function Z; contrastive divergence replaces the model
-# expectation by a short Gibbs chain started at the data.
+# expert, and the bipartite graph makes the hidden units independent given the visibles, and the
+# visibles independent given the hiddens. Exact maximum likelihood needs the partition function
+# $Z$, a sum over every joint state; contrastive divergence replaces the model expectation in the
+# gradient by a short Gibbs chain started at the data. An RBM with 16 hidden units is small
+# enough to enumerate, so in this lesson every approximation can be held against the exact value.
 #
 # **Key equations.**
+# - Energy (Bernoulli units): $E(v,h) = -a\cdot v - b\cdot h - v^\top W h$.
 # - Eq. (5): $F(v) = -\log \sum_h e^{-E(v,h)} = -a\cdot v - \sum_j \mathrm{softplus}(b_j + (vW)_j)$
-# - Eq. (4): $P(v) = e^{-F(v)} / \sum_{v'} e^{-F(v')}$
-# - Eq. (1): the same probability as a normalised product of experts
-# - Eq. (2): $\Delta w \propto \langle v_i h_j\rangle_0 - \langle v_i h_j\rangle_k$
+# - Eq. (4): $P(v) = e^{-F(v)} / Z$, $Z = \sum_{v'} e^{-F(v')}$
+# - Eq. (1): the same probability as a normalised product of experts, $P(v) \propto
+#   e^{a\cdot v} \prod_j (1 + e^{b_j + (vW)_j})$
+# - The exact gradient: $\partial \log P(v)/\partial W_{ij} = \langle v_i h_j\rangle_{data} -
+#   \langle v_i h_j\rangle_{model}$
+# - Eq. (2), CD-k: $\Delta W_{ij} \propto \langle v_i h_j\rangle_0 - \langle v_i h_j\rangle_k$, the
+#   model term taken after $k$ Gibbs steps $v_0 \to h_0 \to v_1 \to \dots \to v_k$.
 
 # %%
-import os
-
-import matplotlib.pyplot as plt
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.rbm import RBM, exact
 from hrl_from_scratch.rbm.ais import ais_log_z
-from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient, train_rbm
+from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient, statistics, train_rbm
 from hrl_from_scratch.rbm.datasets import bars_and_stripes
+from hrl_from_scratch.viz.rbm_figures import plot_cd_bias, plot_rbm_filters, plot_training_curve
+from hrl_from_scratch.viz.source import show_source
+from hrl_from_scratch.viz.style import show_figures_inline
 
-FAST = bool(os.environ.get("HRL_FAST"))
+show_figures_inline()
 
 # %% [markdown]
-# ## Energy, free energy and the product of experts
-# The free energy sums out the hidden units; the experts' log-factors add up to $-F(v)$.
+# ## The code that implements them
+# Eq. (5), the free energy. The sum over $2^H$ hidden states factorises into one softplus per
+# hidden unit (`softplus` is `logaddexp(0, x)`, which never overflows).
+
+# %%
+show_source(RBM.free_energy)
+
+# %% [markdown]
+# The exact gradient, for a model small enough to enumerate: the data term is $-\partial F/\partial
+# \theta$ from the RBM's backward pass, the model term an exact expectation over all $2^H$
+# hidden states.
+
+# %%
+show_source(exact.log_likelihood_grad)
+
+# %% [markdown]
+# Eq. (2): the statistics $\langle v h^\top\rangle, \langle v\rangle, \langle h\rangle$ of a batch, and CD-k,
+# which takes them once at the data and once at the end of a $k$-step chain. The chain is driven
+# by sampled binary hiddens; the statistics use the probabilities $p(h|v)$, which lowers the noise.
+
+# %%
+show_source(statistics)
+show_source(cd_gradient)
+
+# %% [markdown]
+# ## Checks
+# ### Energy, free energy and the product of experts
+# On a random 5 x 4 RBM: $\log Z$ by enumerating the visibles equals $\log Z$ by enumerating the
+# hiddens, the experts' log-factors add up to $-F(v)$, and the product of experts normalised is
+# $P(v)$ of Eq. (4).
 
 # %%
 rng = np.random.default_rng(0)
@@ -41,8 +79,10 @@ assert np.allclose(exact.log_experts(tiny, V).sum(1), -tiny.free_energy(V))
 assert np.allclose(exact.poe_probability(tiny, V), np.exp(-tiny.free_energy(V) - log_z))
 
 # %% [markdown]
-# ## CD as an approximation of the exact gradient
-# Many chains per data vector average away the noise; what remains is CD-k's bias.
+# ### CD as an approximation of the exact gradient
+# 3,000 chains per data vector average away most of the sampling noise; what remains is CD-k's
+# bias (plus a noise floor near 0.01). CD-1 is clearly biased; by $k = 5$ the bias is below the
+# noise.
 
 # %%
 data = (rng.random((8, 5)) < 0.5).astype(float)
@@ -56,42 +96,65 @@ def flat(d):
 ks = [1, 2, 5, 10, 20]
 errs = []
 for k in ks:
-    est = cd_gradient(tiny, np.repeat(data, 300 if FAST else 3000, 0), k, rng).grads
+    est = cd_gradient(tiny, np.repeat(data, 3000, 0), k, rng).grads
     errs.append(np.linalg.norm(flat(est) - flat(g)) / np.linalg.norm(flat(g)))
-print(dict(zip(ks, np.round(errs, 3))))
-assert errs[-1] < errs[0]
+print("relative error of CD-k:", {k: round(float(e), 3) for k, e in zip(ks, errs)})
+assert errs[0] > 2 * min(errs[2:])
 
 # %% [markdown]
-# ## Learning bars-and-stripes (3x3, 14 patterns, 16 hidden, the default recipe)
+# ### Learning bars-and-stripes
+# The 14 patterns of 3 x 3 bars-and-stripes, 16 hidden units, the library's default recipe
+# (`CDConfig()`: CD-5, 3,000 epochs, momentum, weight decay, the rate annealed to zero). The
+# exact log-likelihood can be at most $-\log 14$ (every pattern equally likely, nothing else).
 
 # %%
 bas = bars_and_stripes(3)
-config = CDConfig(epochs=300) if FAST else CDConfig()
 rbm = RBM(9, 16, np.random.default_rng(0)).init_visible_bias(bas)
-history = train_rbm(rbm, bas, np.random.default_rng(0), config)
+history = train_rbm(rbm, bas, np.random.default_rng(0), CDConfig(), progress=False)
 ll = exact.log_likelihood(rbm, bas)
-print(f"exact mean log-likelihood {ll:.3f} nats (optimum {-np.log(14):.3f}); "
-      "tools/rbm_targets.py reports the median over 5 seeds")
+print(f"exact mean log-likelihood {ll:.3f} nats (optimum {-np.log(14):.3f})")
+assert ll > -3.0
 
 # %% [markdown]
-# ## Exact vs AIS log Z
+# ### Exact vs AIS log Z
+# Annealed importance sampling estimates $\log Z$ where enumeration is impossible; here we can
+# check it.
 
 # %%
-ais = ais_log_z(rbm, np.random.default_rng(1), n_runs=100, n_betas=500 if FAST else 5000)
+ais = ais_log_z(rbm, np.random.default_rng(1), n_runs=100, n_betas=5000)
 print(f"exact log Z {exact.log_partition(rbm):.4f}   AIS {ais.log_z:.4f} +- {ais.log_z_std:.4f}")
 assert abs(ais.log_z - exact.log_partition(rbm)) < 0.5
 
 # %% [markdown]
-# ## Results: CD bias, training curve and filters
+# ## Results
+# CD's bias against the number of Gibbs steps:
 
 # %%
-fig, ax = plt.subplots(1, 3, figsize=(12, 3))
-ax[0].semilogy(ks, errs, "o-"); ax[0].set_xlabel("k"); ax[0].set_ylabel("relative error")
-ax[1].plot([h["epoch"] for h in history], [h["free_energy"] for h in history])
-ax[1].set_xlabel("epoch"); ax[1].set_ylabel("mean free energy")
-ax[2].imshow(np.concatenate([rbm.params["W"][:, j].reshape(3, 3) for j in range(16)], 1),
-             cmap="gray"); ax[2].set_title("filters (columns of W)")
-plt.show()
+plot_cd_bias(ks, errs)
+
+# %% [markdown]
+# The training curve: the mean free energy of the data falls as the patterns gain probability.
+
+# %%
+plot_training_curve(history, log_likelihood=ll, optimum=-np.log(14))
+
+# %% [markdown]
+# The filters: column $j$ of $W$ is what hidden unit $h_j$ responds to, drawn in the 3 x 3
+# layout of the image (red: positive weights, blue: negative).
+
+# %%
+plot_rbm_filters(rbm.params["W"], (3, 3), title="Filters of the bars-and-stripes RBM "
+                 "(columns of $W$ as 3 x 3 images)")
+
+# %% [markdown]
+# ## What we found
+# - CD-k's relative error against the exact gradient falls from 0.058 (k = 1) to 0.008-0.012 for
+#   k >= 5, where sampling noise takes over.
+# - The default recipe reaches an exact mean log-likelihood of -2.759 nats on bars-and-stripes,
+#   0.12 nats from the optimum $-\log 14 = -2.639$.
+# - AIS (100 runs, 5,000 temperatures) gives $\log Z$ = 61.04 +- 0.17 against the exact 61.16.
+# - Several filters weigh whole rows against whole columns (for example $h_{15}$: the middle row
+#   against the middle column); none is a single clean bar.
 
 # %% [markdown]
 # ## Exercises

@@ -1,6 +1,10 @@
 # %% [markdown]
 # # 03 LSTM and backpropagation through time
 #
+# *Running time: about 25 s in full mode (the two recall trainings take 4.0 s and 11.2 s on an
+# idle machine, measured by `tools/lstm_targets.py`; the rest of the notebook a few seconds).
+# With `HRL_FAST=1` the RNN gets 100 updates instead of 1,500; the numbers that differ say so.*
+#
 # **Background.** A recurrent network reuses one set of weights at every step of a sequence.
 # Training it by gradient descent means backpropagating through the unrolled computation
 # (BPTT). For the plain tanh RNN the gradient that reaches step $t - k$ from step $t$ is a
@@ -30,22 +34,54 @@
 # %%
 import os
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import TOL_BPTT, TOL_STEP, check_module, randomize_params
 from hrl_from_scratch.rnn import LSTM, RNN, LSTMCell, LSTMState, gate_slice
+from hrl_from_scratch.rnn.sequence import SequenceLayer
 from hrl_from_scratch.rnn.train import accuracy
 from hrl_from_scratch.tasks.delayed_recall import delayed_recall_batch, train_recall
+from hrl_from_scratch.viz.lstm_figures import plot_gradient_reach, plot_recall_curves
+from hrl_from_scratch.viz.source import show_source
+from hrl_from_scratch.viz.style import show_figures_inline
 
+show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-print("fast mode" if FAST else "full run")
+print("fast mode (HRL_FAST=1): the RNN trains for 100 updates" if FAST else "full run")
 
 # %% [markdown]
-# ## One step forward and back
-# `LSTMCell.step_forward(x, state)` returns the new `LSTMState(h, m)` and a cache of everything
-# the backward step needs; `step_backward(dstate, cache)` returns `dx`, the gradient of the
-# previous state and the parameter gradients. The cell holds no activations.
+# ## The code that implements them
+# The forward step, line for line the equations above: one matrix product for all four gates,
+# then the slices named by `gate_slice`, the cell update $m_t = f m_{t-1} + i g$ and the output.
+# The cache holds everything the backward step needs; the cell itself holds no activations.
+
+# %%
+show_source(LSTMCell.step_forward)
+
+# %% [markdown]
+# The backward step, in the order of the backward equations: $\delta s_o$ and $\delta m$ first
+# (the cell gradient gets the carried $\delta m_{next}$ plus the path through $h_t$), then the
+# three gates that feed $m_t$, then one product each for $\delta x$, $\delta h_{t-1}$ and the
+# weight gradients.
+
+# %%
+show_source(LSTMCell.step_backward)
+
+# %% [markdown]
+# BPTT is then a reversed loop over the step caches: add the output gradient $\partial L/\partial
+# h_t$ to the state gradient carried from $t + 1$, step back, and sum the parameter gradients
+# over steps. (`LSTM` runs a faster version of the same loop, `rnn/lstm_sequence.py`, which the
+# tests hold against this one.)
+
+# %%
+show_source(SequenceLayer.backward)
+
+# %% [markdown]
+# ## Checks
+# ### One step forward and back
+# `step_forward(x, state)` returns the new `LSTMState(h, m)` and the cache;
+# `step_backward(dstate, cache)` returns `dx`, the gradient of the previous state and the
+# parameter gradients.
 
 # %%
 rng = np.random.default_rng(0)
@@ -58,9 +94,10 @@ state0 = LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H)))
 state1, cache = cell.step_forward(x, state0)
 dx, dstate0, grads = cell.step_backward(LSTMState(np.ones((B, H)), np.zeros((B, H))), cache)
 print("h1", state1.h.shape, "dx", dx.shape, "dm0", dstate0.m.shape, sorted(grads))
+assert dx.shape == (B, D) and dstate0.m.shape == (B, H) and set(grads) == set(cell.params)
 
 # %% [markdown]
-# ## Checks: the backward step against central differences
+# ### The backward step against central differences
 # Every parameter is randomised first (biases and peepholes included), so no term hides
 # behind a zero. One step must agree to $10^{-7}$, a sequence of $T \ge 5$ steps to $10^{-5}$.
 
@@ -75,7 +112,7 @@ for r in step_rows + seq_rows:
 assert all(r.passed for r in step_rows + seq_rows)
 
 # %% [markdown]
-# ## Why the RNN forgets: the gradient that reaches the first step
+# ### Why the RNN forgets: the gradient that reaches the first step
 # At initialisation, feed random inputs for T steps and backpropagate a unit gradient from
 # $h_T$ only. The norm of $\partial L / \partial x_1$ shows how much of the first input can
 # still be credited after T steps.
@@ -93,60 +130,62 @@ def first_step_gradient(layer, T, rng):
 delays = [1, 2, 5, 10, 20, 50, 100]
 ratio = {name: [first_step_gradient(cls(8, 32, np.random.default_rng(1)), T + 1,
                                     np.random.default_rng(2)) for T in delays]
-         for name, cls in (("RNN", RNN), ("LSTM", LSTM))}
-plt.semilogy(delays, ratio["RNN"], "o-", label="tanh RNN")
-plt.semilogy(delays, ratio["LSTM"], "s-", label="LSTM (forget bias 1)")
-plt.xlabel("steps between input and loss"); plt.ylabel("|dL/dx_1| / |dL/dx_T|")
-plt.legend(); plt.title("gradient reaching the first input, at initialisation"); plt.show()
+         for name, cls in (("tanh RNN", RNN), ("LSTM (forget bias 1)", LSTM))}
+for name, r in ratio.items():
+    print(f"{name:22s} after 10 steps {r[3]:.1e}, after 100 steps {r[-1]:.1e}")
+assert ratio["LSTM (forget bias 1)"][-1] > 1e6 * ratio["tanh RNN"][-1]
 
 # %% [markdown]
-# ## Delayed recall at a delay of 50 steps
+# ### Delayed recall at a delay of 50 steps
 # Step 0 shows one of 4 symbols; 50 steps of random distractor symbols follow; then a cue asks
 # for the first symbol. Only the cue step is scored: chance is 25%. Both networks get 32 hidden
 # units, Adam (lr 3e-3), batches of 32, and clipping of the gradient's global norm at 1
 # (`tasks.delayed_recall.train_recall`). Training stops once 200 validation sequences are all
-# recalled; the score is the accuracy on 1,000 other held-out sequences. With HRL_FAST=1 the
-# RNN gets a budget of 100 updates instead of 1,500 (the LSTM stops by itself long before its
-# budget).
-#
-# Measured with `OMP_NUM_THREADS=1 python tools/lstm_targets.py` (seed 0; `--only recall`
-# runs this part alone): the LSTM reached 100% validation accuracy after 175 updates and
-# scored 100.0% on the 1,000 held-out sequences; the RNN, after all 1,500 updates, scored 26.2% (best validation 28.0%;
-# chance 25%). Training took 4.0 s (LSTM) and 11.2 s (RNN) with the machine nearly idle, and
-# 44.5 s and 117.5 s of wall time (4.4 s and 12.2 s of CPU time) at a load average of 10.
+# recalled; the score is the accuracy on 1,000 other held-out sequences. The LSTM stops by
+# itself long before its budget of 1,500 updates.
 
 # %%
 DELAY = 50
+FULL_RNN = {"updates": 1500, "held_out": 0.262}   # the full run (tools/lstm_targets.py, seed 0)
 test = delayed_recall_batch(np.random.default_rng(20_000), 1000, DELAY)
 budget = {"lstm": 1500, "rnn": 100 if FAST else 1500}
 results, held_out = {}, {}
 for cell_kind in ("lstm", "rnn"):
     model, hist, timing = train_recall(cell_kind, DELAY, seed=0, steps=budget[cell_kind],
                                        progress=False)
-    results[cell_kind], held_out[cell_kind] = hist, accuracy(model, *test)
+    results[cell_kind.upper()], held_out[cell_kind] = hist, accuracy(model, *test)
+    note = ""
+    if FAST and cell_kind == "rnn":
+        note = (f"  (fast mode: {budget['rnn']} updates; the full run's {FULL_RNN['updates']:,} "
+                f"updates give {FULL_RNN['held_out']:.3f})")
     print(f"{cell_kind}: {len(hist['step'])} updates in {timing['wall']:.1f} s, "
-          f"held-out accuracy {held_out[cell_kind]:.3f}")
-
-# %% [markdown]
-# ## Checks
-# The LSTM bridges the 50-step delay (at least 99% held out); the RNN stays near chance.
-
-# %%
-assert held_out["lstm"] >= 0.99
-assert held_out["rnn"] < 0.40
+          f"held-out accuracy {held_out[cell_kind]:.3f}{note}")
+assert held_out["lstm"] >= 0.99   # the LSTM bridges the 50-step delay
+assert held_out["rnn"] < 0.40     # the RNN stays near chance
 
 # %% [markdown]
 # ## Results
+# The gradient that reaches the first input, at initialisation:
 
 # %%
-fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
-for name, hist in results.items():
-    ax[0].plot(hist["step"], hist["loss"], label=name.upper(), alpha=0.8)
-    ax[1].plot(hist["eval_step"], hist["eval"], "o-", label=name.upper())
-ax[0].set_xlabel("update"); ax[0].set_ylabel("training loss"); ax[0].legend()
-ax[1].axhline(0.25, color="gray", ls=":", label="chance")
-ax[1].set_xlabel("update"); ax[1].set_ylabel("validation accuracy"); ax[1].legend()
-fig.suptitle(f"delayed recall, delay {DELAY}"); plt.show()
+plot_gradient_reach(delays, ratio)
+
+# %% [markdown]
+# Learning delayed recall (in fast mode the RNN's curve stops after 100 updates):
+
+# %%
+plot_recall_curves(results, DELAY, chance=0.25)
+
+# %% [markdown]
+# ## What we found
+# - The backward step and the BPTT loop agree with central differences to at most 4e-9 (one
+#   step) and 1.2e-8 (six steps), inside the tolerances $10^{-7}$ and $10^{-5}$.
+# - At initialisation the share of the gradient that reaches the first input is similar after
+#   10 steps (RNN 5.5e-2, LSTM 8.0e-2) but after 100 steps the RNN keeps 1.9e-14 and the LSTM
+#   1.9e-6, eight orders of magnitude more.
+# - At a delay of 50, the LSTM recalled all 200 validation sequences after 175 updates and 100.0%
+#   of the 1,000 held-out ones; the RNN, after all 1,500 updates, 26.2% (chance 25%)
+#   (`OMP_NUM_THREADS=1 python tools/lstm_targets.py --only recall`, seed 0).
 
 # %% [markdown]
 # ## Exercises

@@ -75,9 +75,10 @@ def plot_counter_activations(probs, grids, inputs, targets, title, output_label,
     steps = (-0.5, T - 0.5)
     out = axes[0].imshow(probs.T, aspect="auto", cmap="magma", origin="lower", vmin=0, vmax=1,
                          extent=steps + (-0.5, K - 0.5), interpolation="nearest")
-    axes[0].plot(np.arange(T), targets, "c.", ms=6, label="target")
+    axes[0].plot(np.arange(T), targets, "c.", ms=6)
     axes[0].set_yticks(range(K))
-    finish_axes(axes[0], title=output_label, ylabel="class", legend_loc="upper right")
+    finish_axes(axes[0], title=f"{output_label} (dots: the target)", ylabel="number",
+                legend=False)
     colorbar(fig, out, axes[0], "probability")
     gap = np.full((R, 1), np.nan)   # one blank column between consecutive steps' grids
     for ax, d, name in zip(axes[1:], range(len(directions)), directions):

@@ -94,3 +94,21 @@ def plot_crbm_activations(actions, label1, label2, action_names, label1_names, l
     finish_axes(axes[-1], xlabel="step $t$", legend=False)
     fig.suptitle(title)
     return fig
+
+
+def plot_stack_training(free_energy):
+    """The mean free energy of each level's training frames per epoch, one panel per level;
+    free_energy maps a level's name ("level 1") to one value per epoch."""
+    if not free_energy:
+        raise ValueError("free_energy: expected {level: per-epoch values}, got none")
+    fig, axes = new_figure(1, len(free_energy), figsize=(3.3 * len(free_energy), 3.0),
+                           squeeze=False)
+    for ax, (name, values) in zip(axes[0], free_energy.items()):
+        values = check_array(name, np.asarray(values, dtype=float), ndim=1)
+        ax.plot(np.arange(1, len(values) + 1), values)
+        integer_ticks(ax, "x")
+        finish_axes(ax, title=name, xlabel="epoch",
+                    ylabel=r"$\langle F(v|u) \rangle$ (nats)" if ax is axes[0, 0] else None,
+                    legend=False)
+    fig.suptitle("Greedy training of the stack: each level's free energy of its training frames")
+    return fig

@@ -1,6 +1,13 @@
 # %% [markdown]
 # # 04 The multidimensional multidirectional LSTM and the modulo counter
 #
+# *Running time: about 5 minutes in full mode, which trains both counters (the memory counter
+# alone took 233 s on an idle machine, measured by `tools/lstm_targets.py`). With `HRL_FAST=1`
+# (under a minute) the two counters are not trained here but loaded from the package's
+# pretrained checkpoints, made by the same training (`python tools/export_pretrained.py
+# modulo_counter` and `modulo_counter_memory`); every number and figure is then the trained
+# models' own.*
+#
 # **Background.** A multidimensional LSTM (Graves, Fernandez & Schmidhuber 2007; Sec. 3.3.1,
 # Fig. 7) replaces the time axis by a grid: the cell at $(r, c)$ reads its input and the states
 # of the neighbours that precede it in a sweep from one corner. One sweep sees only one
@@ -28,54 +35,60 @@
 # %%
 import os
 
-import matplotlib.pyplot as plt
 import numpy as np
 
-from hrl_from_scratch.core.functional import softmax
 from hrl_from_scratch.core.gradcheck import TOL_BPTT, check_module, randomize_params
 from hrl_from_scratch.rnn import MDLSTM2D, sweep_reference
-from hrl_from_scratch.rnn.mdlstm import DIRECTIONS, anti_diagonals, flip
+from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
 from hrl_from_scratch.tasks.modulo_counter import (
     counter_batch,
     evaluate,
     target_settings,
     train_counter,
 )
+from hrl_from_scratch.viz.mdlstm_figures import (
+    counter_activations,
+    plot_counter_activations,
+    plot_counter_learning,
+    plot_sweep_order,
+)
+from hrl_from_scratch.viz.source import show_source
+from hrl_from_scratch.viz.style import show_figures_inline
 
+show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-print("fast mode" if FAST else "full run")
+print("fast mode (HRL_FAST=1): the trained counters are loaded" if FAST else "full run")
 
 # %% [markdown]
-# ## The sweep order (Figs. 9 and 10)
-# Each panel is one sublayer. The number in a cell is the vectorised step at which it is
-# computed (its anti-diagonal in that sublayer's sweep); arrows show which neighbours it reads.
+# ## The code that implements them
+# One step of the averaged-forget cell, for all four sublayers at once (every parameter has a
+# leading direction axis). `s_in` is $xW + b$; the recurrent terms $\sum_k h_k U_k$ are added
+# here, then the gates, $m = i g + \frac{1}{N}\sum_k f_k m_k$ (`inv_n` is $1/N$) and
+# $h = o \tanh(m)$.
 
 # %%
-R = C = 4
-fig, axes = plt.subplots(1, 4, figsize=(14, 3.6))
-for ax, name in zip(axes, DIRECTIONS):
-    step = np.zeros((R, C), int)
-    for k, (rs, cs) in enumerate(anti_diagonals(R, C)):
-        step[rs, cs] = k
-    step = flip(step, name, 0, 1)  # back to this sublayer's original orientation
-    ax.imshow(step, cmap="viridis", alpha=0.6)
-    dr = 1 if DIRECTIONS[name][0] else -1
-    dc = 1 if DIRECTIONS[name][1] else -1
-    for r in range(R):
-        for c in range(C):
-            ax.text(c, r, str(step[r, c]), ha="center", va="center", fontsize=12)
-            for pr, pc in ((r + dr, c), (r, c + dc)):
-                if 0 <= pr < R and 0 <= pc < C:
-                    ax.annotate("", xy=(c, r), xytext=(pc, pr),
-                                arrowprops={"arrowstyle": "->", "color": "k", "shrinkA": 9, "shrinkB": 9})
-    ax.set_title(f"sublayer '{name}'"); ax.set_xticks([]); ax.set_yticks([])
-fig.suptitle("sweep order of the four directional sublayers (step = anti-diagonal)"); plt.show()
+show_source(MDLSTMCell.recurrent_step_forward)
+
+# %% [markdown]
+# Its backward step. The $1/N$ appears twice: in the gradient of each forget gate,
+# $\delta s_{f_k} = \delta m \frac{1}{N} m_k f_k (1 - f_k)$, and in the cell gradient passed to
+# each predecessor, $\delta m_k = \delta m \frac{1}{N} f_k$.
+
+# %%
+show_source(MDLSTMCell.recurrent_step_backward)
+
+# %% [markdown]
+# The sweep as a reader would write it: for each sublayer, visit the cells row by row from its
+# corner, each reading the neighbours it has already computed. The layer itself computes the same
+# thing one anti-diagonal at a time; this loop is the reference it is tested against.
+
+# %%
+show_source(sweep_reference)
 
 # %% [markdown]
 # ## Checks: exact agreement with the loop reference, and gradients
-# `sweep_reference` is the plain double loop over rows and columns, one sublayer at a time. The
-# vectorised sweep must give the same bits. Then the gradient of a whole four-direction sweep
-# on a non-square 3 x 4 grid is checked by central differences.
+# The vectorised sweep must give the same bits as `sweep_reference`. Then the gradient of a whole
+# four-direction sweep on a non-square 3 x 4 grid is checked by central differences.
 
 # %%
 rng = np.random.default_rng(0)
@@ -90,117 +103,94 @@ for r in rows:
 assert all(r.passed for r in rows)
 
 # %% [markdown]
-# ## Training both counters
-# A 4 x 4 grid, four sublayers, and a linear readout of the summed grid gives K logits per step
-# (`tasks.modulo_counter`). Adam with clipping at global norm 1; each stage of training runs
+# ## The two counters
+# A 4 x 4 grid, four sublayers, and a linear readout of the summed grid gives K = 8 logits per
+# step (`tasks.modulo_counter`). Adam with clipping at global norm 1; each stage of training runs
 # until its validation sequences are counted perfectly. The score is on 1,000 fresh sequences
-# of length 4K: every literal sequence holds four rollovers, and the memory sequences hold a
-# rollover wherever the count wraps.
+# of length 4K = 32: every literal sequence holds four rollovers, and the memory sequences hold
+# a rollover wherever the count wraps.
 #
 # * literal variant: input the one-hot current number, target the next number; 2 units per
 #   cell, sequences of length 4K from the start;
 # * memory variant: input only a random tick bit, target the running count mod K; 4 units per
-#   cell, and a curriculum over the sequence length: K, 2K, then 4K (at most 400 updates each),
+#   cell, and a curriculum over the sequence length: K, 2K, then 4K (at most 600 updates each),
 #   then two annealing stages at 4K with smaller learning rates.
 #
-# `target_settings(variant, K)` holds these settings. With HRL_FAST=1 the counters count to
-# K = 4 and the memory variant gets only 60 updates.
-#
-# Measured for K = 8 with `OMP_NUM_THREADS=1 python tools/lstm_targets.py` (seed 0, on the
-# shared 2-core machine while it was nearly idle, load average 1 to 2): the literal counter
-# needed 40 updates, 6.8 s, and counted all 32,000 held-out steps right, its 4,000 rollovers
-# included; the memory counter needed 1,700 updates, 233 s, and also counted all 32,000
-# held-out steps right, its 1,569 rollovers included. Earlier runs (`--only literal`,
-# `--only memory`) at a load average of 7 to 10 took 38 s and 576 s of wall time (7.6 s and
-# 252 s of CPU time), with the same updates and results.
-# With smaller validation sets (200 or 500 sequences) the memory counter stopped a little
-# early and missed between 1 and 11 of the 32,000 held-out steps.
+# `target_settings(variant, K)` holds these settings; the full run trains with them, the fast
+# mode loads the models that the same settings produced.
 
 # %%
-K = 4 if FAST else 8
+K = 8
+CHECKPOINTS = {"literal": "modulo_counter", "memory": "modulo_counter_memory"}
 runs = {}
 for variant in ("literal", "memory"):
-    cfg = target_settings(variant, K)
-    if FAST and variant == "memory":
-        cfg.update(steps=60, n_val=100)
-    model, hist, timing = train_counter(variant, K, seed=0, progress=False, **cfg)
+    if FAST:
+        from hrl_from_scratch.pretrained import load
+        pre = load(CHECKPOINTS[variant])
+        assert pre.info["K"] == K and pre.info["variant"] == variant
+        model, hist = pre.model, pre.history
+        how = (f"loaded '{CHECKPOINTS[variant]}': trained by `{pre.info['command']}` in "
+               f"{pre.info['updates']} updates, {pre.info['wall_seconds']:.0f} s")
+    else:
+        model, hist, timing = train_counter(variant, K, seed=0, progress=False,
+                                            **target_settings(variant, K))
+        how = f"trained here in {len(hist['step'])} updates, {timing['wall']:.1f} s"
     test = counter_batch(np.random.default_rng(30_000), 1000, K, variant=variant)
     res = evaluate(model, test[0], test[1], test[3])
-    runs[variant] = {"model": model, "hist": hist, "timing": timing, "test": test, "res": res}
-    print(f"{variant}: {len(hist['step'])} updates in {timing['wall']:.1f} s; held-out accuracy "
-          f"{res['accuracy']:.4f}, at the {res['n_rollovers']} rollovers "
-          f"{res['rollover_accuracy']:.4f}")
+    runs[variant] = {"model": model, "hist": hist, "test": test, "res": res}
+    print(f"{variant}: {how}; held-out accuracy {res['accuracy']:.4f} of {res['n_steps']:,} "
+          f"steps, at the {res['n_rollovers']:,} rollovers {res['rollover_accuracy']:.4f}")
 
 # %% [markdown]
 # ## Checks
-# The literal counter is exact on all 1,000 held-out sequences, rollovers included. So is the
-# memory counter after a full run; with HRL_FAST=1 it only gets a short start, and the check
-# is that it beats always guessing the most frequent target.
+# Both counters are exact on all 1,000 held-out sequences, rollovers included.
 
 # %%
-assert runs["literal"]["res"]["accuracy"] == 1.0
-assert runs["literal"]["res"]["rollover_accuracy"] == 1.0
-if FAST:
-    targets = runs["memory"]["test"][1]
-    majority = np.bincount(targets.ravel()).max() / targets.size
-    assert runs["memory"]["res"]["accuracy"] > majority
-else:
-    assert runs["memory"]["res"]["accuracy"] == 1.0
-    assert runs["memory"]["res"]["rollover_accuracy"] == 1.0
+for variant, run in runs.items():
+    assert run["res"]["accuracy"] == 1.0, variant
+    assert run["res"]["rollover_accuracy"] == 1.0, variant
 
 # %% [markdown]
-# ## Results: the activations while counting (Fig. 14)
-# Columns are input steps. Bottom: the one-hot input. Middle: the four sublayers' 4 x 4 grids
-# (first hidden unit of each cell) at the end of each step's sweep, before they are summed.
-# Top: the predicted distribution over the next number.
+# ## Results
+# The sweep order (Figs. 9 and 10). Each panel is one sublayer; the number in a cell is the
+# vectorised step at which it is computed (its anti-diagonal in that sublayer's sweep), and the
+# arrows show which neighbours it reads.
 
 # %%
-def activation_figure(run, variant, n_steps=2 * K):
-    model = run["model"]
-    x, targets = run["test"][0][:n_steps, :1], run["test"][1][:n_steps, :1]
-    logits, _ = model.forward(x)  # (this also points the sublayers at the trained weights)
-    (_, _), cache = model.layers["rnn"].forward(x, return_states=True)
-    grids = np.stack([s.h[:, 0, :, :, 0] for s in cache[3]])  # (T, n_dir, R, C)
-    probs = softmax(logits[:, 0], axis=-1)
-    gap = np.full((R, 1), np.nan)
-    fig, ax = plt.subplots(6, 1, figsize=(13, 8), gridspec_kw={"hspace": 0.5})
-    ax[0].imshow(probs.T, aspect="auto", cmap="magma", origin="lower")
-    ax[0].plot(range(n_steps), targets[:, 0], "c.", label="target")
-    what = "next number" if variant == "literal" else f"count mod {K}"
-    ax[0].set_title(f"output: predicted {what} (dots: target)")
-    for d, name in enumerate(DIRECTIONS):
-        img = np.concatenate([np.concatenate([grids[t, d], gap], axis=1) for t in range(n_steps)],
-                             axis=1)
-        ax[1 + d].imshow(img, cmap="coolwarm", vmin=-1, vmax=1, aspect="auto")
-        ax[1 + d].set_title(f"sublayer '{name}' (4 x 4 grid per step)", fontsize=9)
-    inp = x[:, 0].T
-    ax[5].imshow(inp, aspect="auto", cmap="Greys", origin="lower")
-    ax[5].set_title("input: " + ("one-hot current number" if variant == "literal" else "tick bit"))
-    for a in ax:
-        a.set_xticks([]); a.set_yticks([])
-    fig.suptitle(f"{variant} modulo counter, K = {K}"); plt.show()
-
-
-for variant, run in runs.items():
-    activation_figure(run, variant)
+plot_sweep_order(4, 4)
 
 # %% [markdown]
-# ## Results: the learning curve (Fig. 15)
+# The activations while counting (Fig. 14), over two cycles of the count. Columns are input
+# steps. Top: the predicted distribution over the next number, with the target as dots.
+# Middle: the four sublayers' 4 x 4 grids (first hidden unit of each cell) at the end of each
+# step's sweep, before they are summed. Bottom: the input.
 
 # %%
-fig, ax = plt.subplots(1, 2, figsize=(12, 3.6))
 for variant, run in runs.items():
-    h = run["hist"]
-    line, = ax[0].semilogy(h["step"], h["loss"], label=variant, alpha=0.8)
-    ax[1].plot(h["eval_step"], 1.0 - np.array(h["eval"]), "o-", label=variant, ms=3)
-    for start, length in zip(h["stage_start"][1:], h["lengths"][1:]):
-        for a in ax:
-            a.axvline(start, color=line.get_color(), ls=":", lw=1)
-        ax[1].text(start, 0.5, f" T={length}", color=line.get_color(), fontsize=8)
-ax[0].set_xlabel("update"); ax[0].set_ylabel("training cross-entropy"); ax[0].legend()
-ax[1].set_xlabel("update"); ax[1].set_ylabel("validation error rate (per step)"); ax[1].legend()
-ax[1].set_title("dotted: the curriculum moves to longer sequences", fontsize=9)
-fig.suptitle("training error over iterations"); plt.show()
+    x, targets = run["test"][0][:2 * K, :1], run["test"][1][:2 * K, 0]
+    probs, grids = counter_activations(run["model"], x)
+    literal = variant == "literal"
+    display(plot_counter_activations(
+        probs, grids, x[:, 0], targets, title=f"The {variant} modulo counter, K = {K} (Fig. 14)",
+        output_label="output: predicted " + ("next number" if literal else f"count mod {K}"),
+        input_label="input: " + ("one-hot current number" if literal else "tick bit")))
+
+# %% [markdown]
+# The learning curve (Fig. 15), from the training histories:
+
+# %%
+plot_counter_learning({variant: run["hist"] for variant, run in runs.items()})
+
+# %% [markdown]
+# ## What we found
+# Measured for K = 8 with `OMP_NUM_THREADS=1 python tools/lstm_targets.py` (seed 0, idle
+# machine), the same runs the checkpoints hold:
+# - the literal counter needed 40 updates (6.8 s) and counts all 32,000 held-out steps right, its
+#   4,000 rollovers included;
+# - the memory counter needed 1,700 updates (233 s) through its curriculum and also counts all
+#   32,000 held-out steps right, its 1,569 rollovers included;
+# - the vectorised sweep gives exactly the loop's bits, and its gradient agrees with central
+#   differences to within $10^{-5}$ on a 3 x 4 grid.
 
 # %% [markdown]
 # ## Exercises

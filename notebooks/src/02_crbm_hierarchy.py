@@ -1,139 +1,198 @@
 # %% [markdown]
 # # 02 A CRBM hierarchy for the cart-delivery domain (Sec. 3.2)
 #
-# **Background.** A conditional RBM adds the last n visible frames u as a history that shifts
-# the biases. Three CRBMs are stacked: level 1 sees the cart's 3 observation bits, the action,
-# the level-1 policy label and the reward; levels 2 and 3 see the hidden probabilities of the
-# level below plus their own policy label. Pinning units and letting the rest settle gives a
-# policy (pin the top label), a recogniser (pin the trajectory) and a predictor.
+# *Running time: FULLTIME in full mode, which trains the stack. With `HRL_FAST=1` (about
+# FASTTIME) the stack is not trained here but loaded from the package's pretrained checkpoint
+# `crbm_stack`, made by the same training (`python tools/export_pretrained.py crbm_stack`); every
+# number and figure is then the trained stack's own.*
 #
-# **Key equations.** $\hat a = a + uA$, $\hat b = b + uB$;
-# $F(v|u) = -\hat a\cdot v - \sum_j \mathrm{softplus}(\hat b_j + (vW)_j)$ (Eq. 5);
-# Eq. (3): $P(a|s) = \prod_k p_k(s,a) / \sum_{a'} \prod_k p_k(s,a')$.
+# **Background.** A conditional RBM (Taylor, Hinton & Roweis 2006; Sec. 3.1.1.2) is an RBM whose
+# biases depend on a history $u$, the last $n$ visible frames. Three CRBMs are stacked (Fig. 2):
+# level 1 sees the cart's 3 observation bits, the action, the level-1 policy label and the
+# reward; levels 2 and 3 see the hidden probabilities of the level below plus their own policy
+# label. The stack is trained greedily, level by level, on expert traces. Afterwards, pinning
+# some units and letting the rest settle turns the one model into three tools: pin the top
+# label and read the action (a policy), pin a trajectory and read the labels (a recogniser), pin
+# the history and read the next observation (a predictor).
+#
+# **Key equations.**
+# - Dynamic biases: $\hat a = a + uA$, $\hat b = b + uB$ ($A$ autoregressive, $B$ past-to-hidden).
+# - Eq. (5) given the history: $F(v|u) = -\hat a\cdot v - \sum_j \mathrm{softplus}(\hat b_j + (vW)_j)$,
+#   and $p(v|u) = e^{-F(v|u)} / \sum_{v'} e^{-F(v'|u)}$.
+# - Eq. (2) with $u$ clamped: $\Delta W \propto \langle v h^\top\rangle_0 - \langle v h^\top\rangle_k$,
+#   $\Delta A \propto u^\top(\langle v\rangle_0 - \langle v\rangle_k)$,
+#   $\Delta B \propto u^\top(\langle h\rangle_0 - \langle h\rangle_k)$.
+# - Eq. (3), a policy from the product of experts:
+#   $P(a|s) = \prod_k p_k(s,a) / \sum_{a'} \prod_k p_k(s,a')$, i.e. a softmax of $-F$ over the
+#   alternatives of the pinned-free units.
 
 # %%
 import os
 
-import matplotlib.pyplot as plt
 import numpy as np
 
-from hrl_from_scratch.envs.cart_delivery import ACTIONS, expert_traces
+from hrl_from_scratch.core.gradcheck import TOL_STEP, check_module, randomize_params
+from hrl_from_scratch.envs.cart_delivery import ACTIONS, LEVEL1, LEVEL2, expert_traces
 from hrl_from_scratch.rbm import cart_eval
-from hrl_from_scratch.rbm.cd import CDConfig
+from hrl_from_scratch.rbm.clamped import exact_clamped
+from hrl_from_scratch.rbm.crbm import CRBM
+from hrl_from_scratch.rbm.crbm_cd import crbm_cd_gradient
+from hrl_from_scratch.rbm.crbm_exact import exact_conditional_gradient
 from hrl_from_scratch.rbm.stack import CRBMStack, StackConfig
+from hrl_from_scratch.viz.rbm_figures import plot_crbm_activations, plot_stack_training
+from hrl_from_scratch.viz.source import show_source
+from hrl_from_scratch.viz.style import show_figures_inline
 
+show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
+print("fast mode (HRL_FAST=1): the trained stack is loaded" if FAST else "full run")
 
 # %% [markdown]
-# ## The domain and an expert trace
+# ## The code that implements them
+# The history's effect on every bias, and the free energy given the history (the optional
+# `hidden_field` is the top-down input a hidden unit receives from the level above).
+
+# %%
+show_source(CRBM.dynamic_biases)
+show_source(CRBM.free_energy)
+
+# %% [markdown]
+# Eq. (2) for the CRBM: the Gibbs chain runs with the history held fixed, and the statistics of
+# the data and of the chain's end give every parameter's update, $A$ and $B$ included.
+
+# %%
+show_source(crbm_cd_gradient)
+
+# %% [markdown]
+# Level 1 has only $2^3 \cdot 4 \cdot 4 \cdot 2 = 256$ visible configurations, so it is trained
+# with the exact gradient of $\log p(v|u)$ instead: the same data-minus-model statistics, with
+# the model term an exact expectation over all 256 configurations (CD with the chain run to
+# equilibrium).
+
+# %%
+show_source(exact_conditional_gradient)
+
+# %% [markdown]
+# Pinning units and letting the others settle, exactly, by enumerating the free
+# configurations: this is Eq. (3) for any subset of free units. With the observation and the
+# top label pinned, the posterior over the action group is the policy.
+
+# %%
+show_source(exact_clamped)
+
+# %% [markdown]
+# ## Checks
+# ### The free energy's gradient
+# Contrastive divergence is not the gradient of anything computable, but the free energy is:
+# the CRBM's backward pass (which the exact gradient above is built from) must agree with
+# central differences for every parameter and for both inputs $v$ and $u$.
 
 # %%
 rng = np.random.default_rng(0)
-trace = expert_traces([6], 1, rng)[0]
+small = CRBMStack(rng).levels[0]
+crbm = randomize_params(CRBM(small.layout, 5, 2, rng), rng)
+v = rng.random((4, crbm.n_visible))
+u = rng.random((4, 2 * crbm.n_visible))
+rows = check_module("crbm", crbm, (v, u), TOL_STEP, rng)
+print("  ".join(f"{r.name} {r.max_rel_error:.1e}" for r in rows))
+assert all(r.passed for r in rows)
+
+# %% [markdown]
+# ### The domain and an expert trace
+# A cart on a track sees three bits, [at left edge, packet here, at right edge]; the expert
+# alternates deliveries to the two edges.
+
+# %%
+trace = expert_traces([6], 1, np.random.default_rng(3))[0]
 print("obs     ", trace.obs.astype(int).T.tolist())
 print("actions ", [ACTIONS[a] for a in trace.action])
-print("level 2 ", trace.label2.tolist())
+print("level 1 ", [LEVEL1[k] for k in trace.label1])
+print("level 2 ", [LEVEL2[k] for k in trace.label2])
 
 # %% [markdown]
-# ## Training the three-level stack (greedy, level by level)
-# Levels 2 and 3 learn by CD-1. Level 1 has only 256 visible configurations, so it learns by the
-# exact gradient of log p(v | u) (`rbm/crbm_exact.py`, CD with the chain run to equilibrium);
-# `StackConfig(level1_exact=None)` trains it by CD-1 as well, for comparison.
+# ### Training the three-level stack (greedy, level by level)
+# `StackConfig()`: 32, 16 and 8 hidden units, 3 frames of history per level; level 1 by the
+# exact gradient (60 epochs), levels 2 and 3 by CD-1 (100 epochs); 20 expert traces for each
+# track length 4 to 10, seed 0. The full run trains exactly this; fast mode loads the result.
 
 # %%
-lengths = range(4, 8) if FAST else range(4, 11)
-config = StackConfig(cd=CDConfig(k=1, lr=0.05, epochs=100, batch_size=100))
-stack = CRBMStack(rng, config)
-stack.fit(expert_traces(lengths, 12 if FAST else 20, rng), rng)
+TRAIN_LENGTHS = range(4, 11)
+if FAST:
+    from hrl_from_scratch.pretrained import load
+    pre = load("crbm_stack")
+    stack = pre.model
+    free_energy = {f"level {l}": pre.history[f"level{l}_free_energy"] for l in (1, 2, 3)}
+    print(f"loaded 'crbm_stack': trained by the export of `{pre.info['command']}` in "
+          f"{pre.info['wall_seconds']:.0f} s")
+else:
+    train_rng = np.random.default_rng(0)
+    stack = CRBMStack(train_rng, StackConfig())
+    records = stack.fit(expert_traces(TRAIN_LENGTHS, 20, train_rng), train_rng, progress=False)
+    free_energy = {f"level {l + 1}": [r["free_energy"] for r in rec]
+                   for l, rec in enumerate(records)}
 
 # %% [markdown]
-# ## Pin the top label and execute; transfer to a track twice as long
+# ### Pin the top label and act; then on a track twice as long
+# Success: four alternating deliveries within $4(L + 4)$ steps.
 
 # %%
-train_len, long_len = max(lengths), 2 * max(lengths)
-short = cart_eval.closed_loop(stack, train_len, 0, 10, rng)
-long = cart_eval.closed_loop(stack, long_len, 0, 10, rng)
-print(f"success on length {train_len}: {short.success.mean():.2f}, on length {long_len}: "
-      f"{long.success.mean():.2f}")
-assert short.success.mean() >= 0.8
+eval_rng = np.random.default_rng(1)
+runs = {L: cart_eval.closed_loop(stack, L, 0, 10, eval_rng) for L in (10, 20)}
+for L, run in runs.items():
+    print(f"top label pinned, track length {L}: {run.success.mean():.2f} of 10 episodes succeed")
+assert runs[10].success.mean() >= 0.8
 
 # %% [markdown]
-# ## Infer labels from trajectories; predict the next observation and the reward
+# ### Infer labels from trajectories; predict the reward and the next observation
+# Held-out expert traces of lengths 5, 7, 9 and 20 (10 each). The labels are read after a
+# 3-step burn-in. Next-observation bits are put beside two baselines, copying the last
+# observation and each bit's most frequent value, and beside the Bayes ceiling of a predictor
+# that sees the last 3 frames, as level 1 does (a lookup table counted on 4,000 other expert
+# traces).
 
 # %%
-held_out = expert_traces([6], 4, np.random.default_rng(5))
-rep = cart_eval.replay(stack, held_out)
-acc2, acc3 = cart_eval.label_accuracy(rep, held_out)
-bits, auc = cart_eval.prediction_scores(rep, held_out)
-print(f"label accuracy: level 2 {acc2:.3f}, level 3 {acc3:.3f}; bits {bits:.3f}; AUC {auc:.3f}")
-assert acc2 >= 0.9 and auc >= 0.9
+HELD_OUT = (5, 7, 9, 20)
+sample = expert_traces(HELD_OUT, 1000, np.random.default_rng(1))
+acc, aucs, scores = [], [], []
+for L in HELD_OUT:
+    traces = expert_traces([L], 10, np.random.default_rng(100 + L))
+    rep = cart_eval.replay(stack, traces)
+    acc.append(cart_eval.label_accuracy(rep, traces))
+    aucs.append(cart_eval.prediction_scores(rep, traces)[1])
+    scores.append(cart_eval.obs_scores(rep, traces, sample, HELD_OUT, stack.levels[0].order))
+acc2, acc3 = np.mean(acc, axis=0)
+mean = {k: float(np.mean([getattr(s, k) for s in scores])) for k in ("crbm", "copy_previous",
+                                                                      "majority", "window")}
+print(f"label accuracy: level 2 {acc2:.3f}, level 3 {acc3:.3f}; reward ROC AUC "
+      f"{np.mean(aucs):.3f}")
+print(f"next-observation bits right: CRBM {mean['crbm']:.3f} | baselines: copy "
+      f"{mean['copy_previous']:.3f}, majority {mean['majority']:.3f} | 3-frame Bayes ceiling "
+      f"{mean['window']:.3f}")
+assert acc2 >= 0.9 and np.mean(aucs) >= 0.9
+assert mean["crbm"] > mean["majority"] and mean["crbm"] > mean["copy_previous"]
+assert mean["crbm"] <= mean["window"] + 1e-9   # nothing that sees 3 frames beats the ceiling
 
 # %% [markdown]
-# ## How good can next-observation prediction be?
-# The packet reappears at a random cell, and the cart cannot see how long the track is, so some
-# bits cannot be predicted by anything. `envs/cart_bayes.py` puts two baselines (copy the last
-# observation; each bit's majority value) and two Bayes ceilings beside the CRBM, on the same
-# traces: a lookup table keyed by the last n frames (what level 1 of the stack sees), counted
-# over many expert traces, and an exact filter over the hidden state given the whole past (its
-# prior: track lengths uniform over the training range). On the held-out lengths of
-# tools/rbm_targets.py the 3-frame table misses exactly 9 bits of every trace: the start edge
-# (two tied bits, one expected miss), and per delivery the step that finds the packet and the
-# step that reaches the far edge; the whole past removes most of the latter once the cart has
-# crossed the track and knows its length.
+# ## Results
+# The figure of Sec. 3.2.1 on the length-20 track: the brightness of each action unit and the
+# activations of the level-1 and level-2 policy units while the stack acts with its top label
+# pinned (right, then left).
 
 # %%
-sample = expert_traces(lengths, 20 if FAST else 500, np.random.default_rng(6))
-s = cart_eval.obs_scores(rep, held_out, sample, list(lengths), stack.levels[0].order)
-n = stack.levels[0].order
-print(f"CRBM {s.crbm:.3f} | copy {s.copy_previous:.3f}, majority {s.majority:.3f} | "
-      f"ceilings: last {n} frames {s.window:.3f}, whole past {s.full_past:.3f}")
-print(f"CRBM on the bits the last {n} frames determine ({s.window_predictable:.2f} of all): "
-      f"{s.crbm_window_predictable:.3f}")
+run = runs[20]
+plot_crbm_activations(run.actions[:, 0], run.label1[:, 0], run.label2[:, 0], ACTIONS, LEVEL1,
+                      LEVEL2, title="The stack acting on a track of length 20, top label pinned "
+                      "(Sec. 3.2.1)")
 
 # %% [markdown]
-# Measured with `OMP_NUM_THREADS=1 python tools/rbm_targets.py` (held-out lengths 5, 7, 9 and
-# 20, 20 traces each, the stack trained on lengths 4..10, mean over the lengths; the filter's
-# prior is uniform over 5, 7, 9 and 20): the stack gets 0.918 of the bits right (per length
-# 0.875, 0.906, 0.925, 0.964), exactly the Bayes ceiling of its 3-frame history (0.918), against
-# 0.844 for copying the last observation and 0.885 for the per-bit majority; it is right on all
-# the bits the 3 frames determine (0.614 of the bits). The whole past would allow 0.952, so the
-# issue's target of 0.95 is out of reach for any predictor that sees 3 frames; the stack reaches
-# 0.964 of the whole-past ceiling (0.961 on the 0.823 of bits the whole past determines).
-# With level 1 trained by CD-1 (`python tools/rbm_targets.py --level1-cd`) the stack got 0.912:
-# after a pick and one step left it gave the left edge p = 0.59, where the 3-frame table has 0.21.
-#
-# **A longer level-1 history.** Measured with `OMP_NUM_THREADS=1 python tools/cart_ceilings.py`
-# (tables counted on 16000 expert traces; per length 5, 7, 9, 20): the window ceiling is 0.918
-# (0.875, 0.906, 0.925, 0.964) for every window of 1 to 6 frames, rises from 7 frames on
-# (0.934 at 10, 0.946 at 15) and equals the whole-past ceiling 0.952 (0.927, 0.942, 0.960,
-# 0.979) from 19 frames on: a 19-frame window spans two crossings of a length-9 track, so it
-# holds the track length and the distance travelled. A CRBM with a 19-frame level-1 history
-# (`StackConfig(order=(19, 3, 3))`, exact training as above) gets on validation traces 0.931
-# (0.923, 0.937, 0.950, 0.914): better on the training-range lengths, worse on length 20, where
-# it meets long edge-free windows it never saw in training; the pinned top label then completes
-# no episode on length 20. On the test traces (`OMP_NUM_THREADS=1 python tools/rbm_targets.py
-# --level1-order 19`): bits 0.932 (0.926, 0.939, 0.955, 0.909) against a 19-frame ceiling of
-# 0.951, reward AUC 0.916, labels 1.000 and 1.000, closed loop 1.000 on training lengths and
-# 0.000 on length 20. So the default stays at 3 frames; the 0.95 target needs a memory that
-# transfers to longer tracks, which neither a fixed window nor these upper levels provide.
-#
-# **What the training lengths allow.** On the training lengths themselves no predictor reaches
-# 0.95: `OMP_NUM_THREADS=1 python tools/cart_ceilings.py --lengths 4 5 6 7 8 9 10 --max-window 0`
-# gives the whole-past ceiling 0.942 (0.915 on length 4 up to 0.961 on length 9), and 0.953 even
-# when the exact length is told. The packet bit is what cannot be known: a new packet appears
-# at a random cell, so on short tracks a large share of the steps are guesses. On the held-out
-# mix (5, 7, 9, 20) the target is 0.002 below the whole-past ceiling (0.952; told the length,
-# 0.960): it asks for 99.8% of the Bayes optimum, counting included, on a length never trained.
-
-# %% [markdown]
-# ## Results: the figure of Sec. 3.2.1 (action brightness and policy-node activations)
+# The greedy training, level by level:
 
 # %%
-fig, ax = plt.subplots(3, 1, figsize=(12, 5), sharex=True)
-ax[0].imshow(long.actions[:, 0].T, aspect="auto", cmap="gray"); ax[0].set_yticks(range(4), ACTIONS)
-ax[1].imshow(long.label1[:, 0].T, aspect="auto", cmap="gray"); ax[1].set_ylabel("level 1")
-ax[2].imshow(long.label2[:, 0].T, aspect="auto", cmap="gray"); ax[2].set_ylabel("level 2")
-ax[2].set_xlabel("step"); plt.show()
+plot_stack_training(free_energy)
+
+# %% [markdown]
+# ## What we found
+WHATWEFOUND
 
 # %% [markdown]
 # ## Exercises

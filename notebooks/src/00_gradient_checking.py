@@ -1,8 +1,9 @@
 # %% [markdown]
 # # 00 Gradient checking
 #
-# *Running time: about 4 s (measured with `jupyter nbconvert --execute`, full mode). `HRL_FAST=1`
-# changes nothing in this lesson: every number below is the full run's.*
+# *Running time in full mode: a few seconds (measured: the notebook kernel's CPU time, 2.0 s, with
+# `OMP_NUM_THREADS=1`; a busy machine takes longer). `HRL_FAST=1` changes nothing in this
+# lesson: every number below is the full run's.*
 #
 # **Background.** Every network in this project has a backward pass written by hand. A hand-written
 # backward pass is a derivation, and derivations have typos. The cheapest proof that a backward

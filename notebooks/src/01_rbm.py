@@ -1,8 +1,9 @@
 # %% [markdown]
 # # 01 Restricted Boltzmann machines
 #
-# *Running time: about 7 s (measured with `jupyter nbconvert --execute`, full mode). `HRL_FAST=1`
-# changes nothing in this lesson: every number below is the full run's.*
+# *Running time in full mode: about 5 s (measured: the notebook kernel's CPU time, 4.6 s, with
+# `OMP_NUM_THREADS=1`; a busy machine takes longer). `HRL_FAST=1` changes nothing in this
+# lesson: every number below is the full run's.*
 #
 # **Background.** An RBM (Sec. 3.1.1.1) is a product of experts: each binary hidden unit is one
 # expert, and the bipartite graph makes the hidden units independent given the visibles, and the

@@ -1,9 +1,9 @@
 # %% [markdown]
 # # 03 LSTM and backpropagation through time
 #
-# *Running time: about 25 s in full mode (the two recall trainings take 4.0 s and 11.2 s on an
-# idle machine, measured by `tools/lstm_targets.py`; the rest of the notebook a few seconds).
-# With `HRL_FAST=1` the RNN gets 100 updates instead of 1,500; the numbers that differ say so.*
+# *Running time in full mode: about 10 s (measured: the notebook kernel's CPU time, 9.3 s, with
+# `OMP_NUM_THREADS=1`; a busy machine takes longer). With `HRL_FAST=1` (4.6 s) the RNN gets 100
+# updates instead of 1,500; the numbers that differ say so.*
 #
 # **Background.** A recurrent network reuses one set of weights at every step of a sequence.
 # Training it by gradient descent means backpropagating through the unrolled computation

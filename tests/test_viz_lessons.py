@@ -135,9 +135,10 @@ def test_counter_activation_figure_has_colour_bars():
 
 
 def test_counter_learning_marks_the_curriculum():
-    h = {"step": np.arange(10), "loss": np.linspace(2, 0.1, 10), "eval_step": np.array([4, 9]),
-         "eval": np.array([0.5, 1.0]), "stage_start": np.array([0, 5]),
-         "lengths": np.array([8, 16])}
+    h = {"step": np.arange(12), "loss": np.linspace(2, 0.1, 12), "eval_step": np.array([4, 9]),
+         "eval": np.array([0.5, 1.0]), "stage_start": np.array([0, 5, 8]),
+         "lengths": np.array([8, 16, 16])}
     fig = mdlstm_figures.plot_counter_learning({"memory": h})
-    assert any(t.get_text() == "$T=16$" for t in fig.axes[1].texts)
+    assert [t.get_text() for t in fig.axes[1].texts] == ["$T=16$", "anneal"]
+    assert len(fig.legends) == 1
     _check_finished(fig)

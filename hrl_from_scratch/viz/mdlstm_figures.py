@@ -110,17 +110,23 @@ def plot_counter_learning(histories):
         line, = ax_loss.semilogy(h["step"], h["loss"], label=name, alpha=0.8)
         ax_err.plot(h["eval_step"], 1.0 - np.asarray(h["eval"]), "o-", ms=3, label=name,
                     color=line.get_color())
-        stages = zip(list(h["stage_start"])[1:], list(h["lengths"])[1:])
-        for n, (start, length) in enumerate(stages):
+        lengths = [int(L) for L in h["lengths"]]
+        for n, (start, L) in enumerate(zip(list(h["stage_start"])[1:], lengths[1:])):
             for ax in (ax_loss, ax_err):
                 ax.axvline(start, color=line.get_color(), ls=":", lw=1)
-            ax_err.annotate(f"$T={int(length)}$", (start, 1.0), xycoords=("data", "axes fraction"),
-                            xytext=(2, -10 - 9 * n), textcoords="offset points", fontsize=7,
+            text = "anneal" if L == lengths[n] else f"$T={L}$"   # same length: a lower rate
+            right = start > 0.8 * max(h["step"])    # near the right edge: write to the left
+            ax_err.annotate(text, (start, 1.0), xycoords=("data", "axes fraction"),
+                            xytext=(-2 if right else 2, -10 - 9 * n), textcoords="offset points",
+                            ha="right" if right else "left", fontsize=7,
                             color=line.get_color())   # staggered: stages can start close by
     for ax in (ax_loss, ax_err):
         integer_ticks(ax, "x")
-    finish_axes(ax_loss, title="Training cross-entropy", xlabel="update", ylabel="nats per step")
-    finish_axes(ax_err, title="Validation error (dotted: longer sequences)", xlabel="update",
-                ylabel="error rate per step")
+    finish_axes(ax_loss, title="Training cross-entropy", xlabel="update", ylabel="nats per step",
+                legend=False)
+    finish_axes(ax_err, title="Validation error (dotted: a new curriculum stage)",
+                xlabel="update", ylabel="error rate per step", legend=False)
+    handles, labels = ax_err.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8)
     fig.suptitle("Training error over updates (Fig. 15)")
     return fig

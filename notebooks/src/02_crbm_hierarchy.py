@@ -1,8 +1,10 @@
 # %% [markdown]
 # # 02 A CRBM hierarchy for the cart-delivery domain (Sec. 3.2)
 #
-# *Running time: FULLTIME in full mode, which trains the stack. With `HRL_FAST=1` (about
-# FASTTIME) the stack is not trained here but loaded from the package's pretrained checkpoint
+# *Running time in full mode, which trains the stack: about 5 minutes (measured: the training
+# took 234 s of CPU time, the evaluation about 45 s, with `OMP_NUM_THREADS=1`; a busy machine
+# takes longer). With `HRL_FAST=1` (about 45 s) the stack is not trained here but loaded from
+# the package's pretrained checkpoint
 # `crbm_stack`, made by the same training (`python tools/export_pretrained.py crbm_stack`); every
 # number and figure is then the trained stack's own.*
 #
@@ -31,7 +33,8 @@ import os
 
 import numpy as np
 
-from hrl_from_scratch.core.gradcheck import TOL_STEP, check_module, randomize_params
+import hrl_from_scratch.rbm.rbm_cases  # noqa: F401  (registers the RBM gradient checks)
+from hrl_from_scratch.core.gradcheck import run_case
 from hrl_from_scratch.envs.cart_delivery import ACTIONS, LEVEL1, LEVEL2, expert_traces
 from hrl_from_scratch.rbm import cart_eval
 from hrl_from_scratch.rbm.clamped import exact_clamped
@@ -82,19 +85,16 @@ show_source(exact_clamped)
 
 # %% [markdown]
 # ## Checks
-# ### The free energy's gradient
-# Contrastive divergence is not the gradient of anything computable, but the free energy is:
-# the CRBM's backward pass (which the exact gradient above is built from) must agree with
-# central differences for every parameter and for both inputs $v$ and $u$.
+# ### The gradients, against central differences
+# Contrastive divergence is not the gradient of anything computable, but the free energy is,
+# and so is level 1's exact conditional log-likelihood. The library's registered gradient checks
+# (`hrl-from-scratch gradcheck` runs the same ones) compare the CRBM's backward pass for every
+# parameter and both inputs $v$, $u$, and the exact gradient above, with central differences.
 
 # %%
-rng = np.random.default_rng(0)
-small = CRBMStack(rng).levels[0]
-crbm = randomize_params(CRBM(small.layout, 5, 2, rng), rng)
-v = rng.random((4, crbm.n_visible))
-u = rng.random((4, 2 * crbm.n_visible))
-rows = check_module("crbm", crbm, (v, u), TOL_STEP, rng)
-print("  ".join(f"{r.name} {r.max_rel_error:.1e}" for r in rows))
+rows = run_case("crbm_free_energy") + run_case("crbm_exact_conditional_log_likelihood")
+for r in rows:
+    print(f"{r.case:40s} {r.name:9s} {r.max_rel_error:.1e}")
 assert all(r.passed for r in rows)
 
 # %% [markdown]
@@ -103,7 +103,7 @@ assert all(r.passed for r in rows)
 # alternates deliveries to the two edges.
 
 # %%
-trace = expert_traces([6], 1, np.random.default_rng(3))[0]
+trace = expert_traces([4], 1, np.random.default_rng(3))[0]
 print("obs     ", trace.obs.astype(int).T.tolist())
 print("actions ", [ACTIONS[a] for a in trace.action])
 print("level 1 ", [LEVEL1[k] for k in trace.label1])
@@ -122,8 +122,8 @@ if FAST:
     pre = load("crbm_stack")
     stack = pre.model
     free_energy = {f"level {l}": pre.history[f"level{l}_free_energy"] for l in (1, 2, 3)}
-    print(f"loaded 'crbm_stack': trained by the export of `{pre.info['command']}` in "
-          f"{pre.info['wall_seconds']:.0f} s")
+    print(f"loaded 'crbm_stack', the stack that `{pre.info['command']}` trains "
+          f"(seed {pre.info['seed']})")
 else:
     train_rng = np.random.default_rng(0)
     stack = CRBMStack(train_rng, StackConfig())
@@ -192,7 +192,17 @@ plot_stack_training(free_energy)
 
 # %% [markdown]
 # ## What we found
-WHATWEFOUND
+# Measured here (the same numbers in both modes: fast mode loads the stack the full run trains):
+# - With its top label pinned the stack completes four alternating deliveries in all 10
+#   episodes on a track of length 10, and in all 10 on length 20, twice the longest track it
+#   was trained on.
+# - From held-out trajectories it infers the level-2 and level-3 labels right at every step
+#   after the burn-in (1.000, 1.000), and predicts the reward with ROC AUC 1.000.
+# - It predicts 0.918 of the next-observation bits (copying the last observation: 0.844; each
+#   bit's majority: 0.885), exactly the Bayes ceiling of a 3-frame history (0.918): no predictor
+#   that sees what level 1 sees does better. The unpredictable part is where a new packet
+#   appears. The whole past would allow 0.952; `docs/experiments/crbm_next_observation_ceiling.md`
+#   records the ceilings and a stack with a longer history.
 
 # %% [markdown]
 # ## Exercises

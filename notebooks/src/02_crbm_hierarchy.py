@@ -4,9 +4,9 @@
 # *Running time in full mode, which trains the stack: about 5 minutes (measured: the training
 # took 234 s of CPU time, the evaluation about 45 s, with `OMP_NUM_THREADS=1`; a busy machine
 # takes longer). With `HRL_FAST=1` (about 45 s) the stack is not trained here but loaded from
-# the package's pretrained checkpoint
-# `crbm_stack`, made by the same training (`python tools/export_pretrained.py crbm_stack`); every
-# number and figure is then the trained stack's own.*
+# the package's pretrained checkpoint `crbm_stack`, made by the same training
+# (`python tools/export_pretrained.py crbm_stack`); every number and figure is then the trained
+# stack's own.*
 #
 # **Background.** A conditional RBM (Taylor, Hinton & Roweis 2006; Sec. 3.1.1.2) is an RBM whose
 # biases depend on a history $u$, the last $n$ visible frames. Three CRBMs are stacked (Fig. 2):
@@ -122,8 +122,7 @@ if FAST:
     pre = load("crbm_stack")
     stack = pre.model
     free_energy = {f"level {l}": pre.history[f"level{l}_free_energy"] for l in (1, 2, 3)}
-    print(f"loaded 'crbm_stack', the stack that `{pre.info['command']}` trains "
-          f"(seed {pre.info['seed']})")
+    print(f"loaded 'crbm_stack' (made by `{pre.info['command']}`, seed {pre.info['seed']})")
 else:
     train_rng = np.random.default_rng(0)
     stack = CRBMStack(train_rng, StackConfig())

@@ -129,8 +129,8 @@ for variant in ("literal", "memory"):
         pre = load(CHECKPOINTS[variant])
         assert pre.info["K"] == K and pre.info["variant"] == variant
         model, hist = pre.model, pre.history
-        how = (f"loaded '{CHECKPOINTS[variant]}' (trained in {pre.info['updates']} updates by "
-               f"the training of `{pre.info['command']}`)")
+        how = (f"loaded '{CHECKPOINTS[variant]}' (made by `{pre.info['command']}`: "
+               f"{pre.info['updates']} updates)")
     else:
         model, hist, timing = train_counter(variant, K, seed=0, progress=False,
                                             **target_settings(variant, K))

@@ -1,12 +1,12 @@
 # %% [markdown]
 # # 04 The multidimensional multidirectional LSTM and the modulo counter
 #
-# *Running time: about 5 minutes in full mode, which trains both counters (the memory counter
-# alone took 233 s on an idle machine, measured by `tools/lstm_targets.py`). With `HRL_FAST=1`
-# (under a minute) the two counters are not trained here but loaded from the package's
-# pretrained checkpoints, made by the same training (`python tools/export_pretrained.py
-# modulo_counter` and `modulo_counter_memory`); every number and figure is then the trained
-# models' own.*
+# *Running time in full mode, which trains both counters: about 2 minutes (measured: the
+# notebook kernel's CPU time, 128 s, with `OMP_NUM_THREADS=1`; a busy machine takes longer).
+# With `HRL_FAST=1` (about 10 s) the two counters are not trained here but loaded from the
+# package's pretrained checkpoints, made by the same training (`python
+# tools/export_pretrained.py modulo_counter` and `modulo_counter_memory`); every number and
+# figure is then the trained models' own.*
 #
 # **Background.** A multidimensional LSTM (Graves, Fernandez & Schmidhuber 2007; Sec. 3.3.1,
 # Fig. 7) replaces the time axis by a grid: the cell at $(r, c)$ reads its input and the states

@@ -5,6 +5,9 @@
                                                   the recipe before crbm_exact.py, for comparison)
     OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-order 19   (level 1 sees 19 frames, the
                                                   window that reaches the whole-past ceiling)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-labels hidden   (level 1's label and
+                                                  reward beside the hidden layer, Sec. 3.2)
+    --skip-bas                                    (only the cart stack)
 """
 
 import argparse
@@ -32,9 +35,9 @@ def bas_target():
           f"median {np.median(lls):.3f} nats (target >= -3.0, optimum {-np.log(14):.3f})")
 
 
-def cart_targets(level1_cd=False, level1_order=None):
+def cart_targets(level1_cd=False, level1_order=None, level1_labels="visible"):
     rng = np.random.default_rng(0)
-    config = StackConfig()
+    config = StackConfig(level1_labels=level1_labels)
     if level1_cd:
         config.level1_exact = None
     if level1_order is not None:
@@ -95,6 +98,11 @@ if __name__ == "__main__":
                         help="train level 1 of the stack with CD-1 instead of the exact gradient")
     parser.add_argument("--level1-order", type=int, default=None,
                         help="frames in level 1's history (default: StackConfig's)")
+    parser.add_argument("--level1-labels", choices=("visible", "hidden"), default="visible",
+                        help="where level 1's policy label and reward sit (StackConfig)")
+    parser.add_argument("--skip-bas", action="store_true",
+                        help="skip the bars-and-stripes target")
     args = parser.parse_args()
-    bas_target()
-    cart_targets(args.level1_cd, args.level1_order)
+    if not args.skip_bas:
+        bas_target()
+    cart_targets(args.level1_cd, args.level1_order, args.level1_labels)

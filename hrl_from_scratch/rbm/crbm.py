@@ -8,6 +8,18 @@ the history u_t, the n previous visible frames stacked into one vector (n D,):
 where the visible term is 1/2 ||v - a_hat||^2 for Gaussian units and -a_hat.v for Bernoulli and
 softmax units (units.py). Gaussian visibles are standardised and have unit variance.
 
+Units presented to the hidden layer (Sec. 3.2: "the hidden layer is presented with the policy
+ID, and reward signals R"): `hidden_side` names groups of the layout (a label, the reward) that
+sit beside the hidden units instead of in the visible layer. They are clamped in training like
+the visible units, receive the history like them (their rows of A and a), but, being in the
+hidden layer, connect to the visible units y, not to h: with x the visible groups and y the
+hidden-side groups,
+    E(x, y, h | u) = -a_hat.[x, y] - b_hat.h - x W_x h - x V y
+so W's rows for y are held at zero (the mask w_mask) and V (n_x, n_y) is the new weight. h is
+still summed out exactly; x and y are no longer independent given h, so Gibbs sampling and
+log Z over h are refused for such a CRBM: it is trained and read by enumeration
+(crbm_exact.py, clamped.exact_clamped).
+
 History layout, chosen once: NEWEST FIRST, u_t = [v_{t-1}, v_{t-2}, ..., v_{t-n}] (as in
 Taylor's Theano code; his Matlab code is oldest first). Frames before the start of a sequence
 are zero vectors when padding is asked for. Rows are batch entries: W h is `h @ W.T` here.
@@ -50,7 +62,8 @@ class CRBMCache(NamedTuple):
 class CRBM(Module):
     """Conditional RBM with params W (D, H), A (n D, D), B (n D, H), a (D,), b (H,)."""
 
-    def __init__(self, layout, n_hidden, order, rng, scale=0.01, hidden_bias=0.0):
+    def __init__(self, layout, n_hidden, order, rng, scale=0.01, hidden_bias=0.0,
+                 hidden_side=()):
         super().__init__()
         if not isinstance(layout, Layout):
             raise ValueError(f"layout: expected a Layout, got {type(layout).__name__}")
@@ -64,6 +77,33 @@ class CRBM(Module):
                        "A": rng.normal(0.0, scale, (self.order * D, D)),
                        "B": rng.normal(0.0, scale, (self.order * D, H)),
                        "a": np.zeros(D), "b": np.full(H, float(hidden_bias))}
+        self.hidden_side = tuple(hidden_side)
+        side = np.zeros(D, dtype=bool)
+        for name in self.hidden_side:
+            side[layout.slices[layout.group(name).name]] = True
+        if self.hidden_side and (side.all() or layout.gaussian[side].any()):
+            raise ValueError(f"hidden_side: expected discrete groups leaving a visible group, "
+                             f"got {hidden_side!r} of {layout}")
+        self.y_units, self.x_units = np.flatnonzero(side), np.flatnonzero(~side)
+        self.w_mask = (~side).astype(np.float64)[:, None]        # (D, 1): 0 on y's rows
+        if self.hidden_side:
+            self.params["W"] *= self.w_mask
+            self.params["V"] = rng.normal(0.0, scale, (len(self.x_units), len(self.y_units)))
+
+    def weights(self):
+        """W as the energy uses it: its rows for hidden-side units masked to zero."""
+        return self.params["W"] * self.w_mask if self.hidden_side else self.params["W"]
+
+    def lateral(self, v):
+        """x V y of every row, the hidden-side units' coupling to the visible ones (0 if none)."""
+        if not self.hidden_side:
+            return 0.0
+        return np.sum((v[..., self.x_units] @ self.params["V"]) * v[..., self.y_units], axis=-1)
+
+    def _refuse_gibbs(self, what):
+        if self.hidden_side:
+            raise ValueError(f"{what}: this CRBM has hidden-side units {self.hidden_side}, which "
+                             f"couple to the visible units; use exact enumeration instead")
 
     @property
     def n_visible(self):
@@ -89,29 +129,30 @@ class CRBM(Module):
         h = check_array("h", h, shape=(v.shape[0], self.n_hidden))
         a_hat, b_hat = self.dynamic_biases(u)
         return (self.layout.energy_term(v, a_hat) - np.sum(b_hat * h, axis=1)
-                - np.sum((v @ self.params["W"]) * h, axis=1))
+                - np.sum((v @ self.weights()) * h, axis=1) - self.lateral(v))
 
     def free_energy(self, v, u, hidden_field=None):
         """Eq. (5) for the CRBM:
-        F(v | u) = (visible term with a_hat) - sum_j softplus(b_hat_j + (v W)_j).
+        F(v | u) = (visible term with a_hat) - sum_j softplus(b_hat_j + (v W)_j) [- x V y].
 
         hidden_field: optional extra input (B, H) to the hidden units (top-down from a layer
         above).
         """
         v, u = self._vu(v, u)
         a_hat, b_hat = self.dynamic_biases(u)
-        x = b_hat + v @ self.params["W"] + (0.0 if hidden_field is None else hidden_field)
-        return self.layout.energy_term(v, a_hat) - np.sum(softplus(x), axis=1)
+        x = b_hat + v @ self.weights() + (0.0 if hidden_field is None else hidden_field)
+        return self.layout.energy_term(v, a_hat) - np.sum(softplus(x), axis=1) - self.lateral(v)
 
     def p_h(self, v, u, hidden_field=None):
         """p(h_j = 1 | v, u) = sigm(b_hat_j + (v W)_j)."""
         v, u = self._vu(v, u)
         _, b_hat = self.dynamic_biases(u)
-        return sigmoid(b_hat + v @ self.params["W"]
+        return sigmoid(b_hat + v @ self.weights()
                        + (0.0 if hidden_field is None else hidden_field))
 
     def visible_input(self, h, u):
         """a_hat + W h, the total input of every visible unit."""
+        self._refuse_gibbs("visible_input")
         a_hat, _ = self.dynamic_biases(u)
         h = check_array("h", h, shape=(a_hat.shape[0], self.n_hidden))
         return a_hat + h @ self.params["W"].T
@@ -138,9 +179,16 @@ class CRBM(Module):
         da_hat, dv_bias = self.layout.energy_term_grad(v, a_hat)
         da_hat = dF[:, None] * da_hat
         db_hat = -dF[:, None] * p_h
+        W = self.weights()
         grads = {"W": v.T @ db_hat, "A": u.T @ da_hat, "B": u.T @ db_hat,
                  "a": da_hat.sum(axis=0), "b": db_hat.sum(axis=0)}
-        dv = dF[:, None] * dv_bias + db_hat @ self.params["W"].T
+        dv = dF[:, None] * dv_bias + db_hat @ W.T
+        if self.hidden_side:          # d(-x V y): -y V^T on x, -x V on y
+            xs, ys, V = v[:, self.x_units], v[:, self.y_units], self.params["V"]
+            grads["W"] = grads["W"] * self.w_mask
+            grads["V"] = -xs.T @ (dF[:, None] * ys)
+            dv[:, self.x_units] -= dF[:, None] * (ys @ V.T)
+            dv[:, self.y_units] -= dF[:, None] * (xs @ V)
         du = da_hat @ self.params["A"].T + db_hat @ self.params["B"].T
         return (dv, du), grads
 
@@ -149,6 +197,7 @@ class CRBM(Module):
         log Z(u) = logsumexp_h [ b_hat.h + log sum_v exp(v.(W h) - visible term) ];
         for Gaussian units (D/2) log 2 pi + logsumexp_h [ b_hat.h + a_hat.W h + 1/2 ||W h||^2 ]."""
         check_int("n_hidden", self.n_hidden, high=MAX_ENUMERATED)
+        self._refuse_gibbs("log_z")
         a_hat, b_hat = self.dynamic_biases(u)
         hs = binary_states(self.n_hidden)                              # (S, H)
         x = a_hat[:, None, :] + (hs @ self.params["W"].T)[None]        # (B, S, D)

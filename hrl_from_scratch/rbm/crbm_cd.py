@@ -18,8 +18,11 @@ def crbm_statistics(crbm, v, u, p_h):
     a_hat, _ = crbm.dynamic_biases(u)
     da_hat, _ = crbm.layout.energy_term_grad(v, a_hat)
     n = v.shape[0]
-    return {"W": v.T @ p_h / n, "A": -u.T @ da_hat / n, "B": u.T @ p_h / n,
-            "a": -da_hat.mean(axis=0), "b": p_h.mean(axis=0)}
+    stats = {"W": v.T @ p_h / n * crbm.w_mask, "A": -u.T @ da_hat / n, "B": u.T @ p_h / n,
+             "a": -da_hat.mean(axis=0), "b": p_h.mean(axis=0)}
+    if crbm.hidden_side:    # the hidden-side units' coupling x V y (crbm.py)
+        stats["V"] = v[:, crbm.x_units].T @ v[:, crbm.y_units] / n
+    return stats
 
 
 def crbm_cd_gradient(crbm, v0, u, k, rng):

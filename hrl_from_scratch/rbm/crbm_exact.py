@@ -5,7 +5,8 @@ by enumerating the visible configurations (level 1 of the cart stack has 2^3 * 4
     its gradient (Eq. 2 with the chain run to equilibrium, k -> infinity):
         d mean log p(v | u) / d theta = <stats>_data - <stats>_{p(v' | u)}
 with the statistics of crbm_cd.crbm_statistics (v h^T, u^T v, u^T h, v, h). For discrete units
-the visible term is -a_hat.v, so -F(v' | u) = a_hat.v' + sum_j softplus(b_hat_j + (v' W)_j).
+the visible term is -a_hat.v, so -F(v' | u) = a_hat.v' + sum_j softplus(b_hat_j + (v' W)_j)
+(+ x' V y' when some units sit beside the hidden layer, crbm.py; V's statistic is x y^T).
 """
 
 import numpy as np
@@ -25,8 +26,8 @@ def _negative_free_energies(crbm, u, configs):
     """-F(v' | u) for every history row and configuration, and the hidden inputs:
     (B, S) and (B, S, H)."""
     a_hat, b_hat = crbm.dynamic_biases(u)
-    x = b_hat[:, None, :] + (configs @ crbm.params["W"])[None]
-    return a_hat @ configs.T + softplus(x).sum(axis=2), x
+    x = b_hat[:, None, :] + (configs @ crbm.weights())[None]
+    return a_hat @ configs.T + softplus(x).sum(axis=2) + np.atleast_1d(crbm.lateral(configs))[None], x
 
 
 def conditional_log_likelihood(crbm, v, u):
@@ -49,6 +50,9 @@ def exact_conditional_gradient(crbm, v, u):
     p_h = p[:, :, None] * sigmoid(x)                     # p(v' | u) p(h = 1 | v', u)
     n = v.shape[0]
     Ev, Eh = p @ configs, p_h.sum(axis=1)                # E[v' | u], E[h | u], per row
-    negative = {"W": configs.T @ p_h.sum(axis=0) / n, "A": u.T @ Ev / n, "B": u.T @ Eh / n,
-                "a": Ev.mean(axis=0), "b": Eh.mean(axis=0)}
+    negative = {"W": configs.T @ p_h.sum(axis=0) / n * crbm.w_mask, "A": u.T @ Ev / n,
+                "B": u.T @ Eh / n, "a": Ev.mean(axis=0), "b": Eh.mean(axis=0)}
+    if crbm.hidden_side:
+        xs, ys = configs[:, crbm.x_units], configs[:, crbm.y_units]
+        negative["V"] = xs.T @ (p.mean(axis=0)[:, None] * ys)
     return {name: positive[name] - negative[name] for name in positive}

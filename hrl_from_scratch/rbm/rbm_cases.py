@@ -78,3 +78,32 @@ def crbm_exact_conditional_log_likelihood():
                           lambda: float(conditional_log_likelihood(crbm, v, u).mean()),
                           crbm.params, exact_conditional_gradient(crbm, v, u), TOL_STEP,
                           eps=1e-5)
+
+
+def _hidden_side_crbm(rng, scale):
+    """A CRBM with a softmax label and a reward bit beside the hidden layer (crbm.py)."""
+    layout = Layout([Group("x", "bernoulli", 2), Group("s", "softmax", 3),
+                     Group("label", "softmax", 2), Group("reward", "bernoulli", 1)])
+    crbm = randomize_params(CRBM(layout, 3, 1, rng, hidden_side=("label", "reward")), rng,
+                            scale=scale)
+    v = np.concatenate([(rng.random((5, 2)) < 0.5), np.eye(3)[rng.integers(0, 3, 5)],
+                        np.eye(2)[rng.integers(0, 2, 5)], rng.random((5, 1)) < 0.5], axis=1)
+    return crbm, v.astype(np.float64), rng.normal(size=(5, 8))
+
+
+@register_case("crbm_hidden_side_free_energy")
+def crbm_hidden_side_free_energy():
+    rng = np.random.default_rng(22)
+    crbm, v, u = _hidden_side_crbm(rng, 0.5)
+    v = v + 0.3 * rng.normal(size=v.shape)      # the free energy's gradient in v as well
+    return check_module("crbm_hidden_side_free_energy", crbm, (v, u), TOL_STEP, rng, eps=1e-5)
+
+
+@register_case("crbm_hidden_side_exact_conditional_log_likelihood")
+def crbm_hidden_side_exact_conditional_log_likelihood():
+    rng = np.random.default_rng(23)
+    crbm, v, u = _hidden_side_crbm(rng, 1.0)
+    return check_function("crbm_hidden_side_exact_conditional_log_likelihood",
+                          lambda: float(conditional_log_likelihood(crbm, v, u).mean()),
+                          crbm.params, exact_conditional_gradient(crbm, v, u), TOL_STEP,
+                          eps=1e-5)

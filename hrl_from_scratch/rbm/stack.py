@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hrl_from_scratch.core.validate import check_float, check_int, check_rng
+from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rbm.cd import CDConfig
 from hrl_from_scratch.rbm.clamped import exact_clamped
 from hrl_from_scratch.rbm.crbm import CRBM, history_windows
@@ -68,6 +68,10 @@ class StackConfig:
     # that config's rate, momentum, decay and epochs (its `k` is unused)
     level1_exact: CDConfig | None = field(default_factory=lambda: CDConfig(
         k=1, lr=0.05, epochs=60, batch_size=100))
+    # where level 1's policy label and reward sit: "visible" (in the visible layer, connected to
+    # h1) or "hidden" (beside the hidden layer, as Sec. 3.2 places them: coupled to the
+    # observation and action units, not to h1; crbm.py's hidden_side; needs level1_exact)
+    level1_labels: str = "visible"
 
 
 class CRBMStack:
@@ -77,14 +81,22 @@ class CRBMStack:
         self.config = StackConfig() if config is None else config
         check_rng("rng", rng)
         H1, H2, H3 = (check_int("hidden", h, low=1) for h in self.config.hidden)
+        check_choice("level1_labels", self.config.level1_labels, ("visible", "hidden"))
+        beside_h1 = self.config.level1_labels == "hidden"
+        if beside_h1 and self.config.level1_exact is None:
+            raise ValueError("level1_labels: 'hidden' couples the label to the visible units, "
+                             "which CD's Gibbs chain cannot sample; expected level1_exact set, "
+                             "got None")
         layouts = [
             Layout([Group("obs", "bernoulli", N_OBS), Group("action", "softmax", N_ACTIONS),
                     Group("label", "softmax", LABEL_SIZES[0]), Group("reward", "bernoulli", 1)]),
             Layout([Group("h", "bernoulli", H1), Group("label", "softmax", LABEL_SIZES[1])]),
             Layout([Group("h", "bernoulli", H2), Group("label", "softmax", LABEL_SIZES[2])]),
         ]
-        self.levels = [CRBM(lay, H, n, rng, hidden_bias=-1.0)
-                       for lay, H, n in zip(layouts, self.config.hidden, self.config.order)]
+        sides = [("label", "reward") if beside_h1 else (), (), ()]
+        self.levels = [CRBM(lay, H, n, rng, hidden_bias=-1.0, hidden_side=side)
+                       for lay, H, n, side in zip(layouts, self.config.hidden, self.config.order,
+                                                  sides)]
 
     # ---------------------------------------------------------------- training
     def fit(self, traces, rng, progress=True):

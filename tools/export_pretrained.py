@@ -8,9 +8,10 @@ every statement holds (--force writes it anyway and says which fail). The statem
 the README's numbers for each model, not something this run computes: a model that no longer
 gives them is refused, and tests/test_pretrained.py re-checks the shipped files.
 
-taxi_agent_length6, taxi_transfer and taxi_scratch come from one run of the transfer
+taxi_agent_length6 and taxi_transfer come from one run of the transferred arm of the transfer
 experiment (agents/transfer.py, seed 0, the budgets of tools/transfer_experiment.py); exporting
-any of them writes all three.
+either writes both. taxi_scratch is its from-scratch arm (an independent Trainer, so it runs on
+its own).
 """
 
 import argparse
@@ -22,7 +23,7 @@ import numpy as np
 
 from hrl_from_scratch.pretrained import checks, kinds, store
 
-TRANSFER = ("taxi_agent_length6", "taxi_transfer", "taxi_scratch")
+TRANSFER = ("taxi_agent_length6", "taxi_transfer")
 
 
 def _timed(fn):
@@ -49,17 +50,21 @@ def taxi_agent():
     return {"taxi_agent": (*kinds.pack_trainer(tr), tr.history, info)}
 
 
+def _transfer_common(first_budget, budget, seed):
+    return {"command": (f"python tools/transfer_experiment.py --preset default --seeds {seed} "
+                        f"--first-budget {first_budget} --budget {budget}"),
+            "seed": seed, "eval_episodes": 1000, "eval_seed": checks.EVAL_SEED}
+
+
 def taxi_transfer_run(first_budget=40_000, budget=60_000, seed=0):
-    """agents/transfer.transfer_experiment's steps, with the length-6 model kept at the switch."""
+    """The transferred arm of agents/transfer.transfer_experiment (the same calls in the same
+    order), with the length-6 model kept at the switch."""
     from hrl_from_scratch.agents.config import Config
     from hrl_from_scratch.agents.curriculum import Schedule
     from hrl_from_scratch.agents.trainer import Trainer
     from hrl_from_scratch.agents.transfer import episodes_to_success
-    config = Config.preset("default")
-    command = (f"python tools/transfer_experiment.py --preset default --seeds {seed} "
-               f"--first-budget {first_budget} --budget {budget}")
-    out, wall = {}, time.perf_counter()
-    moved = Trainer(config, Schedule.fixed(6), seed)
+    wall = time.perf_counter()
+    moved = Trainer(Config.preset("default"), Schedule.fixed(6), seed)
     first = episodes_to_success(moved, first_budget)
     switch = moved.episodes
     parts, cfg = kinds.pack_trainer(moved)
@@ -68,29 +73,38 @@ def taxi_transfer_run(first_budget=40_000, budget=60_000, seed=0):
     t6 = round(time.perf_counter() - wall, 1)
     moved.schedule = Schedule.fixed(6, 15)
     transferred = episodes_to_success(moved, budget)
-    t_moved = round(time.perf_counter() - wall, 1)
-    t0 = time.perf_counter()
-    scratch = Trainer(config, Schedule.fixed(6, 15), seed)
-    from_scratch = episodes_to_success(scratch, budget)
-    t_scratch = round(time.perf_counter() - t0, 1)
-    common = {"command": command, "seed": seed, "eval_episodes": 1000,
-              "eval_seed": checks.EVAL_SEED, "first_phase": first, "switch": switch,
-              "transferred": transferred, "scratch": from_scratch}
+    common = {**_transfer_common(first_budget, budget, seed), "first_phase": first,
+              "switch": switch, "transferred": transferred}
     # the transfer experiment's rule: 95% training success over the last 400 episodes
     reached = {"training_success_at_switch": [">=", 0.95]}
-    out["taxi_agent_length6"] = (parts, cfg, hist6, {
-        **common, "wall_seconds": t6, "eval_lengths": [6],
-        "stated": {**reached, "success_L6": [">=", 0.95]}})
-    out["taxi_transfer"] = (*kinds.pack_trainer(moved), moved.history, {
-        **common, "wall_seconds": t_moved, "eval_lengths": [10, 15],
-        "stated": {**reached, "success_L10": [">=", 0.95], "success_L15": [">=", 0.95]}
-        if transferred is not None else reached})
-    scratch_info = {**common, "wall_seconds": t_scratch, "eval_lengths": [10], "stated": {}}
+    return {
+        "taxi_agent_length6": (parts, cfg, hist6, {
+            **common, "wall_seconds": t6, "eval_lengths": [6],
+            "stated": {**reached, "success_L6": [">=", 0.95]}}),
+        "taxi_transfer": (*kinds.pack_trainer(moved), moved.history, {
+            **common, "wall_seconds": round(time.perf_counter() - wall, 1),
+            "eval_lengths": [10, 15],
+            "stated": {**reached, "success_L10": [">=", 0.95], "success_L15": [">=", 0.95]}
+            if transferred is not None else reached})}
+
+
+def taxi_scratch(first_budget=40_000, budget=60_000, seed=0):
+    """The from-scratch arm of the transfer experiment: lengths 6-15 from the start, until 95%
+    training success or the budget. Its Trainer is independent of the transferred arm's (own
+    generators), so running it apart gives the same run."""
+    from hrl_from_scratch.agents.config import Config
+    from hrl_from_scratch.agents.curriculum import Schedule
+    from hrl_from_scratch.agents.trainer import Trainer
+    from hrl_from_scratch.agents.transfer import episodes_to_success
+    wall = time.perf_counter()
+    scratch = Trainer(Config.preset("default"), Schedule.fixed(6, 15), seed)
+    from_scratch = episodes_to_success(scratch, budget)
+    info = {**_transfer_common(first_budget, budget, seed), "scratch": from_scratch,
+            "wall_seconds": round(time.perf_counter() - wall, 1), "eval_lengths": [10],
+            "stated": {}}
     if from_scratch is not None:
-        scratch_info.update(switch=0, stated={"success_L10": [">=", 0.95]})
-    scratch_info["switch_of_transfer"] = switch
-    out["taxi_scratch"] = (*kinds.pack_trainer(scratch), scratch.history, scratch_info)
-    return out
+        info.update(switch=0, stated={"success_L10": [">=", 0.95]})
+    return {"taxi_scratch": (*kinds.pack_trainer(scratch), scratch.history, info)}
 
 
 # ------------------------------------------------------------------ the CRBM stack
@@ -158,6 +172,7 @@ def boundary_toy(name):
 RECIPES = {
     "taxi_agent": taxi_agent,
     **{n: taxi_transfer_run for n in TRANSFER},
+    "taxi_scratch": taxi_scratch,
     "crbm_stack": crbm_stack,
     "modulo_counter": lambda: modulo_counter("literal"),
     "modulo_counter_memory": lambda: modulo_counter("memory"),

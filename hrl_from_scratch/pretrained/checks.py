@@ -73,7 +73,7 @@ def boundary_numbers(model, head, toy):
 def measure(name, pre, episodes=None):
     """The measured numbers of a loaded checkpoint; `episodes` overrides the taxi evaluations'
     episode count (the statements hold for info["eval_episodes"])."""
-    kind, info = info_kind(pre), pre.info
+    kind, info = pre.info["kind"], pre.info
     if kind == "taxi_trainer":
         out = {}
         for length in info["eval_lengths"]:
@@ -90,10 +90,6 @@ def measure(name, pre, episodes=None):
     raise ValueError(f"{name}: no measurement for kind {kind!r}")
 
 
-def info_kind(pre):
-    return pre.info["kind"]
-
-
 def failures(measured, stated):
     """Every statement the measured numbers break, as readable lines (empty: all hold)."""
     bad = []
@@ -102,8 +98,10 @@ def failures(measured, stated):
             bad.append(f"{key}: stated {claim}, not measured")
             continue
         m, op, v = measured[key], claim[0], claim[1]
-        ok = {"==": lambda: m == v, ">=": lambda: m >= v, "<=": lambda: m <= v,
-              "~": lambda: abs(m - v) <= claim[2]}[op]()
+        if op not in ("==", ">=", "<=", "~"):
+            raise ValueError(f"stated[{key!r}]: expected an operator ==, >=, <= or ~, got {op!r}")
+        ok = (m == v if op == "==" else m >= v if op == ">=" else m <= v if op == "<="
+              else abs(m - v) <= claim[2])
         if not ok:
             bad.append(f"{key}: measured {m:.6g}, stated {op} {v}"
                        + (f" +- {claim[2]}" if op == "~" else ""))

@@ -27,7 +27,8 @@ def _negative_free_energies(crbm, u, configs):
     (B, S) and (B, S, H)."""
     a_hat, b_hat = crbm.dynamic_biases(u)
     x = b_hat[:, None, :] + (configs @ crbm.weights())[None]
-    return a_hat @ configs.T + softplus(x).sum(axis=2) + np.atleast_1d(crbm.lateral(configs))[None], x
+    lateral = np.atleast_1d(crbm.lateral(configs))[None]         # x' V y' (0 if none)
+    return a_hat @ configs.T + softplus(x).sum(axis=2) + lateral, x
 
 
 def conditional_log_likelihood(crbm, v, u):

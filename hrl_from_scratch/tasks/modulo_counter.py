@@ -10,6 +10,13 @@ Two variants, K = 8 by default, sequences of length 4K:
 Departure: the text does not say how the ticks of the memory variant arrive; random ticks make
 the count depend on the whole history rather than on t alone.
 
+Size: "each sublayer has 4 by 4 nodes" and Fig. 14 draws one activation per node, so a node is
+one LSTM cell with a single unit, and a sublayer is the 4 x 4 grid of them (16 units): the
+literal counter has hidden_size=1, as the text states.
+Departure (memory variant only, which the text does not have): 4 units per cell; with the text's
+1 unit per cell it did not count (tools/lstm_targets.py; docs/experiments/
+crbm_and_counter_fidelity.md has both runs).
+
 The targets (100% per-step accuracy on 1,000 held-out sequences of length 4K, and the training
 times) are measured by tools/lstm_targets.py.
 """
@@ -51,8 +58,9 @@ def counter_batch(rng, batch_size, K=8, length=None, variant="literal", p_tick=0
     return x, targets, np.ones((T, B), dtype=bool), rollover
 
 
-def counter_model(K=8, variant="literal", rng=None, hidden_size=2, grid=(4, 4)):
-    """SequenceClassifier(MDLSTMSequence on a 4 x 4 grid, four sublayers) -> K logits per step.
+def counter_model(K=8, variant="literal", rng=None, hidden_size=1, grid=(4, 4)):
+    """SequenceClassifier(MDLSTMSequence on a 4 x 4 grid, four sublayers) -> K logits per step;
+    hidden_size units per cell (1: the text's 4 x 4 nodes per sublayer).
 
     The readout is linear in the flattened summed grid (R * C * hidden_size features).
     """
@@ -80,15 +88,16 @@ def evaluate(model, x, targets, rollover, chunk=250):
 def target_settings(variant, K=8):
     """The train_counter settings with which tools/lstm_targets.py measures the targets.
 
-    literal: sequences of length 4K from the start, lr 2e-2 (at 1e-2 it needed 75 updates instead
-    of 40). memory: 4 units per cell and a curriculum over the length (K, 2K, 4K, each stage at
-    most 600 updates), then two annealing stages at 4K with lr 3e-3 and 1e-3; 1,000 validation
-    sequences, checked every 50 updates. (With stages of at most 400 updates and 500
-    validation sequences, seed 0 missed 2 to 4 of the 32,000 held-out steps.)
+    literal: the text's 1 unit per cell, sequences of length 4K from the start, lr 2e-2 (100
+    updates; with 2 units per cell 40, and at lr 1e-2 with 2 units 75). memory: 4 units per
+    cell and a curriculum over the length (K, 2K, 4K, each stage at most 600 updates), then two
+    annealing stages at 4K with lr 3e-3 and 1e-3; 1,000 validation sequences, checked every 50
+    updates. (With stages of at most 400 updates and 500 validation sequences, seed 0 missed 2
+    to 4 of the 32,000 held-out steps.)
     """
     check_choice("variant", variant, set(VARIANTS))
     if variant == "literal":
-        return {"steps": 2000, "lr": 2e-2, "hidden_size": 2, "lengths": None, "eval_every": 10}
+        return {"steps": 2000, "lr": 2e-2, "hidden_size": 1, "lengths": None, "eval_every": 10}
     return {"steps": 6000, "lr": (1e-2, 1e-2, 1e-2, 3e-3, 1e-3), "hidden_size": 4,
             "lengths": (K, 2 * K, 4 * K, 4 * K, 4 * K), "stage_steps": 600, "eval_every": 50,
             "n_val": 1000}
@@ -116,7 +125,7 @@ def _per_stage(name, value, n):
 
 
 def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=1e-2,
-                  hidden_size=2, lengths=None, stage_steps=None, eval_every=25, n_val=200,
+                  hidden_size=1, lengths=None, stage_steps=None, eval_every=25, n_val=200,
                   progress=True):
     """Adam with global-norm clipping at 1 on batches of fresh sequences, until a held-out
     validation set of n_val sequences is counted perfectly, or `steps` updates in all.

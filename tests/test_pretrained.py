@@ -114,3 +114,18 @@ def test_pyproject_ships_the_data():
         project = tomllib.load(f)
     data = project["tool"]["setuptools"]["package-data"]["hrl_from_scratch.pretrained"]
     assert "data/*.npz" in data and "data/*.json" in data
+
+
+def test_export_from_checkpoint_refuses_another_run(tmp_path):
+    """taxi_agent --from-checkpoint accepts only the demo's own run."""
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    try:
+        import export_pretrained
+    finally:
+        sys.path.pop(0)
+    from hrl_from_scratch.agents.config import Config
+    from hrl_from_scratch.agents.curriculum import Schedule
+    from hrl_from_scratch.agents.trainer import Trainer
+    path = Trainer(Config.preset("default"), Schedule.fixed(6), seed=0).save(tmp_path / "c.npz")
+    with pytest.raises(ValueError, match="not the demo's run"):
+        export_pretrained.taxi_agent(path)

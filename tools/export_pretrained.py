@@ -1,6 +1,8 @@
 """Train and ship the pretrained checkpoints of hrl_from_scratch/pretrained/ (one command each).
 
     OMP_NUM_THREADS=1 python tools/export_pretrained.py NAME [NAME ...]    (or `all`, `--list`)
+    python tools/export_pretrained.py taxi_agent --from-checkpoint runs/demo/checkpoint.npz
+        (the agent of a finished `hrl-from-scratch demo --out runs/demo`, without training again)
 
 Each NAME runs the training the README states for it, measures the stated numbers on the
 trained model (pretrained/checks.py), and writes pretrained/data/NAME.npz and NAME.json only if
@@ -34,18 +36,36 @@ def _timed(fn):
 
 
 # ------------------------------------------------------------------ the taxi agents
-def taxi_agent():
-    """The demo's run: `hrl-from-scratch demo` (Config.preset("default"), 16,000 episodes on
-    length 6 then lengths 6-15 to 72,000, training seed 0)."""
+def _demo_recipe():
     from hrl_from_scratch.agents.config import Config
     from hrl_from_scratch.agents.curriculum import Schedule
-    from hrl_from_scratch.agents.trainer import Trainer
     from hrl_from_scratch.demo import FULL
-    tr, t = _timed(lambda: Trainer(Config.preset("default"),
-                                   Schedule.curriculum(FULL["first"], 6, 15), seed=0)
-                   .train(FULL["total"], progress=False))
-    info = {"command": "hrl-from-scratch demo", "seed": 0, **t, "eval_lengths": [10],
-            "eval_episodes": 1000, "eval_seed": checks.EVAL_SEED, "first_episodes": FULL["first"],
+    return Config.preset("default"), Schedule.curriculum(FULL["first"], 6, 15), FULL
+
+
+def taxi_agent(checkpoint=None):
+    """The demo's run: `hrl-from-scratch demo` (Config.preset("default"), 16,000 episodes on
+    length 6 then lengths 6-15 to 72,000, training seed 0). checkpoint: a finished demo's
+    checkpoint.npz (runs/demo/checkpoint.npz) to export instead of training again; it must be
+    that run (same config, schedule, seed and episodes)."""
+    from hrl_from_scratch.agents.trainer import Trainer
+    config, schedule, budget = _demo_recipe()
+    if checkpoint is None:
+        tr, t = _timed(lambda: Trainer(config, schedule, seed=0).train(budget["total"],
+                                                                      progress=False))
+        made = {"command": "hrl-from-scratch demo", **t}
+    else:
+        tr = Trainer.load(checkpoint)
+        got = (tr.config.to_dict(), tr.schedule.to_text(), tr.seed, tr.episodes)
+        want = (config.to_dict(), schedule.to_text(), 0, budget["total"])
+        if got != want:
+            raise ValueError(f"--from-checkpoint: {checkpoint!r} is not the demo's run (config, "
+                             f"schedule, seed, episodes differ: got {got[1:]}, expected "
+                             f"{want[1:]}, configs equal: {got[0] == want[0]})")
+        made = {"command": "hrl-from-scratch demo", "wall_seconds": None,
+                "from_checkpoint": os.path.basename(os.fspath(checkpoint))}
+    info = {**made, "seed": 0, "eval_lengths": [10], "eval_episodes": 1000,
+            "eval_seed": checks.EVAL_SEED, "first_episodes": budget["first"],
             "stated": {"success_L10": ["==", 1.0], "steps_ratio_L10": ["~", 1.0, 0.0005]}}
     return {"taxi_agent": (*kinds.pack_trainer(tr), tr.history, info)}
 
@@ -181,11 +201,12 @@ RECIPES = {
 }
 
 
-def export(name, folder=None, force=False):
+def export(name, folder=None, force=False, checkpoint=None):
     """Run NAME's recipe, check its statements, write its files; returns the failures."""
     from hrl_from_scratch.pretrained import Pretrained
     bad_all = []
-    for out_name, (parts, config, history, info) in RECIPES[name]().items():
+    made = RECIPES[name](checkpoint) if checkpoint is not None else RECIPES[name]()
+    for out_name, (parts, config, history, info) in made.items():
         info = {"name": out_name, "kind": config["kind"], **info}
         obj = kinds.UNPACK[config["kind"]](parts, config, _arrays(history))
         extra = {}
@@ -217,7 +238,13 @@ def main(argv=None):
     p.add_argument("--list", action="store_true", help="list the names and exit")
     p.add_argument("--force", action="store_true", help="write even if a statement fails")
     p.add_argument("--out", default=None, help="folder to write to (default: the package's)")
+    p.add_argument("--from-checkpoint", default=None, metavar="PATH",
+                   help="taxi_agent only: export a finished `hrl-from-scratch demo` run's "
+                        "checkpoint.npz instead of training again")
     args = p.parse_args(argv)
+    if args.from_checkpoint is not None and args.names != ["taxi_agent"]:
+        p.error("--from-checkpoint: expected the single NAME taxi_agent, got "
+                f"{' '.join(args.names) or 'none'}")
     if args.list or not args.names:
         print("\n".join(sorted(RECIPES)))
         return 0
@@ -233,7 +260,7 @@ def main(argv=None):
                 todo.append(g)
     bad = []
     for n in todo:
-        bad += export(n, args.out, args.force)
+        bad += export(n, args.out, args.force, args.from_checkpoint)
     return 1 if bad else 0
 
 

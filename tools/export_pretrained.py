@@ -103,8 +103,9 @@ def taxi_transfer_run(first_budget=40_000, budget=60_000, seed=0):
             "stated": {**reached, "success_L6": [">=", 0.95]}}),
         "taxi_transfer": (*kinds.pack_trainer(moved), moved.history, {
             **common, "wall_seconds": round(time.perf_counter() - wall, 1),
-            "eval_lengths": [10, 15],
-            "stated": {**reached, "success_L10": [">=", 0.95], "success_L15": [">=", 0.95]}
+            "eval_lengths": [10, 15], "reached_target": transferred is not None,
+            "stated": {**reached, "training_success_at_end": [">=", 0.95],
+                       "success_L10": [">=", 0.95], "success_L15": [">=", 0.95]}
             if transferred is not None else reached})}
 
 
@@ -119,11 +120,12 @@ def taxi_scratch(first_budget=40_000, budget=60_000, seed=0):
     wall = time.perf_counter()
     scratch = Trainer(Config.preset("default"), Schedule.fixed(6, 15), seed)
     from_scratch = episodes_to_success(scratch, budget)
+    reached = from_scratch is not None
     info = {**_transfer_common(first_budget, budget, seed), "scratch": from_scratch,
             "wall_seconds": round(time.perf_counter() - wall, 1), "eval_lengths": [10],
-            "stated": {}}
-    if from_scratch is not None:
-        info.update(switch=0, stated={"success_L10": [">=", 0.95]})
+            "reached_target": reached,
+            "stated": {"training_success_at_end": [">=", 0.95], "success_L10": [">=", 0.95]}
+            if reached else {}}
     return {"taxi_scratch": (*kinds.pack_trainer(scratch), scratch.history, info)}
 
 

@@ -78,8 +78,10 @@ def measure(name, pre, episodes=None):
         out = {}
         for length in info["eval_lengths"]:
             out.update(taxi_numbers(pre.model, length, episodes or info["eval_episodes"]))
-        if "switch" in info:
+        if "switch" in info:      # the end of the length-6 phase of the transfer experiment
             out["training_success_at_switch"] = recent_success(pre.history, info["switch"])
+        if info.get("reached_target"):   # a run that stopped at 95% training success
+            out["training_success_at_end"] = recent_success(pre.history, np.inf)
         return out
     if kind == "crbm_stack":
         return crbm_numbers(pre.model)

@@ -3,6 +3,19 @@
     level 1 visible: [obs (3 Bernoulli), action (4 softmax), level-1 label (4 softmax), reward]
     level 2 visible: [p(h1 | v1, u1) (H1 Bernoulli), level-2 label (2 softmax)]
     level 3 visible: [p(h2 | v2, u2) (H2 Bernoulli), level-3 label (2 softmax)]
+`StackConfig(level1_labels="hidden")` puts level 1's label and reward beside its hidden layer
+instead, as Sec. 3.2 does ("the hidden layer is presented with the policy ID, and reward
+signals R"): they then couple to the observation and action units (crbm.py's hidden_side), not
+to h1.
+Departure: the default keeps them in the visible layer; LABELS_DEPARTURE_PLACEHOLDER
+Departure: the observation units are Bernoulli, where the text says visible nodes are "usually
+Gaussian". The cart's observations are three bits, and Bernoulli units keep level 1 enumerable
+(exact training and inference), which a Gaussian unit does not. Measured
+(tools/crbm_gaussian_study.py, level 1 alone, CD-1, mean-field reading, seeds 0-2), Gaussian
+observation units gain nothing over the stack's exact Bernoulli level 1: next-observation bits
+0.918 (the 3-frame Bayes ceiling, which the stack's exact Bernoulli level 1 also reaches) and
+the level-1 action right on every held-out step, as with Bernoulli units (read by mean-field,
+Bernoulli units got only 0.748 of the bits: the exact reading is what they need).
 Each level has its own history (newest first, zero frames before the episode) and is trained
 greedily on the level below's hidden probabilities, as in Taylor's stacking: levels 2 and 3
 with CD-k, level 1 by default with the exact gradient of log p(v | u) (crbm_exact.py).

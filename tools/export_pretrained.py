@@ -171,9 +171,10 @@ def boundary_toy(name):
     and ENDS_RECIPE on seed 10."""
     from hrl_from_scratch.tasks import boundary_toy as toy_mod
     kw, toy, stated = {
-        "boundary_toy": ({"seed": 0}, {}, {"f1": ["~", 0.554, 0.0005]}),
-        "boundary_toy_soft": ({"seed": 0, "gating": "soft"}, {}, {}),
-        # the README: the 2-layer losses are 0.21-0.28 on seeds 0-2, the lone layer's above them
+        "boundary_toy": ({"seed": 0}, {}, {"f1": ["~", 0.554, 0.0005], "loss": ["<=", 0.28]}),
+        "boundary_toy_soft": ({"seed": 0, "gating": "soft"}, {}, {"loss": ["<=", 0.28]}),
+        # the README: the 2-layer models' next-symbol losses are 0.21-0.28 (seeds 0-2), the lone
+        # 3-unit layer's above them
         "boundary_toy_lstm": ({"seed": 0, "hidden_sizes": (3,)}, {}, {"loss": [">=", 0.28]}),
         "boundary_toy_ends": ({"seed": 10, **toy_mod.ENDS_RECIPE},
                               {k: toy_mod.ENDS_RECIPE[k] for k in ("rule", "p_rule")},

@@ -38,8 +38,9 @@ def test_shipped_checkpoint_gives_its_stated_numbers(name):
     with pytest.raises(AttributeError):
         pre.name = "other"          # frozen
     info = pre.info
-    for key in ("command", "seed", "wall_seconds", "stated", "kind"):
+    for key in ("command", "training_command", "seed", "wall_seconds", "stated", "kind"):
         assert key in info, key
+    assert info["command"] == f"python tools/export_pretrained.py {name}"
     assert type(pre.model).__name__ == EXPECTED_TYPES[info["kind"]]
     assert all(isinstance(v, np.ndarray) and v.ndim == 1 for v in pre.history.values())
     npz, side = store.paths(name)

@@ -212,6 +212,9 @@ def export(name, folder=None, force=False, checkpoint=None):
     made = RECIPES[name](checkpoint) if checkpoint is not None else RECIPES[name]()
     for out_name, (parts, config, history, info) in made.items():
         info = {"name": out_name, "kind": config["kind"], **info}
+        # "command" makes this file; "training_command" is the README's command for the training
+        info["training_command"] = info.pop("command")
+        info["command"] = f"python tools/export_pretrained.py {out_name}"
         obj = kinds.UNPACK[config["kind"]](parts, config, _arrays(history))
         extra = {}
         if config["kind"] == "boundary_toy":

@@ -6,7 +6,13 @@ learning-curve figures, so a lesson can show a trained model in seconds.
     pre = load("taxi_agent")
     pre.model                     # the trained object (below), as the training code returns it
     pre.history                   # {key: 1-D numpy array}, possibly empty
-    pre.info                      # the export command, seed, training wall time, stated numbers
+    pre.info                      # the JSON sidecar: how it was made and what it gives
+
+`info` holds at least "command" (the one command that makes the file,
+`python tools/export_pretrained.py NAME`), "training_command" (the README's command for the same
+training), "seed", "wall_seconds" (of the training, on the machine that exported it), "stated"
+(the numbers the README states for it, {number: [op, value]}, see checks.py) and
+"measured_at_export".
 
 What `model` is, by name:
     taxi_agent             a Trainer (agents/trainer.py): `.agent`, `.predictor`, `.config`,

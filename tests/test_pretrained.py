@@ -130,3 +130,22 @@ def test_export_from_checkpoint_refuses_another_run(tmp_path):
     path = Trainer(Config.preset("default"), Schedule.fixed(6), seed=0).save(tmp_path / "c.npz")
     with pytest.raises(ValueError, match="not the demo's run"):
         export_pretrained.taxi_agent(path)
+
+
+def test_trainer_round_trip_evaluates_identically(tmp_path):
+    """pack -> file -> unpack gives back an agent that acts exactly like the trained one."""
+    from hrl_from_scratch.agents.config import Config
+    from hrl_from_scratch.agents.curriculum import Schedule
+    from hrl_from_scratch.agents.evaluate import evaluate_agent
+    from hrl_from_scratch.agents.trainer import Trainer
+    tr = Trainer(Config.preset("default"), Schedule.curriculum(64, 6, 15), seed=3)
+    tr.train(128, progress=False)
+    parts, config = kinds.pack_trainer(tr)
+    store.write("t", parts, config, tr.history, {"stated": {}}, tmp_path)
+    got_parts, got_config, history, _ = store.read("t", tmp_path)
+    back = kinds.unpack_trainer(got_parts, got_config, history)
+    assert back.episodes == tr.episodes and back.slope() == tr.slope()
+    assert back.history["steps"] == tr.history["steps"]
+    a = evaluate_agent(tr.agent, tr.predictor, tr.config, 8, 20, 7)
+    b = evaluate_agent(back.agent, back.predictor, back.config, 8, 20, 7)
+    assert a == b

@@ -7,7 +7,12 @@
 instead, as Sec. 3.2 does ("the hidden layer is presented with the policy ID, and reward
 signals R"): they then couple to the observation and action units (crbm.py's hidden_side), not
 to h1.
-Departure: the default keeps them in the visible layer; LABELS_DEPARTURE_PLACEHOLDER
+Departure: the default keeps them in level 1's visible layer, connected to h1. Beside the hidden
+layer, h1 no longer carries the level-1 policy and the reward up to levels 2 and 3, which need
+them to tell the deliveries apart: measured with tools/rbm_targets.py --level1-labels hidden,
+the pinned top label still completes every episode (training lengths and length 20), the
+reward AUC stays 1.000, but held-out label inference falls from 1.000 / 1.000 to 0.930 / 0.500
+(levels 2 / 3; 0.5 is chance) and the next-observation bits from 0.918 to 0.696.
 Departure: the observation units are Bernoulli, where the text says visible nodes are "usually
 Gaussian". The cart's observations are three bits, and Bernoulli units keep level 1 enumerable
 (exact training and inference), which a Gaussian unit does not. Measured

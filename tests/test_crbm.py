@@ -83,3 +83,25 @@ def test_bad_inputs_name_the_argument():
         CRBM(MIXED, 3, 0, rng)
     with pytest.raises(ValueError, match="clamp"):
         clamped_gibbs(crbm, np.zeros((1, 5)), np.zeros((1, 10)), np.ones(4, bool), 2, rng)
+
+
+def test_hidden_side_units_couple_to_the_visible_units_only():
+    """A label beside the hidden layer: its W rows are masked out of every hidden input, its
+    gradient there is zero, and Gibbs sampling (which would ignore V) is refused."""
+    from hrl_from_scratch.rbm.crbm_exact import exact_conditional_gradient
+    rng = np.random.default_rng(4)
+    layout = Layout([Group("x", "bernoulli", 2), Group("label", "softmax", 2)])
+    crbm = CRBM(layout, 3, 1, rng, scale=0.5, hidden_side=("label",))
+    crbm.params["W"][2:] = 5.0                       # ignored: the label is not connected to h
+    v = np.array([[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 1.0, 0.0]])
+    u = rng.normal(size=(2, 4))
+    flipped = v.copy()
+    flipped[:, 2:] = flipped[:, 2:][:, ::-1]
+    assert np.allclose(crbm.p_h(v, u), crbm.p_h(flipped, u))
+    assert np.all(exact_conditional_gradient(crbm, v, u)["W"][2:] == 0)
+    (_, _), grads = crbm.backward(np.ones(2), crbm.forward(v, u)[1])
+    assert np.all(grads["W"][2:] == 0) and grads["V"].shape == (2, 2)
+    with pytest.raises(ValueError, match="hidden-side"):
+        crbm.visible_input(np.zeros((2, 3)), u)
+    with pytest.raises(ValueError, match="hidden_side"):
+        CRBM(layout, 3, 1, rng, hidden_side=("x", "label"))

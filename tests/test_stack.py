@@ -49,3 +49,17 @@ def test_obs_scores_beside_baselines_and_ceilings(small_stack):
     assert s.window == pytest.approx(1 - 9 / (3 * 4 * 7))   # 9 unpredictable bits per trace
     assert s.majority < s.window < s.full_past < 1
     assert 0 < s.window_predictable < s.past_predictable < 1
+
+
+def test_level1_labels_beside_the_hidden_layer():
+    """StackConfig(level1_labels="hidden"): level 1's label and reward couple to the obs and
+    action units through V, never to h1; CD cannot train it; other values are refused."""
+    stack = CRBMStack(np.random.default_rng(0), StackConfig(level1_labels="hidden"))
+    c1 = stack.levels[0]
+    assert c1.hidden_side == ("label", "reward") and c1.params["V"].shape == (7, 5)
+    assert np.all(c1.params["W"][7:] == 0) and not stack.levels[1].hidden_side
+    with pytest.raises(ValueError, match="level1_exact"):
+        CRBMStack(np.random.default_rng(0), StackConfig(level1_labels="hidden",
+                                                        level1_exact=None))
+    with pytest.raises(ValueError, match="level1_labels"):
+        CRBMStack(np.random.default_rng(0), StackConfig(level1_labels="middle"))

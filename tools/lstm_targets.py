@@ -1,7 +1,7 @@
 """Measure the targets of Sec. 3.3.1-3.3.2 (issue 4) and print the numbers and the times.
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 python tools/lstm_targets.py
-    (--only recall | literal | memory to run one part)
+    (--only recall | literal | memory to run one part; --hidden-size N: units per counter cell)
 
 1. Delayed recall at a delay of 50 steps: an LSTM and a tanh RNN, 32 units each, Adam (3e-3),
    batches of 32, clipping at global norm 1, trained until 200 validation sequences are all
@@ -43,8 +43,10 @@ def recall(delay=50, seed=0):
               f"{max(hist['eval']):.3f} ({load()})", flush=True)
 
 
-def counter(variant, K=8, seed=0):
+def counter(variant, K=8, seed=0, hidden_size=None):
     cfg = target_settings(variant, K)
+    if hidden_size is not None:
+        cfg["hidden_size"] = hidden_size
     model, hist, t = train_counter(variant, K, seed, progress=False, **cfg)
     test = counter_batch(np.random.default_rng(30_000), 1000, K, variant=variant)
     res = evaluate(model, test[0], test[1], test[3])
@@ -60,6 +62,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", choices=("recall", "literal", "memory"))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--hidden-size", type=int, default=None,
+                    help="units per cell of the counter (default: target_settings')")
     args = ap.parse_args(argv)
     print(f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}, {os.cpu_count()} cores, "
           f"{load()}", flush=True)
@@ -67,7 +71,7 @@ def main(argv=None):
         recall(seed=args.seed)
     for variant in ("literal", "memory"):
         if args.only in (None, variant):
-            counter(variant, seed=args.seed)
+            counter(variant, seed=args.seed, hidden_size=args.hidden_size)
 
 
 if __name__ == "__main__":

@@ -47,8 +47,12 @@ def test_shipped_checkpoint_gives_its_stated_numbers(name):
     assert os.path.getsize(npz) < 600 * 1024, "keep shipped checkpoints small"
     with np.load(npz, allow_pickle=False) as data:      # no pickled objects inside
         assert "__config__" in data.files
-    measured = checks.measure(name, pre)
-    assert checks.failures(measured, info["stated"]) == []
+    # the CRBM stack's full measurement takes about 35 s of CPU time (most in replaying 40
+    # held-out traces); the test replays 2 per length and runs closed loops of 5 episodes,
+    # which checks every 100% statement but not the mean bits (0.918, checked by the export)
+    measured = checks.measure(name, pre, quick=True)
+    stated = {k: v for k, v in info["stated"].items() if k not in checks.QUICK.get(name, ())}
+    assert checks.failures(measured, stated) == []
 
 
 def test_taxi_agent_is_the_demo_agent_and_fully_evaluated():

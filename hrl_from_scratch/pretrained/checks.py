@@ -30,19 +30,20 @@ def recent_success(history, end_episode, window=400):
     return float(s[keep][-window:].mean())
 
 
-def crbm_numbers(stack):
-    """tools/rbm_targets.py's closed-loop, label and reward numbers (fresh generators)."""
+def crbm_numbers(stack, n_traces=10, n_episodes=20):
+    """tools/rbm_targets.py's closed-loop, label and reward numbers (fresh generators): closed
+    loops of n_episodes per length and top label, n_traces held-out traces per length."""
     from hrl_from_scratch.envs.cart_delivery import expert_traces
     from hrl_from_scratch.rbm import cart_eval
     rng = np.random.default_rng(0)
     out = {}
     for key, lengths in (("closed_loop_train", range(4, 11)), ("closed_loop_L20", [20])):
-        wins = [cart_eval.closed_loop(stack, L, top, 20, rng).success
+        wins = [cart_eval.closed_loop(stack, L, top, n_episodes, rng).success
                 for L in lengths for top in (0, 1)]
         out[key] = float(np.mean(np.concatenate(wins)))
     acc, aucs, bits = [], [], []
     for L in (5, 7, 9, 20):
-        traces = expert_traces([L], 10, np.random.default_rng(100 + L))
+        traces = expert_traces([L], n_traces, np.random.default_rng(100 + L))
         rep = cart_eval.replay(stack, traces)
         acc.append(cart_eval.label_accuracy(rep, traces))
         b, auc = cart_eval.prediction_scores(rep, traces)
@@ -70,21 +71,26 @@ def boundary_numbers(model, head, toy):
     return {"precision": float(p), "recall": float(r), "f1": float(f1), "loss": float(loss)}
 
 
-def measure(name, pre, episodes=None):
-    """The measured numbers of a loaded checkpoint; `episodes` overrides the taxi evaluations'
-    episode count (the statements hold for info["eval_episodes"])."""
+QUICK = {"crbm_stack": ("obs_bits",)}   # statements a quick measurement cannot check
+
+
+def measure(name, pre, quick=False):
+    """The measured numbers of a loaded checkpoint. quick=True measures the CRBM stack on a
+    subsample (2 held-out traces per length, closed loops of 5 episodes), where the statements
+    of 100% still apply but the mean bits (QUICK) do not; everything else is measured in full."""
     kind, info = pre.info["kind"], pre.info
     if kind == "taxi_trainer":
         out = {}
         for length in info["eval_lengths"]:
-            out.update(taxi_numbers(pre.model, length, episodes or info["eval_episodes"]))
+            out.update(taxi_numbers(pre.model, length, info["eval_episodes"]))
         if "switch" in info:      # the end of the length-6 phase of the transfer experiment
             out["training_success_at_switch"] = recent_success(pre.history, info["switch"])
         if info.get("reached_target"):   # a run that stopped at 95% training success
             out["training_success_at_end"] = recent_success(pre.history, np.inf)
         return out
     if kind == "crbm_stack":
-        return crbm_numbers(pre.model)
+        out = crbm_numbers(pre.model, *((2, 5) if quick else (10, 20)))
+        return {k: v for k, v in out.items() if not (quick and k in QUICK[name])}
     if kind == "modulo_counter":
         return counter_numbers(pre.model, info["K"], info["variant"])
     if kind == "boundary_toy":

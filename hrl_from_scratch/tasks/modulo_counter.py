@@ -14,8 +14,9 @@ Size: "each sublayer has 4 by 4 nodes" and Fig. 14 draws one activation per node
 one LSTM cell with a single unit, and a sublayer is the 4 x 4 grid of them (16 units): the
 literal counter has hidden_size=1, as the text states.
 Departure (memory variant only, which the text does not have): 4 units per cell; with the text's
-1 unit per cell it did not count (tools/lstm_targets.py; docs/experiments/
-crbm_and_counter_fidelity.md has both runs).
+1 unit per cell it counted only 0.708 of the held-out steps (0.636 of the rollovers) after the
+recipe's 6,000 updates, where 4 units per cell are exact after 1,700 (tools/lstm_targets.py
+--only memory --hidden-size 1; docs/experiments/crbm_and_counter_fidelity.md).
 
 The targets (100% per-step accuracy on 1,000 held-out sequences of length 4K, and the training
 times) are measured by tools/lstm_targets.py.

@@ -8,6 +8,8 @@
     OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-labels hidden   (level 1's label and
                                                   reward beside the hidden layer, Sec. 3.2)
     --skip-bas                                    (only the cart stack)
+    OMP_NUM_THREADS=1 python tools/rbm_targets.py --jobs 2   (the 5 bars-and-stripes seeds two
+                                                  at a time; the same numbers)
 """
 
 import argparse
@@ -19,18 +21,22 @@ from hrl_from_scratch.rbm import RBM, cart_eval, exact
 from hrl_from_scratch.rbm.cd import CDConfig, train_rbm
 from hrl_from_scratch.rbm.datasets import bars_and_stripes
 from hrl_from_scratch.rbm.stack import CRBMStack, StackConfig
+from hrl_from_scratch.sweep import add_sweep_arguments, run_seeds
 
 TRAIN_LENGTHS = range(4, 11)
 HELD_OUT_LENGTHS = (5, 7, 9, 20)
 
 
-def bas_target():
-    data, lls = bars_and_stripes(3), []
-    for seed in range(5):
-        rng = np.random.default_rng(seed)
-        rbm = RBM(9, 16, rng).init_visible_bias(data)
-        train_rbm(rbm, data, rng, CDConfig(), progress=False)
-        lls.append(exact.log_likelihood(rbm, data))
+def bas_seed(seed):
+    """The exact log-likelihood of one seed's RBM on bars-and-stripes 3x3."""
+    data, rng = bars_and_stripes(3), np.random.default_rng(seed)
+    rbm = RBM(9, 16, rng).init_visible_bias(data)
+    train_rbm(rbm, data, rng, CDConfig(), progress=False)
+    return exact.log_likelihood(rbm, data)
+
+
+def bas_target(jobs=1, backend="loky"):
+    lls = list(run_seeds(bas_seed, range(5), jobs, backend))
     print(f"bars-and-stripes 3x3, 16 hidden, default recipe: per seed {np.round(lls, 3)}, "
           f"median {np.median(lls):.3f} nats (target >= -3.0, optimum {-np.log(14):.3f})")
 
@@ -102,7 +108,8 @@ if __name__ == "__main__":
                         help="where level 1's policy label and reward sit (StackConfig)")
     parser.add_argument("--skip-bas", action="store_true",
                         help="skip the bars-and-stripes target")
+    add_sweep_arguments(parser)
     args = parser.parse_args()
     if not args.skip_bas:
-        bas_target()
+        bas_target(args.jobs, args.backend)
     cart_targets(args.level1_cd, args.level1_order, args.level1_labels)

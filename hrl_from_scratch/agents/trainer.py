@@ -144,11 +144,7 @@ class Trainer:
         return ro
 
     def _features(self, net, x):
-        state, feats = net.base.zero_state(x.shape[1]), []
-        for t in range(x.shape[0]):
-            f, _, state, _ = net.base.step(x[t], state)
-            feats.append(f)
-        return np.stack(feats)
+        return net.base.forward_sequence(x)[0]
 
     def _refresh_target(self):
         for name, part in self.agent.parts.items():
@@ -157,19 +153,21 @@ class Trainer:
 
     def q_star_error(self, ro, Q):
         """Fig. 33: mean |Q(s_t, a_t) - Q*(s_t, a_t)| over valid steps, Q* of the oracle MDP."""
-        T, B = ro.actions.shape
+        T = ro.actions.shape[0]
+        lengths = np.array([lay.length for lay in ro.layouts])
         total, n = 0.0, 0
-        for b in range(B):
-            L = ro.layouts[b].length
+        for L in np.unique(lengths).tolist():     # the tracks of one length share one Q*
             if L not in self._qstar:
                 mdp = OracleMDP(L, self.config.delivery_reward, self.config.step_penalty)
                 self._qstar[L] = (mdp, value_iteration(mdp, self.config.gamma)[0])
             mdp, Qs = self._qstar[L]
-            m = ro.mask[:, b]
-            o = {k: v[m, b] for k, v in ro.oracle.items()}
+            cols = np.flatnonzero(lengths == L)
+            m = ro.mask[:, cols]
+            o = {k: v[:, cols][m] for k, v in ro.oracle.items()}
             idx = mdp.index(o["pos"], o["carrying"], o["packet"], o["base"])
-            a = ro.actions[m, b]
-            total += float(np.abs(Q[:T][m, b, a] - Qs[idx, a]).sum())
+            a = ro.actions[:, cols][m]
+            Q_a = Q[:T][:, cols][m][np.arange(len(a)), a]
+            total += float(np.abs(Q_a - Qs[idx, a]).sum())
             n += int(m.sum())
         return total / max(n, 1)
 
@@ -204,7 +202,8 @@ class Trainer:
         return float(np.mean(s)), float(np.mean(np.minimum(r, 2.0)))
 
     def train(self, episodes, out=None, progress=True, until_success=None, window=400):
-        """Run updates until `episodes` episodes in total (all agents). out: folder for
+        """Run updates until at least `episodes` episodes in total (all agents; every update
+        runs one episode per agent, so the count is rounded up to whole batches). out: folder for
         checkpoint.npz, written every config.checkpoint_every updates and at the end.
         until_success: stop early once the recent success rate (last `window`) reaches it."""
         episodes = check_int("episodes", episodes, low=0)
@@ -246,10 +245,25 @@ class Trainer:
 
     @classmethod
     def load(cls, path, schedule=None):
+        """The trainer saved at `path`; CheckpointError (naming the reason) for any other file."""
         ck = load_checkpoint(path)
         if ck.config.get("kind") != "taxi_actor_critic":
-            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is not a taxi actor-critic "
-                                  f"checkpoint")
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a checkpoint of this "
+                                  f"library but not of a taxi actor-critic trainer (kind "
+                                  f"{ck.config.get('kind')!r})")
+        try:
+            return cls._from_checkpoint(ck, schedule)
+        except KeyError as e:
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is not a checkpoint of this "
+                                  f"library's trainer: the entry {e} is missing") from None
+        except ValueError as e:
+            if isinstance(e, CheckpointError):
+                raise
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is not a checkpoint of this "
+                                  f"library's trainer: {e}") from None
+
+    @classmethod
+    def _from_checkpoint(cls, ck, schedule):
         sched = Schedule.parse(ck.config["schedule"]) if schedule is None else schedule
         tr = cls(Config.from_dict(ck.config["agent_config"]), sched, ck.config["seed"])
         section = lambda p: {k[len(p):]: v for k, v in ck.params.items() if k.startswith(p)}  # noqa: E731

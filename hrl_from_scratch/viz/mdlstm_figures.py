@@ -89,7 +89,7 @@ def plot_counter_activations(probs, grids, inputs, targets, title, output_label,
         ax.set_yticks([])
         finish_axes(ax, title=f"sublayer {SUBLAYER_NAMES[name]}: {R} x {C} grid per step",
                     ylabel="rows", legend=False)
-    colorbar(fig, img, list(axes[1:-1]), "$h$ (first unit of each cell)")
+    colorbar(fig, img, list(axes[1:-1]), "$h$ of each cell (its first unit)")
     inp = axes[-1].imshow(inputs.T, aspect="auto", cmap="Greys", origin="lower", vmin=0, vmax=1,
                           extent=steps + (-0.5, inputs.shape[1] - 0.5), interpolation="nearest")
     axes[-1].set_yticks(range(inputs.shape[1]))

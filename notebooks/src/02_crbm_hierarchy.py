@@ -11,7 +11,12 @@
 # biases depend on a history $u$, the last $n$ visible frames. Three CRBMs are stacked (Fig. 2):
 # level 1 sees the cart's 3 observation bits, the action, the level-1 policy label and the
 # reward; levels 2 and 3 see the hidden probabilities of the level below plus their own policy
-# label. The stack is trained greedily, level by level, on expert traces. Afterwards, pinning
+# label. (Sec. 3.2 presents the policy label and the reward to the hidden layer instead;
+# `StackConfig(level1_labels="hidden")` does that, and the docstring of `rbm/stack.py` records
+# why the default keeps them visible: beside the hidden layer, $h_1$ no longer carries them up,
+# and level-3 label inference falls to chance. The observation units are Bernoulli, not the
+# text's "usually Gaussian": three bits, and Bernoulli units keep level 1 enumerable.)
+# The stack is trained greedily, level by level, on expert traces. Afterwards, pinning
 # some units and letting the rest settle turns the one model into three tools: pin the top
 # label and read the action (a policy), pin a trajectory and read the labels (a recogniser), pin
 # the history and read the next observation (a predictor).

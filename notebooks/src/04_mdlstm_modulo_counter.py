@@ -13,8 +13,8 @@
 # of the neighbours that precede it in a sweep from one corner. One sweep sees only one
 # quadrant, so the multidirectional layer (Figs. 9, 10) runs four sublayers, one from each
 # corner, each with its own weights, and sums their outputs. Sec. 3.3.2 tests it on a modulo
-# counter with a 4 x 4 grid: for each input number the network predicts the next one, including
-# the rollover. Here the grid is also recurrent in time: at every input step all four sublayers
+# counter whose sublayers have "4 by 4 nodes": for each input number the network predicts the
+# next one, including the rollover. A node here is one LSTM cell with a single unit. Here the grid is also recurrent in time: at every input step all four sublayers
 # sweep the grid, each cell also reading its own state from the previous step.
 #
 # **Key equations** (the *averaged-forget* cell, `rnn/mdlstm_cell.py`): with one forget gate per
@@ -110,11 +110,13 @@ assert all(r.passed for r in rows)
 # of length 4K = 32: every literal sequence holds four rollovers, and the memory sequences hold
 # a rollover wherever the count wraps.
 #
-# * literal variant: input the one-hot current number, target the next number; 2 units per
-#   cell, sequences of length 4K from the start;
-# * memory variant: input only a random tick bit, target the running count mod K; 4 units per
-#   cell, and a curriculum over the sequence length: K, 2K, then 4K (at most 600 updates each),
-#   then two annealing stages at 4K with smaller learning rates.
+# * literal variant (the text's): input the one-hot current number, target the next number;
+#   1 unit per cell, sequences of length 4K from the start;
+# * memory variant (not in the text): input only a random tick bit, target the running count
+#   mod K, so the network must keep the count itself; 4 units per cell (with 1 unit it counted
+#   only 0.708 of the held-out steps, `tasks/modulo_counter.py` records the run), and a
+#   curriculum over the sequence length: K, 2K, then 4K (at most 600 updates each), then two
+#   annealing stages at 4K with smaller learning rates.
 #
 # `target_settings(variant, K)` holds these settings; the full run trains with them, the fast
 # mode loads the models that the same settings produced.
@@ -162,8 +164,9 @@ plot_sweep_order(4, 4)
 # %% [markdown]
 # The activations while counting (Fig. 14), over two cycles of the count. Columns are input
 # steps. Top: the predicted distribution over the next number, with the target as dots.
-# Middle: the four sublayers' 4 x 4 grids (first hidden unit of each cell) at the end of each
-# step's sweep, before they are summed. Bottom: the input.
+# Middle: the four sublayers' 4 x 4 grids of cell outputs $h$ at the end of each
+# step's sweep, before they are summed (the literal counter's cells have one unit each; the
+# memory counter's four, of which the first is drawn). Bottom: the input.
 
 # %%
 for variant, run in runs.items():
@@ -183,14 +186,15 @@ plot_counter_learning({variant: run["hist"] for variant, run in runs.items()})
 
 # %% [markdown]
 # ## What we found
-# Measured for K = 8 with `OMP_NUM_THREADS=1 python tools/lstm_targets.py` (seed 0, idle
-# machine), the same runs the checkpoints hold:
-# - the literal counter needed 40 updates (6.8 s) and counts all 32,000 held-out steps right, its
-#   4,000 rollovers included;
-# - the memory counter needed 1,700 updates (233 s) through its curriculum and also counts all
-#   32,000 held-out steps right, its 1,569 rollovers included;
+# Measured here for K = 8 (the same numbers in both modes: fast mode loads the models that the
+# full run's training produces, seed 0):
+# - the literal counter, at the text's 4 x 4 one-unit cells per sublayer, needed 100 updates
+#   (6.6 s of CPU time when exported) and counts all 32,000 held-out steps right, its 4,000
+#   rollovers included;
+# - the memory counter needed 1,700 updates through its curriculum (152 s of CPU time) and also
+#   counts all 32,000 held-out steps right, its 1,569 rollovers included;
 # - the vectorised sweep gives exactly the loop's bits, and its gradient agrees with central
-#   differences to within $10^{-5}$ on a 3 x 4 grid.
+#   differences to within $10^{-5}$ on a 3 x 4 grid (largest error about 1e-7).
 
 # %% [markdown]
 # ## Exercises

@@ -2,10 +2,11 @@
 # # 02 A CRBM hierarchy for the cart-delivery domain (Sec. 3.2)
 #
 # *Running time in full mode, which trains the stack: about 4 minutes (measured: the notebook
-# kernel's CPU time, 249 s, with `OMP_NUM_THREADS=1`; a busy machine takes longer). With `HRL_FAST=1` (about 45 s) the stack is not trained here but loaded from
-# the package's pretrained checkpoint `crbm_stack`, made by the same training
-# (`python tools/export_pretrained.py crbm_stack`); every number and figure is then the trained
-# stack's own.*
+# kernel's CPU time, 249 s, with `OMP_NUM_THREADS=1`; a busy machine takes longer). With
+# `HRL_FAST=1` (about 35 s) the stack is not trained here but loaded from the package's
+# pretrained checkpoint `crbm_stack`, made by the same training (`python
+# tools/export_pretrained.py crbm_stack`); every number and figure is then the trained stack's
+# own.*
 #
 # **Background.** A conditional RBM (Taylor, Hinton & Roweis 2006; Sec. 3.1.1.2) is an RBM whose
 # biases depend on a history $u$, the last $n$ visible frames. Three CRBMs are stacked (Fig. 2):

@@ -3,7 +3,7 @@
 #
 # *Running time in full mode, which trains both counters: about 2 minutes (measured: the
 # notebook kernel's CPU time, 128 s, with `OMP_NUM_THREADS=1`; a busy machine takes longer).
-# With `HRL_FAST=1` (about 10 s) the two counters are not trained here but loaded from the
+# With `HRL_FAST=1` (about 5 s) the two counters are not trained here but loaded from the
 # package's pretrained checkpoints, made by the same training (`python
 # tools/export_pretrained.py modulo_counter` and `modulo_counter_memory`); every number and
 # figure is then the trained models' own.*

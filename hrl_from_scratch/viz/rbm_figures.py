@@ -85,8 +85,8 @@ def plot_crbm_activations(actions, label1, label2, action_names, label1_names, l
     fig, axes = new_figure(3, 1, figsize=(8.0, 5.0), sharex=True,
                            height_ratios=[len(p[2]) for p in panels])
     for ax, (name, values, names) in zip(axes, panels):
-        image = ax.imshow(np.asarray(values, dtype=float).T, aspect="auto", cmap="gray", vmin=0.0, vmax=1.0,
-                          interpolation="nearest")
+        image = ax.imshow(np.asarray(values, dtype=float).T, aspect="auto", cmap="gray",
+                          vmin=0.0, vmax=1.0, interpolation="nearest")
         ax.set_yticks(range(len(names)), names, fontsize=8)
         finish_axes(ax, title=name, legend=False)
         colorbar(fig, image, ax, "probability")

@@ -36,6 +36,7 @@
 import os
 
 import numpy as np
+from IPython.display import display
 
 from hrl_from_scratch.core.gradcheck import TOL_BPTT, check_module, randomize_params
 from hrl_from_scratch.rnn import MDLSTM2D, sweep_reference

@@ -1,6 +1,6 @@
 """The bench machinery on tiny sizes: timing helpers, both torch paths, the markdown it prints.
 
-Speed itself is never asserted (DESIGN.md); these tests check that every row is produced, that the
+Speed is never asserted (CONTRIBUTING.md); these tests check that every row is produced, that the
 table says "not installed" without torch, and that the torch twins the bench times compute the
 same function as our networks.
 """

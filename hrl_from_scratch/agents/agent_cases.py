@@ -1,4 +1,4 @@
-"""Gradient-check cases of the taxi agent's new pieces (DESIGN.md): the actor-critic heads with
+"""Gradient-check cases of the taxi agent's pieces (CONTRIBUTING.md): the actor-critic heads with
 their losses, the compositional critic of Eq. (13), the predictor, and the whole network's loss
 through BPTT over a short masked episode batch, for the M3LSTM base and the flat LSTM base.
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 EPS = 1e-6
-TOL_STEP = 1e-7  # one smooth step (DESIGN.md)
+TOL_STEP = 1e-7  # one smooth step (CONTRIBUTING.md)
 TOL_BPTT = 1e-5  # BPTT over T >= 5 steps, or stacked layers
 
 

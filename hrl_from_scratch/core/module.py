@@ -1,4 +1,4 @@
-"""The Module protocol every network in the project follows (see DESIGN.md).
+"""The Module protocol every network in the project follows (see CONTRIBUTING.md).
 
     params: dict[str, np.ndarray]                      named with the paper's symbols
     forward(*inputs) -> (out, cache)

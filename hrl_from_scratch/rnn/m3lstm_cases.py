@@ -1,4 +1,4 @@
-"""Gradient-check cases of the M3LSTM (DESIGN.md: soft cell exactly, discrete cell with z frozen,
+"""M3LSTM gradient-check cases (CONTRIBUTING.md: soft cell exactly, discrete cell with z frozen,
 straight-through rule against its definition). Every parameter is randomised, biases included,
 and so is the initial state (z_0 in (0.1, 0.9), so the selectors of the first step are mixed).
 

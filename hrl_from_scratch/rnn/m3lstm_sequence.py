@@ -12,7 +12,9 @@ so that Eq. (10) is one product per layer and step: s_t^l = r_t^l V^l + b^l. Lay
 term is z^0 h^0 W^1 = x_t W^1 (z^0 = 1), which does not depend on the recurrence:
     A = X W^1 + b^1        all T steps as one (T B, D) x (D, n_1) product before the loop.
 One tanh per step gives f, i, o and g: sigm(a) = (1 + tanh(a / 2)) / 2, with the f, i, o columns
-of V, A and b halved once (exact: a power of two; the peepholes are halved too).
+of V, A and b halved once (exact: a power of two; the peepholes are halved too). np.tanh itself:
+with NumPy 2.4 on this machine it takes 3.9 us on a (32, 8) array and 10.9 us on (32, 32), where
+core/functional.tanh_into's exp form (five passes) takes 17.6 and 28.3 us.
 Backward (BPTT). The factors of m3lstm_step.layer_step_backward that do not depend on the
 upstream gradients are computed for many steps at once (see _factors: the whole sequence at small
 sizes, blocks of a few steps at 128 units so that they stay in cache), so that a backward step of
@@ -27,15 +29,17 @@ products moved to the other side). The weight gradients are one product each aft
 the stored r_t^l and ds_t^l of all T B rows: dV^l = R^T dS (split into dU, dU_td, dW), db = sum dS,
 dW^1 = X^T dS^1 and dx = dS^1 W^1^T (at 128 units one product over the T B rows takes about 0.7x
 the time of T per-step products with inner dimension B = 32).
+A caller that chooses each input from the last output (a rollout) steps the same forward with
+SequenceRecorder (M3LSTM.recorder), whose cache this backward takes as it is.
 The reference is M3LSTM.forward_reference / backward_reference, the loop over the step functions;
 tests hold this file to it within 1e-12 (sums run in another order, sigm and tanh come from exp).
 """
 
+import copy
 from typing import NamedTuple
 
 import numpy as np
 
-from hrl_from_scratch.core.functional import tanh_into
 from hrl_from_scratch.rnn.m3lstm_step import gate_slices
 from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
 
@@ -86,8 +90,18 @@ class _Layer:
         self.Z, self.ZU, self.ZC = (np.empty((T + 1, B, 1), dt), np.empty((T, B, 1), dt),
                                     np.empty((T, B, 1), dt))
         self.tmp = np.empty((B, H), dt)          # scratch for the forward step's products
+        self.zFU = np.empty((B, 1), dt)
+        self.peepholes = "p_f" in self.p
         if "p_f" in self.p:
             self.p_half = {k_: 0.5 * self.p[k_] for k_ in ("p_f", "p_i", "p_o")}
+
+    def first(self, T):
+        """A copy whose arrays are views of the first T steps (a recorder's T_max >= T)."""
+        view = copy.copy(self)
+        view.R, view.M, view.Z = self.R[:T + 1], self.M[:T + 1], self.Z[:T + 1]
+        view.Y, view.TM, view.IG = self.Y[:T], self.TM[:T], self.IG[:T]
+        view.ZU, view.ZC = self.ZU[:T], self.ZC[:T]
+        return view
 
 
 def _rowdot(a, b):
@@ -105,47 +119,136 @@ def _halve_fio(a, H):
 
 def _layer_forward(ly, t, a_in, z_below, z_given, slope, gating):
     """Eqs. (10), (9), (7), (8) for one layer at step t; writes Y[t], M[t+1], TM[t], IG[t],
-    Z[t+1], ZU[t], ZC[t] and h_t into R[t+1, :, :H]. a_in: A[t] (layer 1) or the halved bias."""
-    H, sl = ly.H, ly.sl
+    Z[t+1], ZU[t], ZC[t] and h_t into R[t+1, :, :H]. a_in: A[t] (layer 1) or the halved bias.
+    With zF + zU = 1 - zC the cell of Eq. (7) is m = (1 - zC) i g + (zU f + zC) m_prev."""
+    H, tmp = ly.H, ly.tmp
     y = np.matmul(ly.R[t], ly.V_half, out=ly.Y[t])          # s / 2 in the f, i, o columns
     y += a_in
-    f, i, o, g = y[:, sl["f"]], y[:, sl["i"]], y[:, sl["o"]], y[:, sl["g"]]
+    f, i, o, g = y[:, :H], y[:, H:2 * H], y[:, 2 * H:3 * H], y[:, 3 * H:4 * H]
     m_prev, m, tanh_m, ig = ly.M[t], ly.M[t + 1], ly.TM[t], ly.IG[t]
-    h_prev, h, z_prev = ly.R[t, :, :H], ly.R[t + 1, :, :H], ly.Z[t]
-    if "p_f" in ly.p:
+    h_prev, h, z_prev, z = ly.R[t, :, :H], ly.R[t + 1, :, :H], ly.Z[t], ly.Z[t + 1]
+    if ly.peepholes:
         f += ly.p_half["p_f"] * m_prev
         i += ly.p_half["p_i"] * m_prev
         sig = y[:, :2 * H]
-        tanh_into(sig, sig)
-        tanh_into(g, g)
+        np.tanh(sig, out=sig)
+        np.tanh(g, out=g)
     else:
         sig = y[:, :3 * H]
-        tanh_into(y[:, :4 * H], y[:, :4 * H])
+        np.tanh(y[:, :4 * H], out=y[:, :4 * H])
     sig += 1.0
     sig *= 0.5                                               # f, i (and o): (1 + tanh(a/2)) / 2
-    if ly.has_z:
-        ly.Z[t + 1] = indicator(y[:, sl["z"]], slope, gating)[1] if z_given is None else z_given
+    if not ly.has_z:
+        z[...] = 0.0
     else:
-        ly.Z[t + 1] = 0.0
-    zF, zU, zC = z_prev, ly.ZU[t], ly.ZC[t]
-    np.multiply(1.0 - z_prev, z_below, out=zU)
-    np.multiply(1.0 - z_prev, 1.0 - z_below, out=zC)
+        z[...] = indicator(y[:, 4 * H:], slope, gating)[1] if z_given is None else z_given
+    zU, zC, zFU = ly.ZU[t], ly.ZC[t], ly.zFU
+    np.subtract(1.0, z_prev, out=zFU)
+    np.multiply(zFU, z_below, out=zU)                        # zU = (1 - z_prev) z_below
+    np.subtract(zFU, zU, out=zC)                             # zC = (1 - z_prev)(1 - z_below)
+    np.subtract(1.0, zC, out=zFU)                            # zF + zU
     np.multiply(i, g, out=ig)
-    np.multiply(f, m_prev, out=m)
-    m += ig
-    m *= zU
-    m += np.multiply(zF, ig, out=ly.tmp)
-    m += np.multiply(zC, m_prev, out=ly.tmp)     # m = zF (i g) + zU (f m_prev + i g) + zC m_prev
-    if "p_o" in ly.p:
+    np.multiply(f, zU, out=m)
+    m += zC
+    m *= m_prev
+    m += np.multiply(ig, zFU, out=tmp)           # m = (zU f + zC) m_prev + (zF + zU) i g
+    if ly.peepholes:
         o += ly.p_half["p_o"] * m
-        tanh_into(o, o)
+        np.tanh(o, out=o)
         o += 1.0
         o *= 0.5
-    tanh_into(m, tanh_m)
+    np.tanh(m, out=tanh_m)
     np.multiply(o, tanh_m, out=h)
-    h *= 1.0 - zC
-    h += np.multiply(zC, h_prev, out=ly.tmp)     # h = (1 - zC) o tanh(m) + zC h_prev
-    return ly.Z[t + 1]
+    h *= zFU
+    h += np.multiply(zC, h_prev, out=tmp)        # h = (1 - zC) o tanh(m) + zC h_prev
+    return z
+
+
+class SequenceRecorder:
+    """The forward above one step at a time, for a caller whose next input depends on the last
+    output (a rollout: the action at step t is chosen from h_t). Arrays for up to T_max steps are
+    made once; step t writes row t of them, exactly as sequence_forward's loop does, so that
+    cache() is the cache sequence_forward would have returned for the steps taken and
+    sequence_backward runs on it directly.
+
+        rec = SequenceRecorder(net, T_max, B, state0, slope)
+        h, z = rec.step(x_t)            # tuples over layers of (B, H_l) and (B, 1) views
+        cache = rec.cache()             # for sequence_backward (net.backward)
+
+    step does not check x_t: it is called from the library's own loops with arrays they made
+    (M3LSTM.recorder checks B, state0 and slope once; M3LSTM.step is the checked single step).
+    """
+
+    def __init__(self, net, T_max, B, state0, slope, dt=np.float64):
+        self.net, self.slope, self.T_max, self.B, self.t = net, slope, T_max, B, 0
+        self.layers = [_Layer(net, k, T_max, B, dt) for k in range(net.L)]
+        self.x = np.empty((T_max, B, net.input_size), dt)
+        for k, ly in enumerate(self.layers):
+            ly.R[0, :, :ly.H], ly.M[0], ly.Z[0] = state0.h[k], state0.m[k], state0.z[k]
+            if ly.Ha:
+                np.multiply(state0.z[k], state0.h[k + 1], out=ly.R[0, :, ly.td])
+        self.one = np.ones((B, 1), dt)
+        p1 = self.layers[0].p
+        self.W1, self.b1, self.H1 = p1["W"], p1["b"], self.layers[0].H
+
+    def step(self, x_t, z_given_t=None):
+        """Layer 1's bottom-up input a = x_t W^1 + b^1 (f, i, o columns halved), then one step."""
+        if self.t >= self.T_max:
+            raise ValueError(f"step: expected at most T_max = {self.T_max} steps, got one more")
+        a = self.x[self.t]
+        a[...] = x_t
+        a = a @ self.W1
+        a += self.b1
+        a[:, :3 * self.H1] *= 0.5
+        return self.advance(a, z_given_t)
+
+    def advance(self, a_1, z_given_t=None):
+        """Step t of every layer, bottom to top, from layer 1's (halved) input a_1 (B, n_1);
+        z_given_t: None or a tuple over layers of (B, 1). Returns the h and z tuples of step t."""
+        t, layers = self.t, self.layers
+        if t >= self.T_max:
+            raise ValueError(f"step: expected at most T_max = {self.T_max} steps, got one more")
+        z_below = self.one                                       # z_t^0 = 1
+        for k, ly in enumerate(layers):
+            zg = z_given_t[k] if (z_given_t is not None and ly.has_z) else None
+            z = _layer_forward(ly, t, a_1 if k == 0 else ly.b_half, z_below, zg, self.slope,
+                               self.net.gating)
+            h = ly.R[t + 1, :, :ly.H]
+            if k + 1 < len(layers):                              # z_t^l h_t^l, up
+                above = layers[k + 1]
+                np.multiply(z, h, out=above.R[t, :, above.bu])
+            if k > 0:                                            # z_t^{l-1} h_t^l, down, at t+1
+                below = layers[k - 1]
+                np.multiply(below.Z[t + 1], h, out=below.R[t + 1, :, below.td])
+            z_below = z
+        self.t += 1
+        return (tuple(ly.R[t + 1, :, :ly.H] for ly in layers),
+                tuple(ly.Z[t + 1] for ly in layers))
+
+    def outputs(self):
+        """(h tuple (T, B, H_l), z tuple (T, B, 1), final (h, m, z) tuples) of the steps taken."""
+        T, layers = self.t, self.layers
+        h_seq = tuple(np.ascontiguousarray(ly.R[1:T + 1, :, :ly.H]) for ly in layers)
+        z_seq = tuple(ly.Z[1:T + 1].copy() for ly in layers)
+        final = (tuple(h[-1].copy() for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
+                 tuple(z[-1].copy() for z in z_seq))
+        return h_seq, z_seq, final
+
+    def cache(self, z_given=False, views=False):
+        """sequence_forward's cache over the steps taken (views of the arrays, no copy);
+        cache["steps"] (the per-step StepViews that notebooks read) only with views=True."""
+        T = self.t
+        if T == 0:
+            raise ValueError("cache: expected at least one step, got none")
+        layers = [ly.first(T) for ly in self.layers]
+        cache = {"layers": layers, "x": self.x[:T], "slope": self.slope, "z_given": z_given,
+                 "T": T, "B": self.B}
+        if views:
+            cache["steps"] = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
+                                             ly.Y[t, :, ly.sl["z"]] if ly.has_z else None,
+                                             self.slope) for ly in layers)
+                              for t in range(T)]
+        return cache
 
 
 def sequence_forward(net, x, state0, slope, z_given):
@@ -153,44 +256,15 @@ def sequence_forward(net, x, state0, slope, z_given):
     layers of (T, B, 1). Returns (h tuple (T, B, H_l), z tuple (T, B, 1), final (h, m, z) tuples,
     cache)."""
     T, B, D = x.shape
-    dt = np.result_type(x, net.params["W1"])
-    layers = [_Layer(net, k, T, B, dt) for k in range(net.L)]
-    for k, ly in enumerate(layers):
-        ly.R[0, :, :ly.H], ly.M[0], ly.Z[0] = state0.h[k], state0.m[k], state0.z[k]
-        if ly.Ha:
-            np.multiply(state0.z[k], state0.h[k + 1], out=ly.R[0, :, ly.td])
-    p1, H1 = layers[0].p, layers[0].H
-    A = x.reshape(T * B, D) @ p1["W"]
-    A += p1["b"]
-    A[:, :3 * H1] *= 0.5
+    rec = SequenceRecorder(net, T, B, state0, slope, np.result_type(x, net.params["W1"]))
+    rec.x[...] = x
+    A = x.reshape(T * B, D) @ rec.W1          # layer 1's bottom-up term for all steps at once
+    A += rec.b1
+    A[:, :3 * rec.H1] *= 0.5
     A = A.reshape(T, B, -1)
-    one = np.ones((B, 1), dt)
-    with np.errstate(over="ignore"):     # sigm and tanh from exp: overflow to inf is the limit
-        for t in range(T):
-            z_below = one                                        # z_t^0 = 1
-            for k, ly in enumerate(layers):
-                zg = z_given[k][t] if (z_given is not None and ly.has_z) else None
-                a_in = A[t] if k == 0 else ly.b_half
-                z = _layer_forward(ly, t, a_in, z_below, zg, slope, net.gating)
-                h = ly.R[t + 1, :, :ly.H]
-                if k + 1 < net.L:                                # z_t^l h_t^l, up
-                    above = layers[k + 1]
-                    np.multiply(z, h, out=above.R[t, :, above.bu])
-                if k > 0:                                        # z_t^{l-1} h_t^l, down, at t+1
-                    below = layers[k - 1]
-                    np.multiply(below.Z[t + 1], h, out=below.R[t + 1, :, below.td])
-                z_below = z
-    h_seq = tuple(np.ascontiguousarray(ly.R[1:, :, :ly.H]) for ly in layers)
-    z_seq = tuple(ly.Z[1:].copy() for ly in layers)
-    final = (tuple(h[-1].copy() for h in h_seq), tuple(ly.M[T].copy() for ly in layers),
-             tuple(z[-1].copy() for z in z_seq))
-    steps = [tuple(StepView(ly.Z[t], ly.ZU[t], ly.ZC[t],
-                            ly.Y[t, :, ly.sl["z"]] if ly.has_z else None, slope)
-                   for ly in layers)
-             for t in range(T)]
-    cache = {"steps": steps, "layers": layers, "x": x, "slope": slope,
-             "z_given": z_given is not None, "T": T, "B": B}
-    return h_seq, z_seq, final, cache
+    for t in range(T):
+        rec.advance(A[t], None if z_given is None else tuple(zg[t] for zg in z_given))
+    return (*rec.outputs(), rec.cache(z_given is not None, views=True))
 
 
 def _factors(ly, ts, z_below, slope, z_free, with_below):
@@ -235,21 +309,20 @@ def _layer_backward(ly, t, fac, j, dH, dM, dZ, dS, dR, G, zz):
     """One backward step of one layer at step t, whose factors are fac[...][j]. dH, dM, dZ hold
     the total gradients on h_t, m_t, z_t (dout added); they are overwritten with those on h_{t-1},
     m_{t-1}, z_{t-1} (selector and recurrent parts). Returns (e_td, e_bu) for the neighbours."""
-    K = {name: a[j] for name, a in fac.items()}
-    H, sl = ly.H, ly.sl
+    H = ly.H
     dm, dh = G[:, :H], G[:, H:]
     dh[...] = dH
-    np.multiply(dh, K["C"], out=dm)
+    np.multiply(dh, fac["C"][j], out=dm)
     dm += dM
     ds = dS[t]
-    np.multiply(dm, K["f"], out=ds[:, sl["f"]])
-    np.multiply(dm, K["i"], out=ds[:, sl["i"]])
-    np.multiply(dh, K["o"], out=ds[:, sl["o"]])
-    np.multiply(dm, K["g"], out=ds[:, sl["g"]])
-    if "Dz" in K:
-        np.multiply(dZ, K["Dz"], out=ds[:, sl["z"]])
-    np.matmul(K["P"], G[:, :, None], out=zz)               # selector parts of dz_prev, dz_below
-    np.multiply(dm, K["Km"], out=dM)                        # dm_{t-1}
+    np.multiply(dm, fac["f"][j], out=ds[:, :H])
+    np.multiply(dm, fac["i"][j], out=ds[:, H:2 * H])
+    np.multiply(dh, fac["o"][j], out=ds[:, 2 * H:3 * H])
+    np.multiply(dm, fac["g"][j], out=ds[:, 3 * H:4 * H])
+    if ly.has_z:
+        np.multiply(dZ, fac["Dz"][j], out=ds[:, 4 * H:])
+    np.matmul(fac["P"][j], G[:, :, None], out=zz)          # selector parts of dz_prev, dz_below
+    np.multiply(dm, fac["Km"][j], out=dM)                   # dm_{t-1}
     np.matmul(ds, ly.V.T, out=dR)
     np.multiply(dh, ly.ZC[t], out=dH)
     dH += dR[:, :H]                                       # dh_{t-1} = dh zC + ds U^T

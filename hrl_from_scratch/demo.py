@@ -27,7 +27,7 @@ from hrl_from_scratch.viz.tables import trace_table, trace_table_figure
 from hrl_from_scratch.viz.training_figures import plot_critic_error, plot_length_ratio
 
 # 16,000 episodes on length 6, then lengths 6-15 to 72,000 in all: the default preset's lr anneal
-# (episodes 30k-72k) is fitted to this budget; 272 s on one idle core (issue 7: <= 5 min).
+# (episodes 30k-72k) is fitted to this budget, which trains in under 5 minutes on one core.
 FULL = dict(first=16_000, total=72_000)
 FAST = dict(first=64, total=128)
 

@@ -1,4 +1,4 @@
-"""Measure the targets of Sec. 3.3.1-3.3.2 (issue 4) and print the numbers and the times.
+"""Measure the targets of Sec. 3.3.1-3.3.2 and print the numbers and the times.
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 python tools/lstm_targets.py
     (--only recall | literal | memory to run one part; --hidden-size N: units per counter cell)

@@ -1,4 +1,4 @@
-"""Measure the targets of issue 3 and print them.
+"""Measure the RBM and CRBM targets of Sec. 3.1-3.2 and print them.
 
     OMP_NUM_THREADS=1 python tools/rbm_targets.py          (about 5 CPU minutes on one thread)
     OMP_NUM_THREADS=1 python tools/rbm_targets.py --level1-cd   (level 1 trained with CD-1,

@@ -1,4 +1,4 @@
-"""Print the floors the taxi agents are held against (issue 6's closing note).
+"""Print the floors the taxi agents are held against: the scripted and the random policy.
 
     python tools/taxi_floors.py [--episodes 1000] [--seed 0] [--lengths 6 10 15] [--start random]
 

@@ -1,4 +1,4 @@
-"""Issue 7's transfer target, measured: median over seeds of the episodes (all agents) to 95%
+"""The transfer target of Sec. 3.4.5: median over seeds of the episodes (all agents) to 95%
 training success on random lengths 6-15, from the length-6 model against from scratch.
 
     python tools/transfer_experiment.py [--preset default] [--seeds 0 1 2] [--first-budget 40000]

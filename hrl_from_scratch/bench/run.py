@@ -8,8 +8,8 @@ Table 2: throughput of the RBM, the environment and the actor-critic update.
 Table 3: against what a user would pick instead (bench/against.py): the actor-critic update beside
 its PyTorch twin (bench/torch_agent.py), episodes per second, and the RBM fit beside
 scikit-learn's BernoulliRBM, time and held-out pseudo-likelihood.
-The header states the machine, the library versions, both thread counts and the load average,
-because timings on a shared machine mean little without them.
+The header states the machine, the library versions and both thread counts, because timings
+mean little without them.
 """
 
 import os
@@ -53,7 +53,6 @@ def _cpu_name():
 
 def header(torch, threads, quick):
     """The lines that say where and how the numbers were measured."""
-    load = ", ".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
     tv = torch.__version__ if torch is not None else NOT_INSTALLED
     tt = threads if torch is not None else "-"
     repeats, warmup, budget = _repeats(quick)
@@ -61,7 +60,7 @@ def header(torch, threads, quick):
         f"Machine: {_cpu_name()}, {os.cpu_count()} logical cores, {platform.system()}; "
         f"Python {platform.python_version()}, NumPy {np.__version__}, torch {tv}.",
         f"Threads: NumPy BLAS {numpy_threads()} (OMP/OPENBLAS/MKL_NUM_THREADS), "
-        f"torch.set_num_threads({tt}). Load average at start: {load}.",
+        f"torch.set_num_threads({tt}).",
         f"Mode: {'quick' if quick else 'full'}; median of up to {repeats} timed runs after "
         f"{warmup} warm-up, ours and torch in turns (fewer runs when they would exceed "
         f"{budget:.0f} s per library; the 'runs' column says how many); measured "

@@ -225,6 +225,7 @@ class Trainer:
                     break
         finally:
             bar.close()
+        self._apply_slope()  # the networks carry the slope reached, as after Trainer.load
         if out is not None:
             self.save(checkpoint_path(out))
         return self

@@ -218,14 +218,15 @@ COMPOSITIONAL = dict(DUELING, critic="compositional", eps_end=0.01, eps_decay_ep
 # (the text gives neither): indicators that start mostly shut and sharpen as training goes on.
 # Peepholes on, as Sec. 3.4.4 states: the better median of the best layer's F1 against the pickup
 # (training seeds 0 / 1 / 2: 0.749 / 1.000 / 0.721 with them, 0.433 / 0.613 / 1.000 without).
-# Departure: z_penalty 0.003, an L1 cost on the indicators from the start: it removes the second
-# firing next to the pickup (best F1 1.000 / 1.000 / 0.827 on seeds 0 / 1 / 2 with it).
-# Measured as above (`--preset default`): 100% greedy success on length 10 on every seed, mean
-# steps over the scripted 1.024 / 1.024 / 1.011; length 30 (never trained): success 1.000 /
-# 0.907 / 0.867. docs/experiments/subgoal_discovery.md has every run.
+# Departure: z_penalty 0.003, an L1 cost on the indicators, switched on at 48,000 episodes once
+# the task is learnt: it removes the second firing next to the pickup. Measured as above
+# (`--preset default`), training seeds 0 / 1 / 2: 100% greedy success on length 10, mean steps
+# over the scripted 1.024 / 1.024 / 1.000, best layer's F1 against the pickup 0.834 / 1.000 /
+# 1.000; length 30 (never trained): success 0.997 / 1.000 / 0.966.
+# docs/experiments/subgoal_discovery.md has every run.
 DEFAULT = dict(COMPOSITIONAL, p_no_packet=0.1, replay_start=0.25, replay_decay_episodes=60_000,
                z_bias=-0.5, slope_end=5.0, slope_anneal_episodes=64_000, peepholes=True,
-               z_penalty=0.003)
+               z_penalty=0.003, z_penalty_start=48_000)
 
 # The subgoal preset: the compositional recipe on a longer budget, the lr annealed over episodes
 # 36k-90k (schedule 6:16000,6-15 to 90,000 episodes, 280 s on one idle core).

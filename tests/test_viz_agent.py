@@ -14,7 +14,7 @@ from hrl_from_scratch.viz.agent_figures import (  # noqa: E402
     plot_predictor,
     plot_q_values,
 )
-from hrl_from_scratch.viz.tables import trace_table, trace_table_figure  # noqa: E402
+from hrl_from_scratch.viz.tables import trace_rows, trace_table, trace_table_figure  # noqa: E402
 from hrl_from_scratch.viz.training_figures import (  # noqa: E402
     plot_critic_error,
     plot_length_ratio,
@@ -163,3 +163,42 @@ def test_figures_are_not_left_open_in_pyplot():
     plot_critic_error(_history(5, 0))
     plot_length_ratio(_history(5, 0), "t")
     assert plt.get_fignums() == []
+
+
+def test_trace_table_with_action_names():
+    rows = dict(trace_rows(table3_trace(), action_names=True))
+    assert rows["Action"][:7] == ["right"] * 6 + ["pick"] and rows["Action"][-1] == "drop"
+    lines = trace_table(table3_trace(), action_names=True).splitlines()
+    assert lines[2].split()[1:] == rows["Action"]
+
+
+def test_trace_table_figure_names_the_actions_and_keys_the_rows():
+    fig = trace_table_figure(table3_trace())
+    cells = fig.axes[0].tables[0].get_celld()
+    assert cells[(3, 6)].get_text().get_text() == "pick"
+    assert cells[(0, 0)].get_text().get_text() == "t=0"
+    assert "Observation bits" in fig.get_supxlabel()
+
+
+@pytest.mark.parametrize("plot", [plot_q_values, plot_indicators, plot_predictor,
+                                  plot_discrete_indicators])
+def test_trace_figures_are_titled_labelled_and_have_a_legend(plot):
+    fig = plot(table3_trace())
+    assert fig.axes[0].get_title()
+    assert fig.axes[-1].get_xlabel() == r"step $t$"
+    for ax in fig.axes:
+        assert ax.get_ylabel() and ax.get_legend() is not None
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert plot is plot_predictor or "pickup" in labels
+
+
+def test_q_values_legend_names_the_actions():
+    labels = [t.get_text() for t in plot_q_values(table3_trace()).axes[0].get_legend().get_texts()]
+    assert labels[:4] == [rf"$Q(s_t, \mathrm{{{a}}})$" for a in ("left", "right", "pick", "drop")]
+
+
+def test_training_figures_are_titled_labelled_and_have_a_legend():
+    for fig in (plot_critic_error(_history(20, 0)), plot_length_ratio(_history(20, 0), "Fig. 34")):
+        (ax,) = fig.axes
+        assert ax.get_title() and ax.get_xlabel() == "episodes (all agents)" and ax.get_ylabel()
+        assert ax.get_legend() is not None

@@ -1,49 +1,61 @@
 """Figs. 26-29: what the agent's networks compute along one greedy episode (a Trace).
 
-Each function returns a new matplotlib Figure and never calls plt.show(); the figures are not
-registered with pyplot, so show one in a notebook by leaving it as a cell's last expression
-(or `display(fig)`), and write one with `fig.savefig(path)`.
+Each function returns a new matplotlib Figure built with viz/style.py and never calls
+plt.show(); show one in a notebook by leaving it as a cell's last expression (after
+`style.show_figures_inline()`), or write it with `fig.savefig(path)`.
 """
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from hrl_from_scratch.envs.taxi_rules import ACTION_NAMES
+from hrl_from_scratch.viz.style import LEGEND_FONTSIZE, finish_axes, integer_ticks, new_figure
+
+STEP_LABEL = r"step $t$"
+
+
+def layer_label(layer):
+    """The legend label of layer `layer`'s indicator (0-based): '$z^1_t$ (layer 1)'."""
+    return rf"$z^{{{layer + 1}}}_t$ (layer {layer + 1})"
 
 
 def plot_q_values(trace):
     """Fig. 26: the critic's Q value of each of the 4 actions over the steps of the episode.
 
-    Lines: one per action, then a dotted vertical line at the pickup step if there is one.
+    Lines: one per action, then a dotted vertical line at the pickup step if there is one; open
+    circles (a scatter, not a line) mark the action the agent took.
     """
-    fig = Figure(figsize=(7, 3.5), layout="constrained")
-    ax = fig.subplots()
+    fig, ax = new_figure()
     steps = np.arange(trace.T)
     for a, name in enumerate(ACTION_NAMES):
-        ax.plot(steps, trace.Q[:, a], marker=".", label=f"Q({name})")
+        ax.plot(steps, trace.Q[:, a], marker=".", label=rf"$Q(s_t, \mathrm{{{name}}})$")
     _mark_pickup(ax, trace)
-    ax.set(xlabel="step", ylabel="Q", title="Q values per action (Fig. 26)")
-    ax.legend(fontsize=8)
+    ax.scatter(steps, trace.Q[steps, trace.actions], s=60, facecolors="none",
+               edgecolors="black", zorder=3, label="action taken")
+    integer_ticks(ax)
+    finish_axes(ax, "Fig. 26: the critic's Q value of each action", STEP_LABEL,
+                r"$Q(s_t, a)$", legend=False)
+    _legend_outside(ax)
     return fig
 
 
-def plot_indicators(trace):
+def plot_indicators(trace, title=None):
     """Fig. 27: each layer's indicator z over the steps, with events marked by vertical lines.
 
     Lines: one per layer, then the pickup (red dotted), each turn (grey dashed) and each base pass
     (green dotted).
     """
-    fig = Figure(figsize=(7, 3.5), layout="constrained")
-    ax = fig.subplots()
+    fig, ax = new_figure()
     steps = np.arange(trace.T)
     for layer in range(_n_layers(trace)):
-        ax.plot(steps, trace.z[:, layer], marker=".", label=f"z layer {layer + 1}")
+        ax.plot(steps, trace.z[:, layer], marker=".", label=layer_label(layer))
     _mark_pickup(ax, trace)
     _mark_steps(ax, trace.turn_steps, "turn", color="0.5", linestyle="--")
     _mark_steps(ax, trace.base_pass_steps, "base pass", color="tab:green", linestyle=":")
-    ax.set(xlabel="step", ylabel="z", ylim=(-0.05, 1.05),
-           title="Indicators that signal a change of subpolicy (Fig. 27)")
-    ax.legend(fontsize=8)
+    ax.set_ylim(-0.05, 1.05)
+    integer_ticks(ax)
+    finish_axes(ax, title or "Fig. 27: indicators that signal a change of subpolicy",
+                STEP_LABEL, r"indicator $z^l_t$", legend=False)
+    _legend_outside(ax)
     return fig
 
 
@@ -53,18 +65,19 @@ def plot_predictor(trace):
     """
     if trace.p_next_obs is None or trace.p_reward is None:
         raise ValueError("trace: expected predictor outputs p_next_obs and p_reward, got None")
-    fig = Figure(figsize=(7, 5), layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True)
+    fig, (top, bottom) = new_figure(2, 1, figsize=(7, 5), sharex=True)
     steps = np.arange(trace.T)
-    top.plot(steps, trace.p_next_obs[:, 1], marker=".", label="p(packet next)")
+    top.plot(steps, trace.p_next_obs[:, 1], marker=".", label="predicted p(packet seen next)")
     top.plot(steps[:-1], trace.observations[1:, 1], "o", mfc="none", label="packet seen next")
-    top.set(ylabel="probability", ylim=(-0.05, 1.05),
-            title="Predictor: expectation of seeing the packet (Fig. 28)")
-    top.legend(fontsize=8)
-    bottom.plot(steps, trace.p_reward, marker=".", label="predicted reward")
-    bottom.plot(steps, trace.rewards, "x", label="reward")
-    bottom.set(xlabel="step", ylabel="reward")
-    bottom.legend(fontsize=8)
+    top.set_ylim(-0.05, 1.05)
+    finish_axes(top, "Fig. 28: the predictor's expectation of seeing the packet",
+                ylabel="probability", legend=False)
+    _legend_outside(top)
+    bottom.plot(steps, trace.p_reward, marker=".", label=r"predicted reward $\hat r_t$")
+    bottom.plot(steps, trace.rewards, "x", label=r"reward $r_t$")
+    integer_ticks(bottom)
+    finish_axes(bottom, "its reward prediction", STEP_LABEL, "reward", legend=False)
+    _legend_outside(bottom)
     return fig
 
 
@@ -73,16 +86,18 @@ def plot_discrete_indicators(trace):
     (before and after the pickup) of a discrete gate read as levels. Lines per axes: z, then the
     pickup if there is one."""
     L = _n_layers(trace)
-    fig = Figure(figsize=(7, 1.6 * L + 1), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(L, 1, sharex=True, squeeze=False)[:, 0])
+    fig, axes = new_figure(L, 1, figsize=(7, 1.6 * L + 1), sharex=True, squeeze=False)
+    axes = axes[:, 0]
     steps = np.arange(trace.T)
     for layer, ax in enumerate(axes):
-        ax.step(steps, trace.z[:, layer], where="post", label=f"z layer {layer + 1}")
+        ax.step(steps, trace.z[:, layer], where="post", label=layer_label(layer))
         _mark_pickup(ax, trace)
-        ax.set(ylabel="z", ylim=(-0.05, 1.05))
-        ax.legend(fontsize=8, loc="upper left")
-    axes[0].set_title("Indicators with discrete gates (Fig. 29)")
-    axes[-1].set_xlabel("step")
+        ax.set_ylim(-0.05, 1.05)
+        finish_axes(ax, ylabel=rf"$z^{{{layer + 1}}}_t$", legend=False)
+        _legend_outside(ax)
+    axes[0].set_title("Fig. 29: the indicators as levels, one layer per panel")
+    axes[-1].set_xlabel(STEP_LABEL)
+    integer_ticks(axes[-1])
     return fig
 
 
@@ -90,6 +105,12 @@ def _n_layers(trace):
     if trace.z is None:
         raise ValueError("trace: expected indicator values z, got None")
     return trace.n_layers
+
+
+def _legend_outside(ax):
+    """The legend to the right of the axes, so that it never covers a curve."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=LEGEND_FONTSIZE, loc="upper left", bbox_to_anchor=(1.01, 1.0))
 
 
 def _mark_pickup(ax, trace):

@@ -6,18 +6,25 @@ a Trace ends with the action that terminated the episode, so the table has one c
 action taken (14 for Table 3's layout).
 """
 
-from matplotlib.figure import Figure
+from hrl_from_scratch.envs.taxi_rules import ACTION_NAMES
+from hrl_from_scratch.viz.style import new_figure
+
+KEY = ("Observation bits: left edge, packet here, base here, right edge. "
+       "Indicator l: $z^l_t$ of layer l. Has packet: 1 while carrying.")
 
 
-def trace_rows(trace):
+def trace_rows(trace, action_names=False):
     """The rows of Table 3 / Table 5 as (label, cells) pairs of strings.
 
-    Observation bits are printed edge, packet, base, edge; indicators with 2 decimals.
+    Observation bits are printed edge, packet, base, edge; indicators with 2 decimals; actions
+    as the dissertation prints them (0 left, 1 right, 2 pick, 3 drop), or by name with
+    action_names=True.
     """
+    actions = [ACTION_NAMES[int(a)] if action_names else str(int(a)) for a in trace.actions]
     rows = [
         ("Position", [str(int(p)) for p in trace.positions]),
         ("Observation", ["".join(str(int(b)) for b in o) for o in trace.observations]),
-        ("Action", [str(int(a)) for a in trace.actions]),
+        ("Action", actions),
     ]
     for layer in range(trace.n_layers):
         rows.append((f"Indicator {layer + 1}", [f"{v:.2f}" for v in trace.z[:, layer]]))
@@ -25,12 +32,13 @@ def trace_rows(trace):
     return rows
 
 
-def trace_table(trace):
+def trace_table(trace, action_names=False):
     """Table 3 / Table 5 as text: one line per row, label then right-aligned cells.
 
-    Actions: 0 left, 1 right, 2 pick, 3 drop.
+    Actions: 0 left, 1 right, 2 pick, 3 drop (the dissertation's digits), or their names with
+    action_names=True.
     """
-    rows = trace_rows(trace)
+    rows = trace_rows(trace, action_names)
     label_width = max(len(label) for label, _ in rows)
     cell_width = max(len(c) for _, cells in rows for c in cells)
     return "\n".join(
@@ -40,14 +48,16 @@ def trace_table(trace):
 
 
 def trace_table_figure(trace, title=None):
-    """Table 3 / Table 5 drawn as a matplotlib table (one Figure, one axes, no plotting)."""
-    rows = trace_rows(trace)
-    fig = Figure(figsize=(max(6.0, 0.45 * trace.T + 1.5), 0.4 * len(rows) + 0.8))
-    ax = fig.subplots()
+    """Table 3 / Table 5 drawn as a matplotlib table, actions by name, columns are the steps t,
+    with a key to the rows underneath (one Figure, one axes, no plotting)."""
+    rows = trace_rows(trace, action_names=True)
+    fig, ax = new_figure(figsize=(max(6.0, 0.5 * trace.T + 1.5), 0.25 * len(rows) + 1.0))
     ax.axis("off")
     table = ax.table(cellText=[cells for _, cells in rows], rowLabels=[r for r, _ in rows],
-                     colLabels=[str(t) for t in range(trace.T)], loc="center", cellLoc="center")
+                     colLabels=[f"t={t}" for t in range(trace.T)], cellLoc="center",
+                     bbox=[0.0, 0.0, 1.0, 1.0])
     table.auto_set_font_size(False)
     table.set_fontsize(8)
-    ax.set_title(title or "Greedy trace (Tables 3 and 5); columns are steps")
+    ax.set_title(title or "Greedy trace (Tables 3 and 5)")
+    fig.supxlabel(KEY, fontsize=7)  # the key to the rows, under the table
     return fig

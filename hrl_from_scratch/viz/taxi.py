@@ -7,14 +7,15 @@ each cell the code of Table 2 and the 4 bits the cart would read standing there.
     fig, ax = plot_track(info)                     # a Taxi1D info dict (the current state)
     fig, ax = plot_track(vector_info, track=3)     # one track of a VectorTaxi info dict
 
-Returns the Figure and Axes; the caller shows or saves them.
+Returns the Figure and Axes (built with viz/style.py, not registered with pyplot); the caller
+shows or saves them.
 """
 
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Circle, Polygon, Rectangle
+from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 
 from hrl_from_scratch.envs.taxi_rules import NO_PACKET, check_layout, observation_code, observe
+from hrl_from_scratch.viz.style import LEGEND_FONTSIZE, new_figure
 
 BASE_COLOR, PACKET_COLOR, CART_COLOR = "tab:green", "tab:orange", "tab:blue"
 
@@ -38,7 +39,7 @@ def plot_track(source, track=None, ax=None, title=None, show_codes=True):
     """Draw one track. source: a Layout or an info dict (see track_state)."""
     length, pos, carrying, packet, base = track_state(source, track)
     if ax is None:
-        fig, ax = plt.subplots(figsize=(0.8 * length + 1.2, 2.0))
+        fig, ax = new_figure(figsize=(0.8 * length + 2.6, 2.2))
     else:
         fig = ax.figure
     for cell in range(length):
@@ -61,7 +62,19 @@ def plot_track(source, track=None, ax=None, title=None, show_codes=True):
     ax.set_aspect("equal")
     ax.axis("off")
     ax.set_title(title if title is not None else _default_title(pos, carrying, packet, base))
+    _legend(ax, show_codes)
     return fig, ax
+
+
+def _legend(ax, show_codes):
+    handles = [Patch(facecolor=BASE_COLOR, alpha=0.35, label="base"),
+               Patch(facecolor=PACKET_COLOR, edgecolor="black", label="packet"),
+               Patch(facecolor=CART_COLOR, label="cart")]
+    if show_codes:  # the two lines above each cell
+        handles.append(Patch(facecolor="none", edgecolor="none",
+                             label="above a cell: code\nand bits seen there"))
+    ax.legend(handles=handles, fontsize=LEGEND_FONTSIZE, loc="upper left",
+              bbox_to_anchor=(1.0, 1.0), frameon=False)
 
 
 def _default_title(pos, carrying, packet, base):

@@ -5,35 +5,36 @@ as the dissertation counts iterations "additive per all agents"), and
   - for Figs. 32-33: "q_error_targets" (critic error against the reverse targets of Algorithm 1
     lines 13-14) and/or "q_error_qstar" (against Q* of the oracle MDP from value iteration);
   - for Figs. 34-35: "steps" (each episode's length) and "oracle_steps" (the shortest length).
-Each function returns a new matplotlib Figure (not registered with pyplot; no plt.show()).
+Each function returns a new matplotlib Figure built with viz/style.py (not registered with
+pyplot; no plt.show()).
 """
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from hrl_from_scratch.agents.metrics import length_ratio
 from hrl_from_scratch.core.validate import check_array, check_int
+from hrl_from_scratch.viz.style import finish_axes, new_figure
 
 CRITIC_CURVES = {
-    "q_error_targets": "vs reverse targets (Fig. 32)",
-    "q_error_qstar": "vs Q* from value iteration (Fig. 33)",
+    "q_error_targets": r"$|Q(s_t, a_t) - q^*_t|$, against the reverse targets (Fig. 32)",
+    "q_error_qstar": r"$|Q(s_t, a_t) - Q^*(s_t, a_t)|$, against value iteration (Fig. 33)",
 }
+EPISODES_LABEL = "episodes (all agents)"
 
 
-def plot_critic_error(history):
-    """Figs. 32-33: the critic's Q error over training, one line per error key present."""
+def plot_critic_error(history, title=None):
+    """Figs. 32-33: the critic's Q error over training, one line per error key present (the
+    mean over the steps of one update's episodes, logged every config.history_every updates)."""
     keys = [k for k in CRITIC_CURVES if k in history]
     if not keys:
         raise ValueError(f"history: expected a key among {list(CRITIC_CURVES)}, got "
                          f"{sorted(history)}")
     x, *curves = _columns(history, ["episodes"] + keys)
-    fig = Figure(figsize=(7, 3.5), layout="constrained")
-    ax = fig.subplots()
+    fig, ax = new_figure()
     for key, y in zip(keys, curves):
         ax.plot(x, y, label=CRITIC_CURVES[key])
-    ax.set(xlabel="episodes (all agents)", ylabel="mean Q error",
-           title="Critic error over training (Figs. 32-33)")
-    ax.legend(fontsize=8)
+    finish_axes(ax, title or "Figs. 32-33: the critic's error over training", EPISODES_LABEL,
+                "mean absolute error per step")
     return fig
 
 
@@ -51,20 +52,20 @@ def plot_length_ratio(history, title, compare=None, labels=("transferred", "from
     """Figs. 34-35: episode length over oracle length during training, clipped at `clip`.
 
     Lines: for `history` (and `compare`, e.g. from scratch beside transferred), the raw ratios as
-    dots and their running mean; then the optimum, a horizontal line at 1.
+    faint dots (one per episode) and their running mean; then the optimum, a horizontal line
+    at 1. The oracle length is the shortest delivery knowing where the packet is.
     """
-    fig = Figure(figsize=(7, 3.5), layout="constrained")
-    ax = fig.subplots()
+    fig, ax = new_figure()
     runs = [history] if compare is None else [history, compare]
     for run, label, color in zip(runs, labels, ("tab:blue", "tab:orange")):
         x, steps, oracle = _columns(run, ["episodes", "steps", "oracle_steps"])
         ratio = length_ratio(steps, oracle, clip)
         ax.plot(x, ratio, ".", color=color, alpha=0.25, markersize=3)
-        ax.plot(x, running_mean(ratio, window), color=color, label=f"{label} (mean of {window})")
-    ax.axhline(1.0, color="k", linewidth=0.8, linestyle="--", label="optimal")
-    ax.set(xlabel="episodes (all agents)", ylabel=f"length / oracle length (clipped at {clip:g})",
-           title=title)
-    ax.legend(fontsize=8)
+        ax.plot(x, running_mean(ratio, window), color=color,
+                label=f"{label}: mean of the last {window} episodes")
+    ax.axhline(1.0, color="k", linewidth=0.8, linestyle="--", label="optimal (ratio 1)")
+    finish_axes(ax, title, EPISODES_LABEL, f"episode length / oracle length\n(clipped at {clip:g})",
+                legend_loc="upper right")
     return fig
 
 

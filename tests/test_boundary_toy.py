@@ -103,8 +103,8 @@ def test_bad_arguments():
         make_batch(np.random.default_rng(0), 2, 10, rule="markov")
     with pytest.raises(ValueError, match="z_penalty"):
         train(updates=1, z_penalty=-1.0, progress=False)
-    with pytest.raises(ValueError, match="readout"):
-        train(updates=1, readout="h2", progress=False)
+    with pytest.raises(ValueError, match="penalty_warmup"):
+        train(updates=1, penalty_warmup=-1, progress=False)
     with pytest.raises(ValueError, match="n_hidden"):
         Readout(4, VOCAB, np.random.default_rng(0), -1)
 
@@ -138,26 +138,14 @@ def test_layer_two_sees_only_what_z1_lets_through():
 def test_cli_runs_the_named_seeds_with_the_given_recipe(capsys):
     from hrl_from_scratch.tasks.boundary_toy import main
 
-    f1s = main(["--seeds", "2", "--first-seed", "10", "--updates", "2", "--a0", "0.25",
+    f1s = main(["--seeds", "2", "--first-seed", "10", "--updates", "2",
                 "--z-penalty", "0", "--hidden", "2", "3"])
     printed = capsys.readouterr().out
     assert len(f1s) == 2 and all(0.0 <= f <= 1.0 for f in f1s)
     assert "seed 10:" in printed and "seed 11:" in printed and "seed 0:" not in printed
     assert main(["--seeds", "1", "--updates", "2", "--hidden", "3"]) == [0.0]  # lone LSTM
-    with pytest.raises(ValueError, match="a_0"):
-        main(["--seeds", "1", "--updates", "1", "--a0", "0"])
-
-
-def test_sum_rule_with_other_lags():
-    rng = np.random.default_rng(5)
-    assert next_word(rng, [1, 2, 3], 4, "sum", 1.0, lags=(1, 3)) == 0
-    data = make_batch(np.random.default_rng(6), 20, 200, rule="sum", lags=(1, 3))
-    sym = np.concatenate([data.x.argmax(-1), data.target[-1:]])
-    follows = [ids[n] == (ids[n - 1] + ids[n - 3]) % 4
-               for b in range(20) for ids in [parse(sym[:, b])[1]] for n in range(3, len(ids))]
-    assert abs(np.mean(follows) - (0.8 + 0.2 / 4)) < 0.03
-    with pytest.raises(ValueError, match="lags"):
-        make_batch(rng, 2, 10, lags=(0,))
+    with pytest.raises(SystemExit):  # an option that was removed
+        main(["--seeds", "1", "--updates", "1", "--a0", "0.25"])
 
 
 def test_firing_by_position_counts_given_indicators():
@@ -176,62 +164,6 @@ def test_firing_by_position_counts_given_indicators():
     where = firing_by_position(Oracle(), 1.0, seed=7, batch=4, T=30)
     ends = {(w[0], len(w) - 1) for w in WORDS}
     assert where and all(v == (1.0 if k in ends else 0.0) for k, v in where.items())
-
-
-@pytest.mark.parametrize("rule, n", [("head", 2), ("head4", 4)])
-def test_head_rule_words_and_second_symbol(rule, n):
-    """Rules "head"/"head4": words (h, c[, filler], e), the length fixed by the head h; with
-    p_rule = 1 the second symbol is 2 + (h + e_{n-2}) mod n, e_{n-2} the end two words back."""
-    from hrl_from_scratch.tasks.boundary_toy import head_words, vocab_of, words_of
-
-    words = words_of(rule)
-    assert words == head_words(n) and len(words) == 2 * n * n and vocab_of(rule) == n + 3
-    assert all(len(w) == (4 if w[0] else 3) for w in words)
-    assert {w[-1] for w in words} <= {w[0] for w in words} | {w[1] for w in words}
-    data = make_batch(np.random.default_rng(8), 6, 80, rule=rule, p_rule=1.0, lags=(2,))
-    assert data.x.shape == (80, 6, n + 3)
-    sym = np.concatenate([data.x.argmax(-1), data.target[-1:]])
-    for b in range(6):
-        t, seen, ends = 0, [], np.zeros(81, bool)
-        while t < 81 and t + (4 if sym[t, b] else 3) <= 81:
-            w = tuple(sym[t:t + (4 if sym[t, b] else 3), b])
-            assert w in words
-            if len(seen) >= 2:
-                assert w[1] == 2 + (w[0] + seen[-2][-1]) % n
-            seen.append(w)
-            t += len(w)
-            ends[t - 1] = True
-        assert np.array_equal(ends[:t - 1], data.ends[:t - 1, b])
-
-
-def test_z_noise_input_is_fixed_and_absent_at_evaluation():
-    """z_noise: an extra input whose weight row feeds only s_z^1, fixed during training;
-    evaluation pads it with zeros (no noise)."""
-    from hrl_from_scratch.tasks.boundary_toy import evaluate, model_input
-
-    model, head, hist = train(seed=0, updates=3, batch=4, T=10, z_noise=0.7, progress=False)
-    row = model.params["W1"][VOCAB]
-    assert model.input_size == VOCAB + 1 and row[-1] == 0.7 and not np.any(row[:-1])
-    x = make_batch(np.random.default_rng(0), 2, 5).x
-    assert np.array_equal(model_input(model, x)[..., :VOCAB], x)
-    assert not np.any(model_input(model, x)[..., VOCAB:])
-    assert 0.0 <= evaluate(model, head, hist["slope"], batch=4, T=12)[2] <= 1.0
-
-
-def test_penalty_start_and_random_z_warmup():
-    """Before penalty_start the firing cost is off (so with z frozen by random_z_warmup the
-    indicator row gets no gradient at all and stays at its initial value); random_z_warmup
-    fires z^1 at random (rate about 0.5) whatever the weights."""
-    from hrl_from_scratch.rnn.m3lstm import M3LSTM
-
-    init = M3LSTM(VOCAB, (3, 16), np.random.default_rng(0), gating="discrete",
-                  top_indicator=False, z_bias=-50.0).params["W1"][:, -1]
-    model, _, hist = train(seed=0, updates=4, batch=8, T=10, z_bias=-50.0, random_z_warmup=4,
-                           penalty_start=4, progress=False)
-    assert np.array_equal(model.params["W1"][:, -1], init)
-    assert all(0.3 < r < 0.7 for r in hist["rate"])
-    _, _, silent = train(seed=0, updates=2, batch=8, T=10, z_bias=-50.0, progress=False)
-    assert silent["rate"] == [0.0, 0.0]
 
 
 def test_fresh_rule_first_symbol_from_the_two_last_ends():
@@ -339,26 +271,42 @@ def test_cli_recipe_ends_passes_the_recipe_and_a_given_flag_wins(monkeypatch):
     assert default["rule"] == "sum" and default["top_down"] and default["lr_final"] is None
 
 
-def test_oracle_switch_off_view_reads_the_first_order_change():
+def test_switch_off_view_reads_the_first_order_change():
     """switch_off_view: one entry per class of steps that fire; its first-order term is the
     directional derivative of the loss along "switch these firings off" (checked by a small
     finite step along it), and the cost saved is z_penalty times the share of steps switched."""
-    oracle = _oracle()
+    from hrl_from_scratch.tasks.boundary_switch_off import loss_and_backward, switch_off_view
+
     model, head, _ = train(seed=1, updates=3, batch=4, T=12, rule="fresh", p_rule=1.0,
-                           top_down=False, readout_hidden=0, z_bias=0.5, progress=False)
+                           top_down=False, readout_hidden=0, progress=False)
+    model.params["b1"][-1] = 0.5  # make z^1 fire on some steps
     data = make_batch(np.random.default_rng(2), 5, 30, rule="fresh", p_rule=1.0)
-    view = oracle.switch_off_view(model, head, data, z_penalty=0.1)
+    view = switch_off_view(model, head, data, z_penalty=0.1)
     z = (model.forward(data.x)[0].z[0][..., 0] > 0.5).astype(float)
+    assert z.any()
     first, pos = word_positions(data)
     assert view and set(view) <= {(int(a), int(k)) for a, k in zip(first.ravel(), pos.ravel())}
     (a, k), (fired, true, first_order, saved) = next(iter(view.items()))
     off = (first == a) & (pos == k) & (z > 0)
     assert fired == off.sum() / ((first == a) & (pos == k)).sum() and 0 < fired <= 1
-    assert saved == pytest.approx(0.1 * off.mean()) and np.isfinite(true)
+    assert saved == pytest.approx(0.1 * off.mean())
+    switched = loss_and_backward(model, head, data, np.where(off, 0.0, z))[0]
+    base = loss_and_backward(model, head, data, z)[0]
+    assert true == pytest.approx(switched - base)
     eps = 1e-6
-    base = oracle.loss_and_backward(model, head, data, z)[0]
-    moved = oracle.loss_and_backward(model, head, data, z - eps * off)[0]
+    moved = loss_and_backward(model, head, data, z - eps * off)[0]
     assert (moved - base) / eps == pytest.approx(first_order, rel=1e-4, abs=1e-8)
+
+
+def test_penalty_start_after_the_last_update_is_no_cost():
+    """penalty_start: no firing cost before that update, so a start after the last update
+    trains bit for bit as z_penalty = 0 does, and an earlier start does not."""
+    kw = dict(seed=2, updates=4, batch=4, T=10, progress=False)
+    free, _, _ = train(z_penalty=0.0, **kw)
+    late, _, _ = train(z_penalty=5.0, penalty_start=4, **kw)
+    early, _, _ = train(z_penalty=5.0, penalty_start=2, **kw)
+    assert all(np.array_equal(free.params[k], late.params[k]) for k in free.params)
+    assert not np.array_equal(free.params["W1"], early.params["W1"])
 
 
 def test_word_positions_restart_after_every_end():

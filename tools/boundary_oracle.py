@@ -1,5 +1,5 @@
 """Which firing pattern of z^1 does the boundary toy reward, and what does the straight-through
-gradient say there? (issue 5; notebook 05 reads its output)
+gradient say there? (docs/experiments/straight_through_oracle.md records its output)
 
 1. Fixed patterns. The M3LSTM and readout of hrl_from_scratch.tasks.boundary_toy are trained
    with z^1 GIVEN (z_given of M3LSTM.forward: the indicator's weights play no part) by a fixed
@@ -20,7 +20,8 @@ gradient say there? (issue 5; notebook 05 reads its output)
    first symbols), at its own z^1 pattern: for each (first symbol, position) class that fires,
    the true change of the loss when all its firings are switched off (z^1 given), against the
    straight-through first-order prediction of that change, -sum dL/dz over those steps, and
-   the firing cost that switching them off would save.
+   the firing cost that switching them off would save (tasks/boundary_switch_off.py; notebook
+   05 runs the same measurement on its own model).
 
 Two designs: the toy's default (top-down term on, tanh readout of [h^1; h^2]) and the one with
 U_td held at 0 and a linear readout (train's top_down=False, readout_hidden=0).
@@ -42,6 +43,7 @@ import numpy as np
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
 from hrl_from_scratch.rnn.m3lstm import M3LSTM
 from hrl_from_scratch.tasks import boundary_toy as bt
+from hrl_from_scratch.tasks.boundary_switch_off import loss_and_backward, switch_off_view
 
 PATTERNS = ("0", "-1", "+1", "all", "none")
 DESIGNS = {"default": dict(top_down=True, readout_hidden=32),          # top-down, tanh readout
@@ -64,23 +66,8 @@ def pattern(ends, shift):
     return z
 
 
-def given(model, ends):
-    """z_given for M3LSTM.forward: z^1 as given, the top layer's (unused) zero."""
-    T, B = ends.shape
-    return (ends[..., None],) + tuple(np.zeros((T, B, 1)) for _ in range(model.L - 1))
-
-
-def loss_and_backward(model, head, data, z1):
-    """Forward with z^1 = z1, the readout's loss; backward: (loss, grads, dL/dz^1 (T, B))."""
-    out, cache = model.forward(data.x, z_given=given(model, z1))
-    loss, dfeat, g_head = head.loss_and_grad(model.concat_h(out.h), data.target)
-    dout = out._replace(h=model.split_h(dfeat), z=None, final=None)
-    (_, _, dz_given), g_model = model.backward(dout, cache)
-    return loss, {**g_model, **g_head}, dz_given[0][..., 0]
-
-
 def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, batch=32, T=40,
-                lr=1e-2, clip=1.0, p_rule=0.8, rule="sum", lags=(1, 2)):
+                lr=1e-2, clip=1.0, p_rule=0.8, rule="sum"):
     """boundary_toy.train's model, readout and optimiser, trained with z^1 = pattern(ends)."""
     rng = np.random.default_rng(seed)
     V = bt.vocab_of(rule)
@@ -89,30 +76,12 @@ def train_given(seed, shift, top_down=True, readout_hidden=32, updates=1500, bat
     head = bt.Readout(sum(model.hidden_sizes), V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     for _ in range(updates):
-        data = bt.make_batch(rng, batch, T, rule=rule, p_rule=p_rule, lags=lags)
+        data = bt.make_batch(rng, batch, T, rule=rule, p_rule=p_rule)
         _, grads, _ = loss_and_backward(model, head, data, pattern(data.ends, shift))
         for k in td_keys:
             grads[k][...] = 0.0
         opt.step(clip_by_global_norm(grads, clip)[0])
     return model, head
-
-
-def switch_off_view(model, head, data, z_penalty):
-    """At the model's own discrete z^1 on data: {(first symbol, position): (fraction of those
-    steps that fire, true loss change when they are all switched off, straight-through
-    first-order prediction of it, firing cost saved)} for every class that fires."""
-    z = (model.forward(data.x)[0].z[0][..., 0] > 0.5).astype(float)
-    loss, _, dz = loss_and_backward(model, head, data, z)
-    first, pos = bt.word_positions(data)
-    view = {}
-    for a, k in bt.mean_by_position(z, data, burn_in=0):  # every (first symbol, position)
-        here = (first == a) & (pos == k)
-        off = here & (z > 0)
-        if off.any():
-            changed = loss_and_backward(model, head, data, np.where(off, 0.0, z))[0]
-            view[(a, k)] = (off.sum() / here.sum(), changed - loss, -float(dz[off].sum()),
-                            z_penalty * off.mean())
-    return view
 
 
 def print_switch_off(seeds):
@@ -138,13 +107,12 @@ def main(argv=None):
     parser.add_argument("--design", choices=tuple(DESIGNS), nargs="+", default=tuple(DESIGNS))
     parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
     parser.add_argument("--rule", default="sum", choices=bt.RULES)
-    parser.add_argument("--lags", type=int, nargs="+", default=(1, 2))
     parser.add_argument("--switch-off", action="store_true",
                         help="part 3 only: switching firings off at a trained model's pattern")
     args = parser.parse_args(argv)
     if args.switch_off:
         return print_switch_off(args.seeds)
-    toy = dict(rule=args.rule, p_rule=args.p_rule, lags=tuple(args.lags))
+    toy = dict(rule=args.rule, p_rule=args.p_rule)
     data = bt.make_batch(np.random.default_rng(123), 64, 60, **toy)  # evaluate's sequences
     for name in args.design:
         design = DESIGNS[name]

@@ -1,15 +1,16 @@
-"""Measure the target of issue 5 and print it: boundary F1 of z^1 on the boundary toy.
+"""Measure the boundary toy's target and print it: boundary F1 of z^1 against the word ends.
 
     OMP_NUM_THREADS=1 python tools/m3lstm_targets.py          (3 seeds, a few minutes each)
     OMP_NUM_THREADS=1 python tools/m3lstm_targets.py 1        (only the seeds named)
     OMP_NUM_THREADS=1 python tools/m3lstm_targets.py --recipe ends 0   (boundary_toy.ENDS_RECIPE)
 
 Discrete gating, slope annealing on, the default recipe of hrl_from_scratch.tasks.boundary_toy
-(train's defaults), or with --recipe ends the third search's (ENDS_RECIPE, notebook 05, about
-10 minutes a seed); F1 exact to the step against the true word ends, on 64 fresh sequences of 60
-symbols (first 5 steps skipped). Target: median over 3 seeds >= 0.9. For each seed it also trains
-a lone layer 1 (an LSTM of the same size, same recipe) and prints both next-symbol losses on the
-same fresh sequences: the 2-layer loss below the lone one is what shows the toy needs layer 2.
+(train's defaults), or with --recipe ends the third search's (ENDS_RECIPE, about 10 minutes a
+seed; docs/experiments/boundary_toy_recipes.md); F1 exact to the step against the true word
+ends, on 64 fresh sequences of 60 symbols (first 5 steps skipped). Target: median over 3 seeds
+>= 0.9. For each seed it also trains a lone layer 1 (an LSTM of the same size, same recipe) and
+prints both next-symbol losses on the same fresh sequences: the 2-layer loss below the lone one
+is what shows the toy needs layer 2.
 """
 
 import argparse
@@ -28,7 +29,7 @@ def boundary_target(seeds=SEEDS, **train_kw):
     for seed in seeds:
         t0 = time.perf_counter()
         model, head, hist = boundary_toy.train(seed=seed, progress=False, **train_kw)
-        ev = {k: train_kw[k] for k in ("rule", "lags", "p_rule", "readout") if k in train_kw}
+        ev = {k: train_kw[k] for k in ("rule", "p_rule") if k in train_kw}
         p, r, f1, loss = boundary_toy.evaluate(model, head, hist["slope"], **ev)
         f1_tol = boundary_toy.evaluate(model, head, hist["slope"], tolerance=1, **ev)[2]
         t_m3 = time.perf_counter() - t0
@@ -37,8 +38,7 @@ def boundary_target(seeds=SEEDS, **train_kw):
         lone_loss = boundary_toy.evaluate(lone, lone_head, lone_hist["slope"], **ev)[3]
         f1s.append(f1)
         f1s_tol.append(f1_tol)
-        where = boundary_toy.firing_by_position(
-            model, hist["slope"], **{k: v for k, v in ev.items() if k != "readout"})
+        where = boundary_toy.firing_by_position(model, hist["slope"], **ev)
         ends = {(w[0], len(w) - 1) for w in boundary_toy.words_of(ev.get("rule", "sum"))}
         print(f"seed {seed}: z^1 fires at (word's first symbol, position): " + ", ".join(
             f"{k}{'*' if k in ends else ''} {v:.2f}" for k, v in where.items()) + "  (*: ends)")

@@ -31,39 +31,20 @@ straight-through window |s_z| < 1/a outside which z gets no gradient and stays a
 schedule starts wide, a_0 = 0.2 (window |s_z| < 5), and anneals upward at the HM-LSTM's rate,
 a = min(5, 0.2 + 0.04 epoch), with an epoch of 300 updates (a = 0.4 after 1,500 updates): with
 30 updates per epoch the window closes before layer 2 is of use and the indicators freeze.
-Options kept for the variants tried (notebook 05): soft_warmup (soft gating for the first
-updates, then discrete), penalty_warmup (ramp the firing cost), z_bias, rule "pair", lags.
-Departure (soft_warmup > 0 only): the text trains with one gating mode throughout.
-Also kept, from the search for a toy whose unique optimum is the ends (notebook 05): rules
-"head" and "head4" (HEAD_WORDS, head_words: a random head, a second symbol set by the ends of
-earlier words, a fresh random end), "fresh" (FRESH_WORDS: a fresh 2-bit end, the next word's
-first symbol set by the last two ends), p_rule, and the training variants penalty_start,
-random_z_warmup, z_noise and z_lr_scale (see train). None beat the default recipe on seeds
-10-12. Why the ends are not the unique optimum of this cell on such toys: layer 2 hears h_t^1
-at a step with z_t^1 = 1 and layer 1 hears layer 2 back one step later (its flush), while the
-recurrent h_{t-1}^1 is never gated. With the readout on [h^1; h^2], firing at the next word's
-first symbol loses nothing (at the end step the readout has the finished word in h^1 and the
-older words in h^2); with a readout of h^1 alone, firing one step early makes layer 1 flush
-exactly when it reads the last symbol, with the history top-down. The end wins only by what
-layer 1 would otherwise carry itself over about one word, and a 3-unit layer 1 carries two
-bits that far (rule "head": a lone layer 1 reaches the floor). Measured with the indicator out
-of the way (tools/boundary_oracle.py, z^1 given): on this toy the ends, one step early, one
-step late and every step all reach losses within 0.006 of each other. With top_down=False and
-a linear readout the ends are the best sparse pattern (early +0.026-0.055, late +0.006-0.019),
-but the straight-through gradient at the ends points off them for one word pair on every seed,
-and the indicators trained there settle elsewhere too (notebook 05). A third search (notebook
-05, ENDS_RECIPE, `--recipe ends`): rule "fresh" with top_down=False and a linear readout,
-where one step off the ends is as bad as no cross-word memory (0.10-0.15 nats per symbol above
-the ends); there the indicators settle on the ends plus the words' first symbols, and the
-firing cost that should prune the extras prunes the ends as readily (F1 0.82 and 0.00 on
-design seeds 10 and 12).
 
-Measured (tools/m3lstm_targets.py, seeds 0, 1, 2; the design was chosen on seeds 10, 11, 12,
-notebook 05 lists the runs): exact F1 0.554, 0.200, 0.164, median 0.200, far below the issue's
-0.9; next-symbol loss 0.214, 0.243, 0.279 against 0.307, 0.302, 0.299 for a lone layer 1. So the
-toy needs layer 2, but the indicators settle early on a pattern of positions that is nearly as
-good as the ends (fire at an inner symbol, or one step early: what layer 2 misses then reaches
-it at its next update, or layer 1 top-down at its flush, which still reads h_{t-1}^1).
+Second toy, rule "fresh" (FRESH_WORDS): words (0 2 e) and (1 3 2 e) end in a fresh symbol e
+uniform over 0..3, and the next word's first symbol is ((e_{n-1} + e_{n-2}) mod 4) // 2. With
+top_down=False (U_td held at 0, so layer 1 never hears layer 2) and a linear readout
+(readout_hidden=0), firing one step off the ends is worth no more than no cross-word memory;
+ENDS_RECIPE trains there. Rule "iid" draws the words independently (nothing to carry across).
+
+Measured (tools/m3lstm_targets.py, seeds 0, 1, 2): exact F1 0.554, 0.200, 0.164, median 0.200,
+far below 0.9; next-symbol loss 0.214, 0.243, 0.279 against 0.307, 0.302, 0.299 for a lone
+layer 1. So the toy needs layer 2, but the indicators settle early on a pattern of positions
+that is nearly as good as the ends. docs/experiments/boundary_toy_recipes.md records every
+search (and the options they used that were removed from this file);
+docs/experiments/straight_through_oracle.md measures which patterns the toy rewards and what
+the straight-through gradient says about them.
 
 Metric: precision, recall and F1 of z^1 (discrete: fired = z > 0.5) against the true word ends,
 exact to the step (z_t^1 = 1 at the last symbol of a word). No tolerance: words are 3-4 symbols
@@ -90,25 +71,14 @@ from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
 VOCAB = 5
-RULES = ("iid", "sum", "pair", "head", "head4", "fresh")
-
-
-def head_words(n):
-    """Words (h, 2 + c[, n + 2], e) for head h in {0, 1} (h = 1 adds the filler n + 2) and
-    c, e in 0..n-1; index n^2 h + n c + e. Symbols 0..n+2."""
-    return tuple((h, 2 + c) + ((n + 2,) if h else ()) + (e,) for h in (0, 1) for c in range(n)
-                 for e in range(n))
-
-
-HEAD_WORDS = head_words(2)    # rule "head": 8 words over the 5 symbols of WORDS
-HEAD4_WORDS = head_words(4)   # rule "head4": 32 words over 7 symbols
-N_ENDS = {"head": 2, "head4": 4}
+RULES = ("iid", "sum", "fresh")
 # rule "fresh": (0 2 e) and (1 3 2 e), e in 0..3; index 4 a + e for the first symbol a
 FRESH_WORDS = tuple(((0, 2) if a == 0 else (1, 3, 2)) + (e,) for a in (0, 1) for e in range(4))
-READOUTS = ("all", "h1")
-# The third search's recipe (notebook 05; `tools/m3lstm_targets.py --recipe ends`): rule "fresh",
-# whose ends beat every other sparse pattern by a wide margin once layer 1 cannot hear layer 2
-# and the readout is linear, and a firing cost brought in slowly while the learning rate decays.
+LAGS = (1, 2)  # both rules read the words (or ends) one and two words back
+# The third search's recipe (docs/experiments/boundary_toy_recipes.md; `tools/m3lstm_targets.py
+# --recipe ends`): rule "fresh", whose ends beat every other sparse pattern by a wide margin once
+# layer 1 cannot hear layer 2 and the readout is linear, and a firing cost brought in slowly
+# while the learning rate decays.
 ENDS_RECIPE = dict(rule="fresh", p_rule=1.0, top_down=False, readout_hidden=0, updates=16000,
                    lr=3e-3, lr_final=3e-4, z_penalty=0.12, penalty_start=500,
                    penalty_warmup=6000, updates_per_epoch=2000)
@@ -120,47 +90,29 @@ class Batch(NamedTuple):
     ends: np.ndarray     # (T, B) True where x_t is the last symbol of a word
 
 
-def next_word(rng, history, n_words, rule, p_rule, lags=(1, 2)):
-    """The next word's index: uniform ("iid"), or with probability p_rule the sum of earlier
-    words' indices ("sum": w_n = sum_k w_{n-k} mod K over k in lags); "pair": the same sum
-    fixes only the pair (w // 2), the variant (w mod 2) is drawn uniformly."""
-    if rule != "iid" and len(history) >= max(lags) and rng.random() < p_rule:
-        w = sum(history[-k] for k in lags) % n_words
-        return w if rule == "sum" else w - w % 2 + int(rng.integers(2))
+def next_word(rng, history, n_words, rule, p_rule):
+    """The next word's index: uniform ("iid"), or with probability p_rule the sum of the two
+    previous words' indices ("sum": w_n = (w_{n-1} + w_{n-2}) mod K)."""
+    if rule == "sum" and len(history) >= max(LAGS) and rng.random() < p_rule:
+        return sum(history[-k] for k in LAGS) % n_words
     return int(rng.integers(n_words))
 
 
-def next_head_word(rng, history, p_rule, lags=(2,), n=2):
-    """Rules "head" (n = 2) and "head4" (n = 4): the index of the next word of head_words(n).
-    Head h and end e are uniform; with probability p_rule the second symbol is
-    2 + c, c = (h + sum_k e_{n-k}) mod n over k in lags (e_{n-k}: the last symbol of the word
-    k back), else c is uniform."""
-    h, e = int(rng.integers(2)), int(rng.integers(n))
-    if len(history) >= max(lags) and rng.random() < p_rule:
-        c = (h + sum(history[-k] % n for k in lags)) % n
-    else:
-        c = int(rng.integers(n))
-    return n * n * h + n * c + e
-
-
-def next_fresh_word(rng, history, p_rule, lags=(1, 2)):
+def next_fresh_word(rng, history, p_rule):
     """Rule "fresh": the index of the next word of FRESH_WORDS. Its end e is uniform (fresh);
-    with probability p_rule its first symbol is a = ((sum_k e_{n-k}) mod 4) // 2 over k in
-    lags (e_{n-k}: the end k words back), else uniform."""
+    with probability p_rule its first symbol is a = ((e_{n-1} + e_{n-2}) mod 4) // 2 (e_{n-k}:
+    the end k words back), else uniform."""
     e = int(rng.integers(4))
-    if len(history) >= max(lags) and rng.random() < p_rule:
-        a = (sum(history[-k] % 4 for k in lags) % 4) // 2
+    if len(history) >= max(LAGS) and rng.random() < p_rule:
+        a = (sum(history[-k] % 4 for k in LAGS) % 4) // 2
     else:
         a = int(rng.integers(2))
     return 4 * a + e
 
 
 def words_of(rule):
-    """The word list a rule draws from: head_words(n) for "head" and "head4", FRESH_WORDS for
-    "fresh", else WORDS."""
-    if rule == "fresh":
-        return FRESH_WORDS
-    return head_words(N_ENDS[rule]) if rule in N_ENDS else WORDS
+    """The word list a rule draws from: FRESH_WORDS for "fresh", else WORDS."""
+    return FRESH_WORDS if rule == "fresh" else WORDS
 
 
 def vocab_of(rule):
@@ -168,36 +120,30 @@ def vocab_of(rule):
     return 1 + max(max(w) for w in words_of(rule))
 
 
-def make_batch(rng, batch, T, words=None, vocab=None, rule="sum", p_rule=0.8, lags=(1, 2)):
-    """`batch` streams of T + 1 symbols from words chosen by next_word (next_head_word for
-    rules "head" and "head4", next_fresh_word for "fresh"), as a Batch; words defaults to
-    words_of(rule)."""
+def make_batch(rng, batch, T, rule="sum", p_rule=0.8):
+    """`batch` streams of T + 1 symbols from the words of `rule` (next_word, or next_fresh_word
+    for "fresh"), as a Batch."""
     check_rng("rng", rng)
     batch, T = check_int("batch", batch, low=1), check_int("T", T, low=1)
     rule = check_choice("rule", rule, RULES)
     p_rule = check_float("p_rule", p_rule, low=0.0, high=1.0)
-    if not lags or any(int(k) != k or k < 1 for k in lags):
-        raise ValueError(f"lags: expected a non-empty tuple of ints >= 1, got {lags!r}")
-    words = words_of(rule) if words is None else words
-    vocab = vocab_of(rule) if vocab is None else vocab
+    words = words_of(rule)
     sym = np.empty((T + 1, batch), dtype=np.int64)
     ends = np.zeros((T + 1, batch), dtype=bool)
     for b in range(batch):
         t, history = 0, []
         while t < T + 1:
             if rule == "fresh":
-                history.append(next_fresh_word(rng, history, p_rule, lags))
-            elif rule in N_ENDS:
-                history.append(next_head_word(rng, history, p_rule, lags, N_ENDS[rule]))
+                history.append(next_fresh_word(rng, history, p_rule))
             else:
-                history.append(next_word(rng, history, len(words), rule, p_rule, lags))
+                history.append(next_word(rng, history, len(words), rule, p_rule))
             w = words[history[-1]]
             n = min(len(w), T + 1 - t)
             sym[t:t + n, b] = w[:n]
             if n == len(w):
                 ends[t + n - 1, b] = True
             t += n
-    x = np.eye(vocab)[sym[:-1]]
+    x = np.eye(vocab_of(rule))[sym[:-1]]
     return Batch(x, sym[1:], ends[:-1])
 
 
@@ -257,16 +203,6 @@ def boundary_f1(z, ends, tolerance=0):
     return precision, recall, f1
 
 
-def features(model, out, readout):
-    """What the readout reads: [h^1; ...; h^L] ("all") or h^1 alone ("h1")."""
-    return model.concat_h(out.h) if readout == "all" else out.h[0]
-
-
-def feature_grads(model, dfeat, readout):
-    """Backward of features: the per-layer tuple of dh (None for layers not read)."""
-    return model.split_h(dfeat) if readout == "all" else (dfeat,) + (None,) * (model.L - 1)
-
-
 def default_schedule():
     """The toy's slope schedule: a = min(5, 0.2 + 0.04 epoch) (HM-LSTM's rate, a wide start;
     train's epoch is 300 updates)."""
@@ -275,68 +211,40 @@ def default_schedule():
 
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
-          readout="all", readout_hidden=32, top_indicator=False, z_bias=0.0, lags=(1, 2),
-          soft_warmup=0, penalty_warmup=0, p_rule=0.8, penalty_start=0, random_z_warmup=0,
-          z_noise=0.0, z_lr_scale=1.0, top_down=True, lr_final=None, progress=True):
-    """Train an M3LSTM and a Readout on the toy; returns (model, readout, history).
+          p_rule=0.8, readout_hidden=32, top_indicator=False, top_down=True, penalty_start=0,
+          penalty_warmup=0, lr_final=None, progress=True):
+    """Train an M3LSTM and a Readout of [h^1; ...; h^L] on the toy; returns (model, readout,
+    history).
 
-    Loss: next-symbol cross-entropy + lam * mean(z^1), lam = z_penalty (ramped linearly over
-    the first penalty_warmup updates if > 0); no cost for L = 1, which has no indicator:
-    hidden_sizes=(H,) is a plain LSTM. Slope annealing (on): a = schedule(update /
-    updates_per_epoch), default_schedule() if None. soft_warmup: that many updates with soft
-    gating first (0: `gating` throughout). history: "loss" (cross-entropy) and "rate"
-    (mean z^1) per update, and the final "slope".
-    Variants kept from the design search (notebook 05): penalty_start, no cost before that
-    update; random_z_warmup, that many updates with z^1 drawn at random (rate 0.5, given to the
-    cell as z_given, so the indicator's weights get no gradient); z_noise, Gaussian noise of
-    that std added to s_z^1 in training only, through one extra input whose weight row is fixed
-    (0 except z_noise into the z column), evaluation feeds 0 (model_input); z_lr_scale, the
-    indicator's columns of W1, U1, U_td1, b1 move z_lr_scale times Adam's step; top_down=False,
-    U_td held at 0 (no top-down term in Eq. 10, so layer 1 never hears layer 2; the toy with
-    which the ends are the best fixed pattern, tools/boundary_oracle.py); lr_final, the learning
-    rate decays linearly from lr to lr_final over the run (None: constant).
-    Departure (z_noise > 0 only): the text's indicators are deterministic.
+    Loss: next-symbol cross-entropy + lam * mean(z^1); lam = 0 before update penalty_start,
+    then z_penalty (ramped linearly over penalty_warmup updates if > 0); no cost for L = 1,
+    which has no indicator: hidden_sizes=(H,) is a plain LSTM. Slope annealing (on): a =
+    schedule(update / updates_per_epoch), default_schedule() if None. top_down=False holds U_td
+    at 0 (no top-down term in Eq. 10, so layer 1 never hears layer 2). lr_final: the learning
+    rate decays linearly from lr to lr_final over the run (None: constant). history: "loss"
+    (cross-entropy) and "rate" (mean z^1) per update, and the final "slope".
     """
     schedule = default_schedule() if schedule is None else schedule
     updates = check_int("updates", updates, low=1)
     upe = check_float("updates_per_epoch", updates_per_epoch, low=0.0, low_open=True)
     z_penalty = check_float("z_penalty", z_penalty, low=0.0)
-    readout = check_choice("readout", readout, READOUTS)
-    soft_warmup = check_int("soft_warmup", soft_warmup, low=0)
     penalty_start = check_int("penalty_start", penalty_start, low=0)
-    random_z_warmup = check_int("random_z_warmup", random_z_warmup, low=0)
-    z_noise = check_float("z_noise", z_noise, low=0.0)
-    z_lr_scale = check_float("z_lr_scale", z_lr_scale, low=0.0)
+    penalty_warmup = check_int("penalty_warmup", penalty_warmup, low=0)
     lr_final = None if lr_final is None else check_float("lr_final", lr_final, low=0.0)
     rng = np.random.default_rng(seed)
     V = vocab_of(rule)
-    model = M3LSTM(V + (1 if z_noise else 0), hidden_sizes, rng, gating=gating, z_bias=z_bias,
-                   top_indicator=top_indicator)
-    if z_noise:  # the extra input feeds noise into s_z^1 only, with a fixed weight
-        model.params["W1"][V] = 0.0
-        model.params["W1"][V, -1] = z_noise
+    model = M3LSTM(V, hidden_sizes, rng, gating=gating, top_indicator=top_indicator)
     td_keys = [] if top_down else without_top_down(model)
-    n_feat = sum(model.hidden_sizes) if readout == "all" else model.hidden_sizes[0]
-    head = Readout(n_feat, V, rng, readout_hidden)
+    head = Readout(sum(model.hidden_sizes), V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)
     history = {"loss": [], "rate": []}
-    z_rows = [k for k in ("W1", "U1", "U_td1", "b1")
-              if k in model.params and model.has_z(1) and z_lr_scale != 1.0]
     for u in tqdm(range(updates), disable=not progress, desc="boundary toy"):
         slope = schedule(u / upe)
         if lr_final is not None:  # linear decay from lr to lr_final over the run
             opt.lr = lr + (lr_final - lr) * u / max(1, updates - 1)
-        model.gating = "soft" if u < soft_warmup else gating
-        data = make_batch(rng, batch, T, rule=rule, p_rule=p_rule, lags=lags)
-        z_given = None
-        if u < random_z_warmup and model.has_z(1):
-            z_given = ((rng.random((T, batch, 1)) < 0.5).astype(float),)
-            z_given += tuple(np.zeros((T, batch, 1)) for _ in range(model.L - 1))
-        x = data.x
-        if z_noise:
-            x = np.concatenate([x, rng.normal(size=(T, batch, 1))], axis=-1)
-        out, cache = model.forward(x, slope=slope, z_given=z_given)
-        loss, dfeat, g_ro = head.loss_and_grad(features(model, out, readout), data.target)
+        data = make_batch(rng, batch, T, rule=rule, p_rule=p_rule)
+        out, cache = model.forward(data.x, slope=slope)
+        loss, dfeat, g_ro = head.loss_and_grad(model.concat_h(out.h), data.target)
         if not np.isfinite(loss):
             raise FloatingPointError(f"boundary toy: loss is {loss} at update {u}")
         ramp = min(1.0, (u + 1 - penalty_start) / penalty_warmup) if penalty_warmup else 1.0
@@ -344,37 +252,25 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
         dz = None
         if model.has_z(1):  # d(lam * mean z^1) / dz^1
             dz = (np.full_like(out.z[0], lam / (T * batch)),) + (None,) * (model.L - 1)
-        dout = out._replace(h=feature_grads(model, dfeat, readout), z=dz, final=None)
+        dout = out._replace(h=model.split_h(dfeat), z=dz, final=None)
         _, g_m = model.backward(dout, cache)
-        if z_noise:
-            g_m["W1"][V] = 0.0
         for k in td_keys:
             g_m[k][...] = 0.0
         grads, _ = clip_by_global_norm({**g_m, **g_ro}, clip)
-        before = {k: model.params[k][..., -1].copy() for k in z_rows}
         opt.step(grads)
-        for k, old in before.items():  # the indicator's column moves z_lr_scale times as far
-            model.params[k][..., -1] = old + z_lr_scale * (model.params[k][..., -1] - old)
         history["loss"].append(loss)
         history["rate"].append(float(out.z[0].mean()))
-    model.gating = gating
     history["slope"] = slope
     return model, head, history
 
 
-def model_input(model, x):
-    """x, padded with zeros for a model trained with z_noise (its extra input is the noise)."""
-    pad = model.input_size - x.shape[-1]
-    return np.concatenate([x, np.zeros(x.shape[:-1] + (pad,))], axis=-1) if pad else x
-
-
-def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", readout="all",
-             lags=(1, 2), p_rule=0.8, tolerance=0):
+def evaluate(model, head, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum", p_rule=0.8,
+             tolerance=0):
     """On fresh sequences: (precision, recall, F1) of z^1 after the first burn_in steps
     (boundary_f1 with that tolerance), and the next-symbol cross-entropy over all steps."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
-    out, _ = model.forward(model_input(model, data.x), slope=slope)
-    loss = head.loss_and_grad(features(model, out, readout), data.target)[0]
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule)
+    out, _ = model.forward(data.x, slope=slope)
+    loss = head.loss_and_grad(model.concat_h(out.h), data.target)[0]
     return (*boundary_f1(out.z[0][burn_in:, :, 0], data.ends[burn_in:], tolerance), loss)
 
 
@@ -400,11 +296,11 @@ def mean_by_position(values, data, burn_in=5):
 
 
 def firing_by_position(model, slope, seed=123, batch=64, T=60, burn_in=5, rule="sum",
-                       lags=(1, 2), p_rule=0.8):
+                       p_rule=0.8):
     """Where z^1 fires: mean_by_position of z^1 > 0.5 on fresh sequences, the fraction of the
     steps at each (word's first symbol, position in the word) with z^1 = 1."""
-    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule, lags=lags)
-    z = model.forward(model_input(model, data.x), slope=slope)[0].z[0][..., 0] > 0.5
+    data = make_batch(np.random.default_rng(seed), batch, T, rule=rule, p_rule=p_rule)
+    z = model.forward(data.x, slope=slope)[0].z[0][..., 0] > 0.5
     return mean_by_position(z, data, burn_in)
 
 
@@ -425,34 +321,21 @@ def main(argv=None):
     parser.add_argument("--first-seed", type=int, default=0, help="seeds first..first+seeds-1")
     parser.add_argument("--updates", type=int, default=1500)
     parser.add_argument("--gating", default="discrete", choices=("soft", "discrete"))
-    parser.add_argument("--a0", type=float, default=0.2, help="initial slope of the schedule")
     parser.add_argument("--updates-per-epoch", type=float, default=300,
                         help="updates per slope-schedule epoch")
     parser.add_argument("--z-penalty", type=float, default=0.05)
     parser.add_argument("--hidden", type=int, nargs="+", default=(3, 16),
                         help="layer sizes; one size: a lone LSTM layer (no indicator)")
-    parser.add_argument("--readout", default="all", choices=READOUTS)
     parser.add_argument("--readout-hidden", type=int, default=32,
                         help="tanh units of the readout (0: linear)")
-    parser.add_argument("--z-bias", type=float, default=0.0, help="initial bias of s_z")
-    parser.add_argument("--soft-warmup", type=int, default=0,
-                        help="updates with soft gating before discrete (Departure, see train)")
     parser.add_argument("--penalty-warmup", type=int, default=0,
                         help="updates over which the firing cost ramps up linearly")
     parser.add_argument("--rule", default="sum", choices=RULES)
-    parser.add_argument("--lags", type=int, nargs="+", default=(1, 2),
-                        help="rule: w_n = sum of w_{n-k} over these k, mod 4")
     parser.add_argument("--p-rule", type=float, default=0.8, help="probability the rule holds")
     parser.add_argument("--penalty-start", type=int, default=0,
                         help="no firing cost before this update")
-    parser.add_argument("--random-z-warmup", type=int, default=0,
-                        help="updates with z^1 drawn at random (rate 0.5) instead of computed")
-    parser.add_argument("--z-noise", type=float, default=0.0,
-                        help="std of Gaussian noise added to s_z^1 in training (Departure)")
     parser.add_argument("--no-top-down", action="store_true",
                         help="hold U_td at 0: layer 1 never hears layer 2")
-    parser.add_argument("--z-lr-scale", type=float, default=1.0,
-                        help="the indicator's weight column moves this times as far per update")
     parser.add_argument("--lr", type=float, default=1e-2, help="Adam's learning rate")
     parser.add_argument("--lr-final", type=float, default=None,
                         help="decay the learning rate linearly to this over the run")
@@ -460,28 +343,23 @@ def main(argv=None):
         recipe = {k: v for k, v in ENDS_RECIPE.items() if k != "top_down"}
         parser.set_defaults(no_top_down=not ENDS_RECIPE["top_down"], **recipe)
     args = parser.parse_args(argv)
-    schedule = SlopeSchedule(a_max=5.0, rate=0.04, a_0=args.a0)
+    toy = dict(rule=args.rule, p_rule=args.p_rule)
     f1s, losses, start = [], [], time.perf_counter()
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         t0 = time.perf_counter()
-        model, head, hist = train(seed, args.updates, gating=args.gating, schedule=schedule,
+        model, head, hist = train(seed, args.updates, gating=args.gating,
                                   z_penalty=args.z_penalty, hidden_sizes=tuple(args.hidden),
-                                  readout=args.readout, readout_hidden=args.readout_hidden,
+                                  readout_hidden=args.readout_hidden,
                                   updates_per_epoch=args.updates_per_epoch,
-                                  rule=args.rule, lags=tuple(args.lags), z_bias=args.z_bias,
-                                  soft_warmup=args.soft_warmup,
-                                  penalty_warmup=args.penalty_warmup, p_rule=args.p_rule,
+                                  penalty_warmup=args.penalty_warmup,
                                   penalty_start=args.penalty_start,
-                                  random_z_warmup=args.random_z_warmup, z_noise=args.z_noise,
-                                  z_lr_scale=args.z_lr_scale, top_down=not args.no_top_down,
-                                  lr=args.lr, lr_final=args.lr_final, progress=False)
-        p, r, f1, loss = evaluate(model, head, hist["slope"], readout=args.readout,
-                                  rule=args.rule, lags=tuple(args.lags), p_rule=args.p_rule)
+                                  top_down=not args.no_top_down, lr=args.lr,
+                                  lr_final=args.lr_final, progress=False, **toy)
+        p, r, f1, loss = evaluate(model, head, hist["slope"], **toy)
         f1s.append(f1)
         losses.append(loss)
         if model.has_z(1):
-            where = firing_by_position(model, hist["slope"], rule=args.rule,
-                                       lags=tuple(args.lags), p_rule=args.p_rule)
+            where = firing_by_position(model, hist["slope"], **toy)
             print(f"seed {seed}: z^1 fires at (first symbol, position): "
                   + ", ".join(f"{k} {v:.2f}" for k, v in where.items()))
         print(f"seed {seed}: eval loss {loss:.3f}  precision {p:.3f}  recall {r:.3f}  "

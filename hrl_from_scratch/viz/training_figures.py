@@ -13,7 +13,7 @@ import numpy as np
 
 from hrl_from_scratch.agents.metrics import length_ratio
 from hrl_from_scratch.core.validate import check_array, check_int
-from hrl_from_scratch.viz.style import finish_axes, new_figure
+from hrl_from_scratch.viz.style import LEGEND_FONTSIZE, finish_axes, new_figure
 
 CRITIC_CURVES = {
     "q_error_targets": r"$|Q(s_t, a_t) - q^*_t|$, against the reverse targets (Fig. 32)",
@@ -62,10 +62,12 @@ def plot_length_ratio(history, title, compare=None, labels=("transferred", "from
         ratio = length_ratio(steps, oracle, clip)
         ax.plot(x, ratio, ".", color=color, alpha=0.25, markersize=3)
         ax.plot(x, running_mean(ratio, window), color=color,
-                label=f"{label}: mean of the last {window} episodes")
-    ax.axhline(1.0, color="k", linewidth=0.8, linestyle="--", label="optimal (ratio 1)")
+                label=f"{label}\n(mean of the last {window})")
+    ax.axhline(1.0, color="k", linewidth=0.8, linestyle="--", label="optimal")
     finish_axes(ax, title, EPISODES_LABEL, f"episode length / oracle length\n(clipped at {clip:g})",
-                legend_loc="upper right")
+                legend=False)
+    # beside the axes: the faint dots fill the whole plot area
+    ax.legend(fontsize=LEGEND_FONTSIZE, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 

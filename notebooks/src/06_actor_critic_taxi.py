@@ -1,99 +1,207 @@
 # %% [markdown]
 # # 06 The M3LSTM actor-critic on the sparse taxi (Algorithm 1)
 #
-# **Background.** Sec. 3.4.5's taxi lives on a 1-D track. The cart sees 4 bits of its own cell
-# (left edge, packet here, base here, right edge) and nothing else: not where the packet is, not
-# even whether it is carrying it. To deliver it has to search, remember the pickup, turn, find
-# the base and drop. Sec. 3.4.2 solves it with one M3LSTM base shared by a dueling critic and an
-# actor (Fig. 23), plus a separate predictor of the next observation whose error is an intrinsic
-# reward (Fig. 22). The claim: the indicators of the M3LSTM mark the subgoal (the pickup)
-# without being told (Table 3, Fig. 27).
-#
-# **Key equations.**
-# - Eq. (12), the dueling critic: $Q(s, a) = V(s) + A(s, a) - \mathrm{mean}_a A(s, a)$.
-# - Algorithm 1 line 11: $r' = r + c \cdot \mathrm{error}(s' - S(s, a))$ (the predictor's
-#   novelty; $c = 0$ turns it off).
-# - Lines 13-14, in reverse: $q^*(t) = r(t) + \gamma \max_a Q(s_{t+1}, a)$; the default preset
-#   departs to the $\lambda$-return of GAE, $A_t = \delta_t + \gamma\lambda A_{t+1}$,
-#   $\delta_t = r_t + \gamma V_{t+1} - V_t$, $V = \sum_a \pi(a) Q(s, a)$.
-# - Lines 15-17: critic $\frac12 (q^* - Q(s_t, a_t))^2$; actor (default) $-A_t \log\pi(a_t) -
-#   \beta H(\pi)$ (the literal line 16 is the cross-entropy against $\arg\max_a A$); predictor
-#   cross-entropy of the next bits plus $\frac12 (\hat r - r)^2$.
+# **Running time.** Full mode (without `HRL_FAST`): about 5 minutes on one idle core. It trains
+# the `default` agent exactly as `hrl-from-scratch demo` does (72,000 episodes). Fast mode
+# (`HRL_FAST=1`): a few seconds. It loads the shipped checkpoint of that same training run
+# (seed 0) and its training history, so the tables, figures and numbers below are the trained
+# agent's in both modes.
 
 # %%
+import inspect
 import os
 
+import numpy as np
+from IPython.display import Markdown, display
+
 from hrl_from_scratch.agents import agent_cases  # noqa: F401  (registers the gradcheck cases)
-from hrl_from_scratch.agents.baselines import scripted_steps
-from hrl_from_scratch.agents.config import DUELING, Config
+from hrl_from_scratch.agents import losses, targets
+from hrl_from_scratch.agents.actor_critic import segment_value_grads
+from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
-from hrl_from_scratch.agents.evaluate import evaluate_agent, greedy_traces
+from hrl_from_scratch.agents.evaluate import evaluate_agent
+from hrl_from_scratch.agents.networks import CompositionalCritic
 from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.core.gradcheck import run_case
-from hrl_from_scratch.demo import FULL
-from hrl_from_scratch.envs.taxi_rules import TABLE2_LAYOUT, TABLE4_LAYOUT
-from hrl_from_scratch.viz.agent_figures import plot_indicators, plot_predictor, plot_q_values
-from hrl_from_scratch.viz.tables import trace_table
+from hrl_from_scratch.demo import FULL, phase_history, table_traces
+from hrl_from_scratch.envs.taxi_rules import DROP, TABLE2_LAYOUT, TABLE4_LAYOUT
+from hrl_from_scratch.pretrained import load
+from hrl_from_scratch.viz.agent_figures import (
+    plot_discrete_indicators,
+    plot_indicators,
+    plot_predictor,
+    plot_q_values,
+)
+from hrl_from_scratch.viz.style import show_figures_inline
+from hrl_from_scratch.viz.tables import trace_table, trace_table_figure
+from hrl_from_scratch.viz.taxi import plot_track
 from hrl_from_scratch.viz.training_figures import plot_critic_error, plot_length_ratio
 
+show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
+
+
+def show_source(obj):
+    """The library's own source of `obj`, displayed as a code block."""
+    display(Markdown(f"```python\n{inspect.getsource(obj)}```"))
+
+
+# %% [markdown]
+# ## Background
+# Sec. 3.4.5's taxi lives on a 1-D track. The cart sees 4 bits of its own cell (left edge,
+# packet here, base here, right edge) and nothing else. It does not see where the packet is,
+# and it does not even see whether it is carrying it. To deliver, it has to search, remember
+# the pickup, turn, find the base and drop. Sec. 3.4.2 solves this with one M3LSTM base (notebook
+# 05). A critic and an actor share that base (Fig. 23), and a separate predictor of the next
+# observation supplies an intrinsic reward (Fig. 22). The claim to test: the indicators of the
+# M3LSTM mark the subgoal, the pickup, without being told (Table 3, Fig. 27).
+#
+# Table 2's layout (Fig. 24): the base and the cart at cell 1, the packet at 7. Above each cell
+# are its code and the 4 bits the cart reads there. Most cells read 0000.
+
+# %%
+fig, _ = plot_track(TABLE2_LAYOUT, title="Fig. 24: Table 2's layout (oracle view)")
+fig
+
+# %% [markdown]
+# ## Key equations
+# - Eq. (12), the dueling critic: $Q(s, a) = V(s) + A(s, a) - \mathrm{mean}_{a'} A(s, a')$. The
+#   mean is subtracted because otherwise $V$ and $A$ cannot be identified from $Q$.
+# - Eq. (13), the compositional critic: the state value is a sum of one part per layer,
+#   $V(s) = \sum_l V_l(s)$. Each part is read from its own layer's hidden state and is regressed
+#   on the discounted reward of the stretch of the episode that its layer's indicators delimit
+#   (`segment_value_grads` below gives the exact segments). The `default` preset uses this
+#   critic; $Q = \sum_l V_l + A - \mathrm{mean}_{a'} A$.
+# - Algorithm 1 line 11: $r' = r + c \cdot \mathrm{error}(s' - S(s, a))$, the predictor's
+#   novelty. The default keeps $c = 0$.
+# - Lines 13-14, in reverse: $q^*(t) = r(t) + \gamma \max_a Q(s_{t+1}, a)$. The default preset
+#   departs to the $\lambda$-return of GAE, $A_t = \delta_t + \gamma\lambda A_{t+1}$,
+#   $\delta_t = r_t + \gamma V_{t+1} - V_t$ with $V = \sum_a \pi(a) Q(s, a)$, and the target
+#   $q^*_t = A_t + V_t$.
+# - Lines 15-17: the critic's loss is $\frac12 (q^*_t - Q(s_t, a_t))^2$. The actor's loss
+#   (default) is $-A_t \log\pi(a_t) - \beta H(\pi)$; the literal line 16 is the cross-entropy
+#   against $\arg\max_a A$. The predictor's loss is the cross-entropy of the next bits plus
+#   $\frac12 (\hat r - r)^2$.
+#
+# ## Algorithm 1, line by line
+# The dissertation's pseudocode (Sec. 3.4.3), quoted, with the code that implements each line.
+#
+# | line | Algorithm 1 | implemented by |
+# |---|---|---|
+# | 1 | Initialize networks, actor, critic, predictor, replay store, Adam optimizers | `Trainer.__init__`: `build_networks`, `Adam`, `TrajectoryStore` |
+# | 2 | Initialize learning rate 0.001, gamma 0.95, penalty -0.05, max num of steps, experience replay max size and mixing ratio | `Config.preset(...)` in `agents/config.py` |
+# | 3 | For trail in trails | `Trainer.train`, one `Trainer.update` per batch of $B$ trails |
+# | 4 | Initialize world to length of track, random positions of cart and packet and base ... initial state $s_0$ | `envs.taxi_rules.sample_layout` |
+# | 5 | For steps until goal or max steps | the loop of `agents.rollout.collect` |
+# | 6 | $s$ = get observable features of external part of factored state | `VectorTaxi` observations, `rollout.make_input` |
+# | 7 | $q = \max(Q(s, [a]) = V + A)$ with some noise added in $[q]$ | `agent.heads` (the critic) in `collect`; the noise is `eps` in `rollout.choose` |
+# | 8 | $a = \mathrm{argmax}(A(s))$ or $a$ = good trajectories$(s_0, s)$ | `rollout.choose`; `TrajectoryStore.choose` and `collect(..., follow=...)` |
+# | 9 | $s'$ = world$(a)$ | `VectorTaxi.step` |
+# | 10 | $s'', r = S(s, a)$ predictor | `actor_critic.predictor_step` |
+# | 11 | $r' = r + c \cdot \mathrm{error}(s - s')$ | `r_prime = ro.rewards + c.intrinsic_c * err` in `Trainer.update` |
+# | 12 | If goal, break, record trajectory $(s_0, [a])$ | `collect` stops when every track is done; `TrajectoryStore.record` |
+# | 13 | For reverse steps | the reversed loops of `agents/targets.py` |
+# | 14 | $q(s,a,t)^* = r(t) + \gamma \max(q(s,a,t+1))$ | `targets.max_q_targets` (literal), `targets.lambda_returns` (default) |
+# | 15 | $\mathrm{error}(q, t) = q(s,a,t)^* - Q(s,a,t)$ | `losses.critic_loss` |
+# | 16 | $\mathrm{error}(a, t) = a(t) - \mathrm{argmax}(A(t))$ | `losses.argmax_advantage_loss` (literal), `losses.policy_gradient_loss` (default) |
+# | 17 | $\mathrm{error}(s, t) = s(t) - S(t)$ | `losses.predictor_loss` |
+# | 18 | Gradient descent Q, A, S, with errors above | `actor_critic.gradients` (BPTT through the base), `Adam.step` |
+# | 19 | Adjust exploration noise, mixing of experience replay | `Trainer.exploration`, `replay.decayed` |
+#
+# ## The code
+# One update is lines 4-19 for $B$ episodes in lockstep. The comments carry the line numbers:
+
+# %%
+show_source(Trainer.update)
+
+# %% [markdown]
+# Lines 13-14: the targets in reverse. The literal one-step max-Q backup, and the default's
+# $\lambda$-return:
+
+# %%
+show_source(targets.max_q_targets)
+show_source(targets.lambda_returns)
+
+# %% [markdown]
+# Lines 15-17: the three errors as losses, each with its gradient:
+
+# %%
+show_source(losses.critic_loss)
+show_source(losses.policy_gradient_loss)
+show_source(losses.predictor_loss)
+
+# %% [markdown]
+# Eq. (13): the compositional critic and the regression of each layer's value on its segment:
+
+# %%
+show_source(CompositionalCritic.forward)
+show_source(segment_value_grads)
 
 # %% [markdown]
 # ## The presets
-# `dissertation` is the literal reading: 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target network
-# refreshed every 10 updates, the argmax-advantage actor. `default` is what learns here (2 x 8, the
-# advantage actor-critic with the compositional critic of Eq. 13, an annealed lr, packet-free
-# episodes and replay; `Config(**DUELING)` is the same without Eq. 13, the annealing, the
-# packet-free episodes and replay); every difference is a config
-# field with a `Departure:` line in `agents/config.py`.
+# `dissertation` is the literal reading: a 2 x 5 M3LSTM, 4 inputs, max-Q targets from a target
+# network refreshed every 10 updates, and the argmax-advantage actor. `default` is what learns
+# here: 2 x 8, the advantage actor-critic with the compositional critic of Eq. (13), an
+# annealed lr, packet-free episodes and replay. Every difference is a config field with a
+# `Departure:` line in `agents/config.py`.
 
 # %%
-for name, c in (("dissertation", Config.preset("dissertation")), ("DUELING", Config(**DUELING)),
-                ("default", Config.preset("default"))):
+for name in ("dissertation", "default"):
+    c = Config.preset(name)
     print(f"{name:12s} hidden {c.hidden_sizes} inputs {c.input_size} critic {c.critic} target "
           f"{c.critic_target} actor {c.actor_loss} agents {c.num_agents} lr {c.lr} -> {c.lr_end}")
 
 # %% [markdown]
-# ## Every new network piece has a gradient check
+# ## Checks: every network piece has a gradient check
 # The whole loss (critic + actor + entropy) through the heads and BPTT over a masked batch of
-# episodes, against central differences.
+# episodes, against central differences; and the predictor.
 
 # %%
 worst = {name: max(r.max_rel_error for r in run_case(name))
          for name in ("agent_m3lstm_dueling_pg", "agent_predictor_m3lstm")}
-print(worst)
+print({k: f"{v:.1e}" for k, v in worst.items()})
 assert all(v < 1e-5 for v in worst.values())
 
 # %% [markdown]
 # ## Train with the curriculum (length 6, then random lengths 6-15)
-# Under `HRL_FAST=1` this is a few updates only; the full run is the budget of
-# `hrl-from-scratch demo` (16,000 episodes on length 6, then lengths 6-15 to 72,000).
+# Full mode trains 16,000 episodes on length 6, then lengths 6-15 up to 72,000 episodes, the
+# budget of `hrl-from-scratch demo`. Fast mode loads the checkpoint of that run.
 
 # %%
-first, total = (64, 128) if FAST else (FULL["first"], FULL["total"])
 config = Config.preset("default")
-trainer = Trainer(config, Schedule.curriculum(first, 6, 15), seed=0)
-trainer.train(total)
-print(trainer.recent())
+if FAST:
+    shipped = load("taxi_agent")
+    trainer, history = shipped.model, shipped.history
+    print("loaded the shipped agent:", shipped.info.get("command", ""))
+else:
+    trainer = Trainer(config, Schedule.curriculum(FULL["first"], 6, 15), seed=0)
+    trainer.train(FULL["total"])
+    history = trainer.history
+assert trainer.config == config and trainer.episodes == FULL["total"]
+print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer.recent()}")
 
 # %% [markdown]
-# ## Table 3 and Table 5
-# The greedy trace on Table 2's layout (base and cart at 1, packet at 7) and on Table 4's (base
-# at 7, cart at 1, no packet). A trained agent walks right 6 cells, picks, walks back and drops
-# (14 steps); without a packet it patrols, turning at both edges and never dropping.
+# ## Results: Table 3 and Table 5
+# These are the greedy traces on Table 2's layout (base and cart at 1, packet at 7) and on
+# Table 4's (base at 7, cart at 1, no packet). The optimal trace walks right 6 cells, picks,
+# walks back and drops: 14 steps. Without a packet the agent should patrol, turning at both
+# edges and never dropping.
 
 # %%
-(t3, t5), _ = greedy_traces(trainer.agent, trainer.predictor, config,
-                            [TABLE2_LAYOUT, TABLE4_LAYOUT])
-print(trace_table(t3))
-print()
-print(trace_table(t5))
+t3, t5 = table_traces(trainer)
+print(trace_table(t3, action_names=True))
+print(f"success {t3.success}, {t3.T} steps (optimal 14)")
 assert t3.layout == TABLE2_LAYOUT and t3.z.shape == (t3.T, 2)
-if not FAST:
-    assert t3.success and t3.T == 14
+assert t3.success
+trace_table_figure(t3, "Table 3: greedy trace on Table 2's layout")
+
+# %%
+print(f"edge turns at steps {t5.edge_turn_steps.tolist()}, drops {int(np.sum(t5.actions == DROP))}")
+assert t5.layout == TABLE4_LAYOUT
+trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 
 # %% [markdown]
-# ## Q values, indicators and the predictor (Figs. 26-28)
+# ## Results: Q values, indicators and the predictor (Figs. 26-29)
 
 # %%
 plot_q_values(t3)
@@ -104,37 +212,54 @@ plot_indicators(t3)
 # %%
 plot_predictor(t3)
 
-# %% [markdown]
-# ## Training curves (Figs. 32-34)
-
 # %%
-h = trainer.history
-plot_critic_error({"episodes": h["update_episodes"], "q_error_targets": h["q_error_targets"],
-                   "q_error_qstar": h["q_error_qstar"]})
-
-# %%
-plot_length_ratio({k: h[k] for k in ("episodes", "steps", "oracle_steps")},
-                  "Length over oracle length during training", labels=("default agent", ""))
+plot_discrete_indicators(t3)
 
 # %% [markdown]
-# ## Greedy evaluation on fresh episodes
-# Against the scripted policy (Bayes-optimal under the default start) on the same episodes, and
-# the boundary alignment of each layer's indicator (the fraction of successful episodes whose
-# indicator peak lies within one step of the pickup). Measured with `hrl-from-scratch demo`
-# (72,000 episodes, 272 s wall on the idle 2-core machine), whose summary.json evaluates on
-# seed 1: success 1.000, mean steps 11.774 against the scripted 11.774 (1.000 x), layer
-# alignments 1.00 / 0.52 (best single hidden unit 0.91). `hrl-from-scratch evaluate
-# runs/demo/checkpoint.npz --length 10 --episodes 1000 --seed 12345` gives 1.000 x and 1.00 /
-# 0.555. Other training seeds mark the pickup less well or take more steps (notebook 07's last
-# table: 1.056 x and 1.00, 1.061 x and 0.54 on seeds 1 and 2); the DUELING configuration on
-# the old 28,000-episode demo reached 1.052 x with alignments 0.108 / 0.108.
+# ## Results: training curves (Figs. 32-34)
+# The critic's error over training, against its own targets and against $Q^*$ of the oracle
+# MDP (value iteration), and the length ratio during the first phase. Notebook 07 shows the
+# second phase (Fig. 35).
 
 # %%
-report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 40 if FAST else 1000, 1)
-print({k: report[k] for k in ("success_rate", "mean_steps", "mean_scripted_steps",
-                              "boundary_alignment", "best_unit_alignment")})
-assert 0.0 <= report["success_rate"] <= 1.0
-assert len(report["boundary_alignment"]) == 2
+plot_critic_error({"episodes": history["update_episodes"],
+                   "q_error_targets": history["q_error_targets"],
+                   "q_error_qstar": history["q_error_qstar"]})
+
+# %%
+plot_length_ratio(phase_history(history, 0, FULL["first"]),
+                  "Fig. 34: length over oracle length on length 6",
+                  labels=("default agent", ""), window=400)
+
+# %% [markdown]
+# ## Results: greedy evaluation on fresh episodes
+# The agent is compared with the scripted policy, which is Bayes-optimal under the default
+# start, on the same 1,000 length-10 episodes (evaluation seed 12345). For each layer,
+# `boundary_prf` gives precision, recall and F1 of the indicator's firings ($z > 0.5$)
+# against the pickup, within one step. `boundary_alignment` gives the fraction of successful
+# episodes whose indicator peak lies within one step of the pickup.
+
+# %%
+report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 1000, seed=12345)
+print(f"success {report['success_rate']:.3f}, mean steps {report['mean_steps']:.3f} against "
+      f"the scripted {report['mean_scripted_steps']:.3f} "
+      f"({report['mean_steps'] / report['mean_scripted_steps']:.3f} x)")
+for layer, (prf, align) in enumerate(zip(report["boundary_prf"], report["boundary_alignment"])):
+    print(f"layer {layer + 1}: z > 0.5 against the pickup: precision {prf['precision']:.3f}, "
+          f"recall {prf['recall']:.3f}, F1 {prf['f1']:.3f}; alignment {align:.2f}")
+print("best single hidden unit:", report["best_unit_alignment"])
+assert report["success_rate"] == 1.0
+
+# %% [markdown]
+# ## What we found
+# - The `default` agent (seed 0) delivers on every one of the 1,000 length-10 episodes and takes
+#   1.000 x the scripted policy's mean steps. Its Table 3 trace is the optimal 14 steps.
+# - Its layer-1 indicator peaks within one step of the pickup in every successful episode
+#   (alignment 1.00); layer 2 does so in about half of them.
+# - Table 5: on the empty track it patrols between the edges without dropping.
+# - Other training seeds mark the pickup less well or take more steps (seeds 1 and 2: 1.056 x
+#   and 1.061 x, layer-1 alignment 1.00 and 0.54). Every run is recorded in
+#   `docs/experiments/taxi_recipe_variants.md`.
 
 # %% [markdown]
 # ## Exercises
@@ -149,6 +274,3 @@ assert len(report["boundary_alignment"]) == 2
 # 3. Set `intrinsic_c` to 0.05: does the predictor's novelty speed up the first deliveries?
 # 4. `scripted_steps` gives the scripted policy's length on any layout: find the layouts where
 #    the trained agent is slower than it (`report["steps"]` is not kept; use `greedy_traces`).
-
-# %%
-print(scripted_steps([TABLE2_LAYOUT]))

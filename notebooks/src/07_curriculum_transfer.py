@@ -1,316 +1,214 @@
 # %% [markdown]
-# # 07 Curriculum and transfer: length 6, then lengths 6-15; the flat baseline; Eq. (13)
+# # 07 Curriculum and transfer: length 6 first, then lengths 6-15
 #
-# **Background.** Sec. 3.4.5: "curriculum learning had to be employed. This means that first
-# shorter, simpler worlds need to be trained on before proceeding with larger and/or complex
-# worlds." Fig. 34 shows the first run on 6 cells, Fig. 35 the same weights moved to tracks of
-# up to 15 cells. The discussion claims "faster adaptation to the larger worlds". Here the claim
-# is measured: episodes (all agents) until 95% training success on random lengths 6-15, from
-# the length-6 model against from scratch.
-#
-# Two comparisons follow on the same trainer: the flat LSTM baseline (no indicators, about the
-# same number of weights) and the compositional critic of Eq. (13),
-# $V^s = \sum_l V^s_l$ with each $V_l$ regressed on the discounted reward inside its own
-# layer's indicator-delimited segments, against the plain dueling critic of Eq. (12).
+# **Running time.** Full mode (without `HRL_FAST`): about 15 minutes on a 2-core machine (it
+# trains the `default` agent with the curriculum, about 5 minutes, a second agent from scratch
+# on lengths 6-15, about 5 minutes, and the flat baseline, about 2 minutes). Fast mode
+# (`HRL_FAST=1`): a few seconds; it loads the shipped agent, its length-6 parent and their
+# training histories instead of training them, and labels every number that differs from the
+# full run.
 
 # %%
+import copy
+import inspect
 import os
 
 import numpy as np
+from IPython.display import Markdown, display
 
-from hrl_from_scratch.agents.config import DUELING, Config
+from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent
 from hrl_from_scratch.agents.networks import flat_params
 from hrl_from_scratch.agents.trainer import Trainer
-from hrl_from_scratch.agents.transfer import transfer_experiment
+from hrl_from_scratch.agents.transfer import episodes_to_success
+from hrl_from_scratch.demo import FULL, phase_history
+from hrl_from_scratch.pretrained import load, names
+from hrl_from_scratch.viz.style import show_figures_inline
 from hrl_from_scratch.viz.training_figures import plot_length_ratio
 
+show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-# The transfer and baseline runs below were measured with the DUELING configuration (2 x 8, the
-# dueling critic of Eq. 12, a fixed lr: the default up to the 28,000-episode demo); the default
-# now adds the compositional critic and the annealing of the last section.
-config = Config(**DUELING)
+FAST_NOTE = "  [fast mode: differs from the full run]" if FAST else ""
+
+
+def show_source(obj):
+    """The library's own source of `obj`, displayed as a code block."""
+    display(Markdown(f"```python\n{inspect.getsource(obj)}```"))
+
 
 # %% [markdown]
-# ## The schedule
-# A `Schedule` is a list of phases (episodes, min length, max length); each batch draws its
-# track lengths uniformly from the current phase.
+# ## Background
+# Sec. 3.4.5: "curriculum learning had to be employed. This means that first shorter, simpler
+# worlds need to be trained on before proceeding with larger and/or complex worlds." The taxi of
+# notebook 06 sees 4 bits of its own cell and nothing else, and it is rewarded only when it
+# delivers. On a long track a random policy almost never delivers, so there is almost nothing to
+# learn from. On 6 cells it delivers often enough. Fig. 34 shows the first run on 6 cells;
+# Fig. 35 shows the same weights moved to tracks of up to 15 cells. The discussion claims "faster
+# adaptation to the larger worlds". This notebook measures that claim with the `default` agent
+# of notebook 06. It counts the episodes needed to reach 95% training success on random lengths
+# 6-15, starting from the length-6 model and starting from scratch. Then it asks whether the
+# hierarchy is what made it work, using a flat LSTM of the same size.
+#
+# ## Key definitions
+# - A **schedule** is a list of phases $(n_k, L^{min}_k, L^{max}_k)$. Each batch of $B$ episodes
+#   draws its track lengths uniformly from the phase it falls in. The `default` curriculum is
+#   16,000 episodes on $L = 6$, then $L \sim U\{6, \dots, 15\}$ up to 72,000 episodes in all.
+# - **Episodes to target**: the smallest number of episodes $n$ after which the success rate
+#   of the last $W = 400$ training episodes is at least 0.95. The exploration of that moment
+#   stays on. Episodes are counted over all $B$ agents, as the dissertation counts them.
+# - **Length ratio** (Figs. 34-35): episode length over the oracle's shortest length (the
+#   oracle knows where the packet is), clipped at 2. A ratio of 1 is optimal. The
+#   Bayes-optimal policy that does not know where the packet is searches, so it stays above 1.
+
+# %% [markdown]
+# ## The code
+# The schedule draws the lengths of each batch. The trainer asks it at every update, so moving
+# a model to longer tracks only means giving it a new schedule:
 
 # %%
-schedule = Schedule.parse("6:16000,6-15")
+show_source(Schedule.lengths)
+show_source(episodes_to_success)
+
+# %% [markdown]
+# ## Checks
+
+# %%
+schedule = Schedule.curriculum(FULL["first"], 6, 15)
 rng = np.random.default_rng(0)
-print(schedule, schedule.lengths(0, 8, rng), schedule.lengths(20_000, 8, rng))
 assert set(schedule.lengths(0, 100, rng)) == {6}
+assert set(schedule.lengths(FULL["first"], 1000, rng)) == set(range(6, 16))
+print(schedule, "first batch:", schedule.lengths(0, 8, rng),
+      " after 16,000 episodes:", schedule.lengths(20_000, 8, rng))
+
+
+def episodes_to_target(history, start=0, end=np.inf, target=0.95, window=400):
+    """Episodes after `start` (up to `end`) until the last `window` training episodes reach
+    `target` success (the measure of episodes_to_success, read from a stored history); None if
+    never."""
+    ep = np.asarray(history["episodes"])
+    keep = (ep > start) & (ep <= end)
+    ep, ok = ep[keep] - start, np.asarray(history["success"], float)[keep]
+    if len(ok) < window:
+        return None
+    rate = np.convolve(ok, np.ones(window) / window, mode="valid")  # rate[i]: episodes i..i+W-1
+    hit = np.flatnonzero(rate >= target)
+    return int(ep[hit[0] + window - 1]) if hit.size else None
+
+
+toy = {"episodes": np.arange(1, 1001), "success": np.arange(1, 1001) > 500}
+assert episodes_to_target(toy, window=100) == 595  # 95 of the last 100 first at episode 595
+assert episodes_to_target(toy, start=600, window=100) == 100
+assert episodes_to_target({"episodes": [1, 2], "success": [1, 1]}) is None
 
 # %% [markdown]
-# ## Transfer against from scratch
-# Measured with `python tools/transfer_experiment.py --preset dueling --seeds 0 1 2
-# --first-budget 30000 --budget 40000` at commit ad49097, when DUELING was the default (29 min
-# on the loaded 2-core machine):
-# episodes to 95% on lengths 6-15 after the length-6 phase 1824, 544, 448 (median 544); from scratch
-# 36544, not reached in 40000, 26304 (median 36544). The length-6 phase itself took 25344, 17824,
-# 19360 episodes, so even counting it the curriculum reaches the target first (median 19808 against
-# 36544).
-# With the current default (`python tools/transfer_experiment.py --preset default --seeds S
-# --first-budget 30000 --budget 40000`, one process per seed, 447-528 s each): after the length-6
-# phase (15456, 24608, 16192 episodes) 1024, 1216, 9824 (median 1216); from scratch 32672, 32608,
-# 36640 (median 32672): ratio 0.037.
+# ## Train with the curriculum, and from scratch
+# Full mode trains the `default` preset with seed 0 as `hrl-from-scratch demo` does: 16,000
+# episodes on length 6, then lengths 6-15 up to 72,000. The model at 16,000 episodes is kept as
+# the length-6 parent. A second agent with the same seed trains from scratch on lengths 6-15
+# for the same 56,000 episodes. Fast mode loads the shipped checkpoints of the same runs.
 
 # %%
-first_budget, budget, seeds = (64, 64, [0]) if FAST else (30_000, 40_000, [0, 1, 2])
-results = [transfer_experiment(config, s, first_budget, budget) for s in seeds]
-for r in results:
-    print({k: r[k] for k in ("seed", "first_phase", "transferred", "scratch")})
+config = Config.preset("default")
+FIRST, TOTAL = FULL["first"], FULL["total"]
+SCRATCH = TOTAL - FIRST
+if FAST:
+    shipped = load("taxi_agent")
+    trainer, history = shipped.model, shipped.history
+    parent = load("taxi_agent_length6").model
+    print("loaded the shipped agent:", shipped.info.get("command", ""))
+else:
+    trainer = Trainer(config, schedule, seed=0)
+    trainer.train(FIRST, progress=False)
+    parent = copy.deepcopy(trainer)  # the length-6 model, before any longer track
+    trainer.train(TOTAL, progress=False)
+    history = trainer.history
+assert trainer.config == config and trainer.episodes == TOTAL
+assert parent.episodes == FIRST
 
-
-def median(values):
-    done = [v for v in values if v is not None]
-    return float(np.median(done)) if len(done) == len(values) else None
-
-
-print("median episodes to 95%: transferred", median([r["transferred"] for r in results]),
-      "scratch", median([r["scratch"] for r in results]))
+if FAST and "taxi_scratch" in names():
+    scratch_history = load("taxi_scratch").history
+    scratch_note = ""
+else:
+    scratch = Trainer(config, Schedule.fixed(6, 15), seed=0)
+    scratch.train(128 if FAST else SCRATCH, progress=False)
+    scratch_history = scratch.history
+    scratch_note = FAST_NOTE and "  [fast mode: 128 episodes from scratch, not 56,000]"
 
 # %% [markdown]
-# ## Fig. 35: the 6-15 phase, transferred beside from scratch
+# ## Results: Fig. 34, the first phase on length 6
 
 # %%
-r = results[0]
-
-
-def phase(history, after):
-    ep = np.array(history["episodes"])
-    keep = ep > after
-    return {"episodes": ep[keep] - after,
-            **{k: np.array(history[k])[keep] for k in ("steps", "oracle_steps")}}
-
-
-plot_length_ratio(phase(r["history_transferred"], r["switch"]),
-                  "Lengths 6-15: transferred vs from scratch (Fig. 35)",
-                  compare=phase(r["history_scratch"], 0), window=50 if FAST else 400)
+plot_length_ratio(phase_history(history, 0, FIRST),
+                  "Fig. 34: length over oracle length, first phase (length 6)",
+                  labels=("default agent, length 6", ""), window=400)
 
 # %% [markdown]
-# ## The flat baseline and the compositional critic
-# One LSTM layer of 15 units has about as many weights as the 2 x 8 M3LSTM (both with the
-# previous action and reward as inputs). Counted with `flat_params(agent.parts)` on the
-# `default` preset: the M3LSTM actor-critic has 1,573 weights (base 1,419; the compositional
-# critic 86, two value heads of 8 + 1 and the advantage stream 16 x 4 + 4; actor 68), the flat
-# LSTM 1,644 with 15 units (base 1,500, critic 80, actor 64) and 1,479 with 14, so 15 units is
-# the closer budget (+4.5% against -6.0%); the predictors have 1,471 and 1,520. For one LSTM
-# layer the compositional critic is one value head plus the advantage stream, as many weights
-# as the dueling head (5 H + 5), and Eq. (13) reduces to one segment per episode: V_1 is
-# regressed on the discounted return of the whole episode (the `Departure:` line of
-# `actor_critic.segment_value_grads`). Same curriculum, same budget; greedy evaluation on
-# length 10. The flat network has no indicator, so its number beside the M3LSTM's layers is
-# its best single hidden unit on the same alignment measure (`best_unit_alignment` of
-# `evaluate`, which reports it for the M3LSTM's 16 hidden units too).
-#
-# With the `default` recipe, measured with `hrl-from-scratch train --preset default --arch lstm
-# --hidden 15 --schedule 6:16000,6-15 --episodes 72000 --seed S --out DIR` (the plain dueling
-# critic: the same plus `--set critic='"dueling"'`) and `hrl-from-scratch evaluate
-# DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345 --json`. The steps ratio is
-# `mean_steps` over `mean_scripted_steps` (as in the tables below); in brackets the per-episode
-# mean `mean_ratio_to_scripted`. The M3LSTM rows are the `default` preset (`--preset default`
-# without `--arch`; on seed 0 the demo's checkpoint evaluates to the same JSON). Flat runs took
-# 107-113 s of CPU each, the M3LSTM 265-281 s (loaded 2-core machine).
-#
-# | network | seed | success | steps ratio | best single unit (index) | best layer's alignment |
-# |---|---|---|---|---|---|
-# | flat LSTM 15, compositional critic (`default`) | 0 | 1.000 | 1.042 (1.028) | 0.90 (2) | - |
-# | the same | 1 | 1.000 | 1.036 (1.024) | 0.94 (12) | - |
-# | the same | 2 | 1.000 | **1.000** (1.000) | **1.00** (0) | - |
-# | flat LSTM 15, dueling critic | 0 | 1.000 | 1.018 (1.011) | 0.90 (2) | - |
-# | the same | 1 | 1.000 | 1.036 (1.024) | **1.00** (0) | - |
-# | the same | 2 | 1.000 | 1.027 (1.017) | **1.00** (6) | - |
-# | M3LSTM 2 x 8 (`default`) | 0 | 1.000 | **1.000** (1.000) | 0.88 (4) | **1.00** (layer 1) |
-# | the same | 1 | 1.000 | 1.056 (1.036) | **1.00** (2) | **1.00** (layer 1) |
-# | the same | 2 | 1.000 | 1.061 (1.039) | **1.00** (9) | 0.58 (layer 2) |
-#
-# On the default recipe the flat baseline meets the steps target on every seed (the M3LSTM on
-# seed 0 only), and some single unit of every network, flat or not, peaks within one step of
-# the pickup in at least 0.88 of the episodes: the best-unit measure does not tell the two
-# apart. What the flat network lacks is a named signal: the M3LSTM's indicator is one
-# designated unit per layer, and the best of 15 or 16 units is chosen after the fact on the
-# evaluation episodes themselves. Table 3's optimal trace comes out of every one of these
-# checkpoints; on Table 4's layout (`demo.table_traces`) the flat LSTM turns at both edges and
-# drops 0 times except the dueling seed 2 (3 drops), but it tries to pick on the empty cells
-# (12, 1 and 0 picks on seeds 0-2 with the compositional critic).
-#
-# Earlier, with DUELING (`--preset dueling` on the command line), measured with
-# `hrl-from-scratch train --schedule 6:16000,6-15 --agents 32 --seed 0 ...` and
-# `hrl-from-scratch evaluate CHECKPOINT --length 10 --episodes 1000 --seed 1`: the dueling
-# M3LSTM (44,000 episodes) 100% success, 1.052 x the scripted mean steps, layer alignments
-# 0.108 / 0.22; the compositional critic (`--set critic='"compositional"'`, 28,000 episodes)
-# 100%, 1.149 x, layer alignments 0.94 / 0.108 (at 44,000 episodes: 1.064 x, 0.81 / 0.378);
-# the flat LSTM of 15 units (`--preset dueling --arch lstm --hidden 15`, 44,000 episodes) 100%,
-# 1.200 x, best unit 0.969. The code cell below reruns that DUELING comparison on 28,000
-# episodes.
+# ## Results: Fig. 35, lengths 6-15, transferred beside from scratch
+# Both curves start at episode 0 of their 6-15 training.
 
 # %%
-first, total = (64, 128) if FAST else (16_000, 28_000)
-variants = {
-    "m3lstm 2x8, dueling (Eq. 12)": config,
-    "m3lstm 2x8, compositional (Eq. 13)": config.replace(critic="compositional"),
-    "flat lstm 15": config.replace(arch="lstm", hidden_sizes=(15,)),
-}
-rows = {}
-for name, cfg in variants.items():
-    tr = Trainer(cfg, Schedule.curriculum(first, 6, 15), seed=0).train(total, progress=False)
-    rep = evaluate_agent(tr.agent, tr.predictor, cfg, 10, 40 if FAST else 1000, seed=1)
-    n_weights = sum(v.size for v in flat_params(tr.agent.parts).values())
-    rows[name] = (n_weights, rep["success_rate"], rep["mean_ratio_to_scripted"],
-                  rep["boundary_alignment"], rep["best_unit_alignment"])
-for name, row in rows.items():
-    print(f"{name:36s} weights {row[0]:5d} success {row[1]:.3f} ratio {row[2]:.3f} "
-          f"layers {row[3]} best unit {row[4]}")
-assert all(0.0 <= row[1] <= 1.0 for row in rows.values())
+after = phase_history(history, FIRST, np.inf)
+after["episodes"] = after["episodes"] - FIRST
+plot_length_ratio(after, "Fig. 35: lengths 6-15, the length-6 model against from scratch",
+                  compare=phase_history(scratch_history, 0, np.inf),
+                  labels=("transferred from length 6", "from scratch"), window=400)
+
+# %%
+moved = episodes_to_target(history, start=FIRST)
+fresh = episodes_to_target(scratch_history)
+first = episodes_to_target(history, end=FIRST)
+print(f"episodes to 95% on lengths 6-15: transferred {moved}, from scratch {fresh}"
+      f"{scratch_note} (None: not reached)")
+print(f"episodes to 95% on length 6 in the first phase: {first}")
 
 # %% [markdown]
-# ## Subgoal discovery over training seeds, and discrete gating
-# The `subgoal` preset (the compositional critic, exploration down to 0.01, the lr annealed
-# from 3e-3 to 3e-4 after 36,000 episodes), measured with `hrl-from-scratch train --preset
-# subgoal --schedule 6:16000,6-15 --agents 32 --episodes 90000 --seed S --out DIR` and
-# `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345
-# --json`, all at 100% success:
-#
-# | training seed | mean steps / scripted | boundary alignment, layer 1 / layer 2 |
-# |---|---|---|
-# | 0 | 1.020 | 0.79 / - (best layer 1) |
-# | 1 | 1.029 | **1.00** / 0.11 |
-# | 2 | 1.036 | 0.34 / 0.11 |
-#
-# The steps target holds on every seed; the alignment target (>= 0.9) only on seed 1, so the
-# median over seeds is 0.79. Seed 2's layer-1 indicator codes a level (near 1 at the start and
-# after the pickup, lower while searching) rather than a spike, and its largest departure from
-# the median falls in the search. Variants tried (each a Config field: the predictor's
-# intrinsic reward `intrinsic_c=0.05`, `z_penalty=0.003`, `lr=0.01` decayed from 16,000
-# episodes, `lr=0.006` likewise, `lr=0.01` falling to 1e-3 over episodes 8,000-32,000) did not
-# make the alignment robust: the high learning rate marks the pickup on layer 2 of seed 2
-# (alignment 1.00 at 1.057 x) but collapses seed 0 to 24% success, and seed 0 ends at 0.79 with
-# every variant above that trains it to the end (its misses are the episodes with the packet
-# between the base and the first edge, where the agent picks up and drives on to the edge).
-# Closest: 64 agents with `lr=0.01` decayed from 16,000 episodes (`--agents 64 --set lr=0.01
-# --set lr_decay_start=16000 --set lr_decay_episodes=74000`, about 270-315 s of training each,
-# measured on evaluation seeds 777 / 778): seed 0 1.018 x, best layer 0.905 / 0.888 (layer 1);
-# seed 1 1.037 / 1.045 x, 0.12 / 0.11; seed 2 1.037 / 1.045 x, 1.00 / 1.00 (layer 2); seed 3
-# 1.074 / 1.076 x, 0.32 / 0.33. The median over seeds 0-2 sits at the threshold, seed 1 briefly
-# collapsed to 17% training success and seed 3 misses both targets, so it is not adopted.
-# With 128 agents (the same arguments, `--agents 128`, 150-160 s each): seed 0 1.028 / 1.037 x,
-# 1.00 / 1.00 (layer 1); seed 1 1.037 / 1.045 x, 0.12 / 0.11; seed 2 1.037 / 1.045 x,
-# 0.885 / 0.905 (layer 1): the same pattern, seed 1 fails. With 128 agents and the whole
-# schedule doubled (`--schedule 6:32000,6-15 --episodes 180000 --set lr_decay_start=32000
-# --set lr_decay_episodes=148000 --set eps_decay_episodes=60000`, 275-330 s each): best layer
-# 0.29, 0.22, 0.79 on seeds 0, 1, 2 (evaluation seed 777; 1.020 / 1.055 / 1.055 x), worse.
-#
-# Discrete gating with the `default` recipe, measured with `hrl-from-scratch train --preset
-# default --gating discrete --set slope_end=5.0 --set slope_anneal_episodes=60000 --schedule
-# 6:16000,6-15 --episodes 72000 --seed S --out DIR` (the slope annealed from 1 to 5 over 60,000
-# episodes; 266-279 s of CPU each, loaded machine) and `hrl-from-scratch evaluate
-# DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345 --json`. Precision / recall / F1
-# score every step with z > 0.5 against the pickup step, one-to-one within one step, pooled over
-# the episodes (`boundary_prf`); the firing rates are the share of edge turns and base passes
-# with a firing step within one step (`firing_rates`); steps ratio as in the tables above.
-#
-# | seed | success | steps ratio | alignment layer 1 / 2 | P / R / F1 layer 1 | P / R / F1 layer 2 | fires at edge turns, layer 1 / 2 | at base passes, layer 1 / 2 |
-# |---|---|---|---|---|---|---|---|
-# | 0 | 1.000 | **1.000** | 0.11 / 0.11 | 0.211 / 1.000 / 0.349 | 0.163 / 1.000 / 0.280 | 0.78 / 0.49 | 0.44 / 1.00 |
-# | 1 | 0.954 | 1.286 | 0.12 / 0.00 | 0.088 / 1.000 / 0.163 | - / 0.000 / - (never fires) | 0.92 / 0.00 | 0.31 / 0.00 |
-# | 2 | 1.000 | 1.018 | 0.11 / 0.12 | 0.198 / 0.919 / 0.326 | 0.143 / 0.230 / 0.176 | 0.32 / 0.49 | 0.00 / 0.00 |
-#
-# The best single hidden unit of each of the three agents reaches 1.00. The discrete
-# indicators code levels, not spikes: on seed 0, layer 2 is on for most steps before the
-# pickup and never from the pickup on (in all 1,000 episodes), and layer 1 switches on at the
-# pickup and stays on (after one step off) while the packet is carried, so layer 1 fires on 40%
-# of all steps (layer 2 on 52%). The alignment measure does not fit such a binary level: in
-# 79% of seed 0's episodes layer 1 is on for exactly half the steps (the way back is as long as
-# the way out), its median is 0.5, every step departs from it equally and `peak_step` takes
-# step 0, which gives the alignment of 0.11. Counting only the first step of each firing run
-# (`boundary_prf(..., onsets=True)`, not printed by `evaluate`), layer 1's precision / recall /
-# F1 are 0.453 / 1.000 / 0.623 on seed 0, 0.459 / 0.555 / 0.502 on seed 1 and 0.346 / 0.576 /
-# 0.432 on seed 2; its first onset lies within one step of the pickup in 0.79, 0.36 and 0.23
-# of the successful episodes (on seed 0 the other 0.21 are the episodes with the packet behind
-# the base, an edge turn before the pickup; in 113 of those 209 it first fires within one step
-# of that turn). Seed 1's layer-2 indicator never fires and the agent stays below the success
-# target. On Table 4's layout (`demo.table_traces`) the greedy traces turn at both edges; seed
-# 0 drops once (at the base), seeds 1 and 2 never.
-#
-# Earlier, with the `subgoal` preset (`--preset subgoal --gating discrete --set slope_end=5.0
-# --set slope_anneal_episodes=60000`, seed 0, 90,000 episodes, evaluated on seed 12345): 100%
-# success, 1.036 x; alignment 0.11 / 0.04; thresholded boundaries against the pickup (tolerance
-# one step) precision 0.056, recall 0.24, F1 0.090 for layer 1 and 0.044 / 0.036 / 0.039 for
-# layer 2. Layer 1 fired at every base pass (rate 1.00), at 19% of edge turns and on 48% of
-# other steps; layer 2 never at edge turns or base passes and on 10% of other steps (mostly the
-# final approach to the base). Both discrete indicators fired at step 0, which was their
-# largest departure from the median. The best single hidden unit of the same agent reached
-# 0.96.
+# ## What the length-6 model already knows
+# The length-6 parent has never seen a track longer than 6 cells. Evaluate it and the final
+# agent greedily on 1,000 fresh length-10 episodes (evaluation seed 12345, as the README uses).
+
+# %%
+for name, run in (("length-6 parent", parent), ("after lengths 6-15", trainer)):
+    rep = evaluate_agent(run.agent, run.predictor, config, 10, 1000, seed=12345)
+    print(f"{name:20s} success {rep['success_rate']:.3f}  mean steps {rep['mean_steps']:.2f} "
+          f"(scripted {rep['mean_scripted_steps']:.2f})")
+final = rep
 
 # %% [markdown]
-# ## The compositional preset on the demo's budget, its variants, and the default
-# The `compositional` preset is the subgoal recipe fitted to the 72,000 episodes of
-# `hrl-from-scratch demo` (the lr annealed over episodes 30,000-72,000). Measured with
-# `hrl-from-scratch train --preset compositional --schedule 6:16000,6-15 --agents 32 --episodes
-# 72000 --seed S --out DIR [--set ...]` and
-# `hrl-from-scratch evaluate DIR/checkpoint.npz --length 10 --episodes 1000 --seed 12345
-# --json`. The steps ratio is mean steps over the scripted policy's mean steps; CPU seconds of
-# training on the loaded 2-core machine (`/usr/bin/time -v`). Replay (R) is `--set
-# replay_start=0.25 --set replay_decay_episodes=60000`; P is `--set p_no_packet=0.1`. The
-# compositional seeds 0-2 (and the `top_indicator`, `--hidden` rows) ran as `--preset subgoal
-# --set lr_decay_start=30000 --set lr_decay_episodes=42000`, the same configuration. The
-# `default` preset is compositional + P + R (its rows are the last three).
-#
-# | variant (`--set`) | seed | success | steps ratio | alignment layer 1 / 2 | CPU s |
-# |---|---|---|---|---|---|
-# | compositional | 0 | 1.000 | 1.036 | 0.88 / 0.74 | 191 |
-# | compositional | 1 | 1.000 | 1.027 | **1.00** / 0.00 | 211 |
-# | compositional | 2 | 1.000 | 1.033 | 0.22 / 0.23 | 286 |
-# | compositional | 3 | 1.000 | 1.018 | 0.32 / 0.24 | 226 |
-# | compositional | 4 | 1.000 | 1.000 | 0.30 / 0.55 | 215 |
-# | `z_bias=-0.5` | 0 | 1.000 | 1.000 | **0.90** / 0.11 | 194 |
-# | `z_bias=-0.5` | 1 | 1.000 | 1.019 | 0.11 / 0.11 | 206 |
-# | `z_bias=-0.5` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 298 |
-# | `z_bias=-0.5`, `entropy_coef=0.02` | 2 | 0.791 | 1.371 | 0.44 / 0.14 | 300 |
-# | `z_bias=-0.5`, replay (R) | 0 | 1.000 | 1.000 | **1.00** / 0.32 | 197 |
-# | the same | 1 | 1.000 | 1.044 | 0.23 / 0.68 | 227 |
-# | the same | 2 | 1.000 | 1.018 | 0.00 / 0.23 | 206 |
-# | the same | 3 | 1.000 | 1.000 | 0.32 / 0.00 | 194 |
-# | replay (R) | 0 | 1.000 | 1.000 | **0.90** / 0.44 | 184 |
-# | the same | 2 | 1.000 | 1.051 | 0.09 / 0.67 | 195 |
-# | `top_indicator=false` (no z on the top layer) | 0 | 1.000 | 1.054 | 0.27 / - | 201 |
-# | the same | 1 | 0.791 | 1.371 | 0.86 / - | 292 |
-# | `--hidden 4,8` (a smaller layer 1) | 0 | 1.000 | 1.049 | 0.40 / 0.44 | 214 |
-# | P | 0 | 1.000 | 1.036 | **1.00** / 0.40 | 274 |
-# | the same | 1 | 1.000 | 1.054 | **1.00** / 0.63 | 284 |
-# | the same | 2 | 0.791 | 1.371 | 0.33 / 0.86 | 302 |
-# | P, R decayed over 40k | 0 | 1.000 | 1.000 | **1.00** / 1.00 | 268 |
-# | the same | 1 | 1.000 | 1.031 | 0.88 / 0.00 | 275 |
-# | the same | 2 | 1.000 | 1.064 | 0.66 / 0.35 | 276 |
-# | P, R (the `default` preset) | 0 | 1.000 | **1.000** | **1.00** / 0.56 | 274 |
-# | the same | 1 | 1.000 | 1.056 | **1.00** / 0.11 | 281 |
-# | the same | 2 | 1.000 | 1.061 | 0.54 / 0.58 | 277 |
-#
-# The steps target holds for the default on every seed; training seed 2 sits on the 79%
-# plateau (the packet behind the base) until about 56,000 episodes and leaves it while the lr
-# anneals. Two of the variants fall into that plateau for good (success 0.791); experience
-# replay (Algorithm 1 line 8) gets seed 2 of `z_bias=-0.5` out of it. The alignment target is
-# met on one training seed of each variant and never on most: the layer-1 indicator learns a
-# level per phase (first sweep, search back, carrying) rather than a spike, and the largest
-# departure from its median falls on the pickup, the first edge turn or the first steps of
-# the episode depending on the seed. The default keeps the highest median over seeds 0-2
-# (0.88; 0.55 over seeds 0-4). Table 5's patrol (both edges, no drop) is also seed-dependent:
-# the default's greedy trace on Table 4's layout drops at the base 2, 0, 1, 0, 1 times on
-# seeds 0-4 (the demo's seed 0 included); `z_bias=-0.5` with replay 0, 2, 1, 0 times on seeds
-# 0-3. That variant's seed 0 meets every target (1.000 x, alignment 1.00, no drop), but over
-# seeds it is no better.
-#
-# Packet-free training episodes (P) are what Table 5 asks about: an agent that never met an
-# empty track has no reason to patrol it. With P and replay (the `default` preset) the greedy
-# trace on Table 4's layout drops 0 times on all three seeds, the layer-1 indicator marks the
-# pickup on two of three (1.00, 1.00, 0.54; evaluation seed 777 within 0.002), and the steps
-# target holds on seed 0 only (1.000, 1.056, 1.061): the first variant to mark the subgoal on
-# most seeds, paid for with about 0.03 x of steps on two of them. P alone leaves seed 2 on the
-# 79% plateau; replay decayed faster (40k) marks the pickup on one seed and drops 19 times on
-# seed 0. The evaluations on Table 4's layout come from `demo.table_traces` on each checkpoint.
+# ## The flat baseline: is the hierarchy what makes it work?
+# One LSTM layer of 15 units has about as many weights as the 2 x 8 M3LSTM. Both networks get
+# the previous action and reward as inputs. Same recipe, same curriculum, same budget. The flat
+# network has no indicator. Its closest number is the best single hidden unit on the same
+# pickup-alignment measure (`best_unit_alignment`).
+
+# %%
+flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
+flat = Trainer(flat_config, schedule, seed=0)
+for name, run in (("M3LSTM 2 x 8", trainer), ("flat LSTM 15", flat)):
+    print(f"{name:14s} {sum(v.size for v in flat_params(run.agent.parts).values()):5d} weights")
+flat.train(128 if FAST else TOTAL, progress=False)
+flat_rep = evaluate_agent(flat.agent, flat.predictor, flat_config, 10, 1000, seed=12345)
+for name, rep, note in (("M3LSTM 2 x 8", final, ""), ("flat LSTM 15", flat_rep,
+                        FAST_NOTE and "  [fast mode: 128 episodes, not 72,000]")):
+    print(f"{name:14s} success {rep['success_rate']:.3f}  steps / scripted "
+          f"{rep['mean_steps'] / rep['mean_scripted_steps']:.3f}  best unit "
+          f"{rep['best_unit_alignment']}{note}")
+assert 0.0 <= flat_rep["success_rate"] <= 1.0
+
+# %% [markdown]
+# ## What we found
+# - The curriculum transfers. On seed 0 (the cells above) the length-6 model reaches 95% on
+#   lengths 6-15 much sooner than a fresh agent. Over three seeds, with
+#   `tools/transfer_experiment.py --preset default`, it needs 1216 episodes (median) against
+#   32672 from scratch, a ratio of 0.037. The curriculum wins even with its length-6 phase
+#   counted (median 25824).
+# - The flat LSTM of 15 units (1,644 weights against 1,573) also solves the taxi. Over seeds 0-2
+#   its steps ratio is 1.000-1.042 against the M3LSTM's 1.000-1.061. Some single unit of either
+#   network peaks within one step of the pickup in at least 0.88 of the episodes. The hierarchy
+#   adds a named signal, one designated indicator per layer, not a better policy.
+# - Every run behind these numbers, and the recipe variants tried for the indicators, are in
+#   `docs/experiments/taxi_transfer.md`, `docs/experiments/taxi_flat_baseline.md` and
+#   `docs/experiments/taxi_recipe_variants.md`.
 
 # %% [markdown]
 # ## Exercises

@@ -1,11 +1,11 @@
 # %% [markdown]
 # # 05 The M3LSTM: boundary indicators that gate UPDATE, COPY and FLUSH
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 5 minutes on a 2-core machine. It
+# **Running time.** Full mode (without `HRL_FAST`): about 3 minutes on a 2-core machine. It
 # trains the boundary-toy model (1,500 updates) and a lone-layer baseline, and runs the full set
-# of gradient checks. Fast mode (`HRL_FAST=1`): under a minute. It loads the shipped model of
-# that same training run and shortens only the baseline and the gradient checks; the numbers
-# that then differ from the full run say so.
+# of gradient checks. Fast mode (`HRL_FAST=1`): under a minute. It loads the shipped models of
+# those same training runs and runs one gradient check of the cell instead of five; every
+# number it prints is the full run's.
 #
 # **Background.** Sec. 3.4.1.1 of the dissertation stacks LSTM layers and gives each layer one
 # scalar *indicator* $z$ per step. The indicator of the layer below decides whether a layer hears
@@ -194,7 +194,8 @@ for name in ("m3lstm_straight_through", "m3lstm_straight_through_L2"):
 # boundaries.
 #
 # The recipe: layers (3, 16), discrete gating, a slope annealed from $a = 0.2$, 1,500 updates of
-# 32 sequences x 40 symbols. Fast mode loads the shipped model of exactly this run (seed 0).
+# 32 sequences x 40 symbols, seed 0; the lone layer with the same recipe. Fast mode loads the
+# shipped models of exactly these runs.
 
 # %%
 show_source(boundary_toy.make_batch)
@@ -202,23 +203,22 @@ show_source(boundary_toy.make_batch)
 # %%
 start = time.perf_counter()
 if FAST:
-    shipped = load("boundary_toy")
-    (toy_model, head), hist = shipped.model, shipped.history
+    shipped, shipped_lone = load("boundary_toy"), load("boundary_toy_lstm")
+    toy_model, head, hist = shipped.model, shipped.parts["head"], shipped.history
+    lone, lone_head = shipped_lone.model, shipped_lone.parts["head"]
+    slope, lone_slope = shipped.info["slope"], shipped_lone.info["slope"]
+    print("loaded the shipped models of", shipped.info["command"])
 else:
     toy_model, head, hist = boundary_toy.train(seed=0, progress=False)
-slope = float(np.asarray(hist["slope"]))
+    lone, lone_head, lone_hist = boundary_toy.train(seed=0, hidden_sizes=(3,), progress=False)
+    slope, lone_slope = hist["slope"], lone_hist["slope"]
 p, r, f1, loss = boundary_toy.evaluate(toy_model, head, slope)
+lone_loss = boundary_toy.evaluate(lone, lone_head, lone_slope)[3]
 print(f"M3LSTM (3, 16): z^1 against the word ends: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}"
       f"; next-symbol loss {loss:.3f} nats per symbol")
-lone_kw = {"updates": 100} if FAST else {}
-lone, lone_head, lone_hist = boundary_toy.train(seed=0, hidden_sizes=(3,), progress=False,
-                                                **lone_kw)
-lone_loss = boundary_toy.evaluate(lone, lone_head, lone_hist["slope"])[3]
-print(f"lone 3-unit LSTM: next-symbol loss {lone_loss:.3f}"
-      + ("  [fast mode: 100 updates, not 1,500; the full run gives 0.307]" if FAST else ""))
-print(f"({time.perf_counter() - start:.0f} s)")
+print(f"lone 3-unit LSTM: next-symbol loss {lone_loss:.3f}  ({time.perf_counter() - start:.0f} s)")
 assert np.mean(hist["loss"][-50:]) < np.mean(hist["loss"][:5]) - 0.3
-assert toy_model.hidden_sizes == (3, 16) and not toy_model.has_z(2)
+assert toy_model.hidden_sizes == (3, 16) and not toy_model.has_z(2) and loss < lone_loss
 
 # %% [markdown]
 # ## Results: where $z^1$ fires

@@ -1,12 +1,12 @@
 # %% [markdown]
 # # 07 Curriculum and transfer: length 6 first, then lengths 6-15
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 15 minutes on a 2-core machine (it
-# trains the `default` agent with the curriculum, about 5 minutes, a second agent from scratch
-# on lengths 6-15, about 5 minutes, and the flat baseline, about 2 minutes). Fast mode
-# (`HRL_FAST=1`): a few seconds; it loads the shipped agent, its length-6 parent and their
-# training histories instead of training them, and labels every number that differs from the
-# full run.
+# **Running time.** Full mode (without `HRL_FAST`): about 25 minutes on a 2-core machine. It
+# runs the transfer experiment on seed 0 (a length-6 phase, the move to lengths 6-15, and the
+# same from scratch; about 10 minutes), then trains the demo's agent and a flat LSTM baseline
+# (about 5 and 2 minutes). Fast mode (`HRL_FAST=1`): under a minute. It loads the shipped
+# checkpoints and training histories of the same runs instead of training them, and labels
+# every number that then differs from the full run.
 
 # %%
 import copy
@@ -23,13 +23,12 @@ from hrl_from_scratch.agents.networks import flat_params
 from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.agents.transfer import episodes_to_success
 from hrl_from_scratch.demo import FULL, phase_history
-from hrl_from_scratch.pretrained import load, names
+from hrl_from_scratch.pretrained import load
 from hrl_from_scratch.viz.style import show_figures_inline
 from hrl_from_scratch.viz.training_figures import plot_length_ratio
 
 show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-FAST_NOTE = "  [fast mode: differs from the full run]" if FAST else ""
 
 
 def show_source(obj):
@@ -82,64 +81,68 @@ print(schedule, "first batch:", schedule.lengths(0, 8, rng),
       " after 16,000 episodes:", schedule.lengths(20_000, 8, rng))
 
 
-def episodes_to_target(history, start=0, end=np.inf, target=0.95, window=400):
-    """Episodes after `start` (up to `end`) until the last `window` training episodes reach
-    `target` success (the measure of episodes_to_success, read from a stored history); None if
-    never."""
+def episodes_to_target(history, batch, start=0, end=np.inf, target=0.95, window=400):
+    """episodes_to_success read from a stored history: the episodes after `start` (a batch
+    boundary) until, at the end of an update of `batch` episodes, the last `window` training
+    episodes with a packet (the history's entries) reached `target` success; None if never
+    (up to `end`)."""
     ep = np.asarray(history["episodes"])
     keep = (ep > start) & (ep <= end)
-    ep, ok = ep[keep] - start, np.asarray(history["success"], float)[keep]
-    if len(ok) < window:
-        return None
-    rate = np.convolve(ok, np.ones(window) / window, mode="valid")  # rate[i]: episodes i..i+W-1
-    hit = np.flatnonzero(rate >= target)
-    return int(ep[hit[0] + window - 1]) if hit.size else None
+    ep, ok = ep[keep], np.asarray(history["success"], float)[keep]
+    done = np.concatenate([[0.0], np.cumsum(ok)])
+    for E in np.unique(-(-ep // batch) * batch):  # the end of every update
+        n = np.searchsorted(ep, E, side="right")   # entries up to that update
+        if n >= window and (done[n] - done[n - window]) / window >= target:
+            return int(E - start)
+    return None
 
 
 toy = {"episodes": np.arange(1, 1001), "success": np.arange(1, 1001) > 500}
-assert episodes_to_target(toy, window=100) == 595  # 95 of the last 100 first at episode 595
-assert episodes_to_target(toy, start=600, window=100) == 100
-assert episodes_to_target({"episodes": [1, 2], "success": [1, 1]}) is None
+assert episodes_to_target(toy, batch=10, window=100) == 600  # 95/100 at 595, at an update: 600
+assert episodes_to_target(toy, batch=1, start=600, window=100) == 100
+assert episodes_to_target({"episodes": [1, 2], "success": [1, 1]}, batch=1) is None
 
 # %% [markdown]
-# ## Train with the curriculum, and from scratch
-# Full mode trains the `default` preset with seed 0 as `hrl-from-scratch demo` does: 16,000
-# episodes on length 6, then lengths 6-15 up to 72,000. The model at 16,000 episodes is kept as
-# the length-6 parent. A second agent with the same seed trains from scratch on lengths 6-15
-# for the same 56,000 episodes. Fast mode loads the shipped checkpoints of the same runs.
+# ## The transfer experiment, seed 0
+# The transferred arm trains on length 6 until 95%, keeps the weights and moves to lengths
+# 6-15 until 95% again. The from-scratch arm starts on lengths 6-15 with the same seed. The
+# budgets are those of `tools/transfer_experiment.py` (at most 40,000 episodes for the first
+# phase, 60,000 for each arm on 6-15). Fast mode loads the three shipped checkpoints of exactly
+# these runs: `taxi_agent_length6` (the model at the switch), `taxi_transfer` and
+# `taxi_scratch`.
 
 # %%
 config = Config.preset("default")
-FIRST, TOTAL = FULL["first"], FULL["total"]
-SCRATCH = TOTAL - FIRST
+B = config.num_agents
 if FAST:
-    shipped = load("taxi_agent")
-    trainer, history = shipped.model, shipped.history
     parent = load("taxi_agent_length6").model
-    print("loaded the shipped agent:", shipped.info.get("command", ""))
+    shipped, scratch_run = load("taxi_transfer"), load("taxi_scratch")
+    moved, switch = shipped.model, shipped.info["switch"]
+    first, transferred = shipped.info["first_phase"], shipped.info["transferred"]
+    fresh = scratch_run.info["scratch"]
+    history, scratch_history = shipped.history, scratch_run.history
+    print("loaded:", shipped.info["command"])
 else:
-    trainer = Trainer(config, schedule, seed=0)
-    trainer.train(FIRST, progress=False)
-    parent = copy.deepcopy(trainer)  # the length-6 model, before any longer track
-    trainer.train(TOTAL, progress=False)
-    history = trainer.history
-assert trainer.config == config and trainer.episodes == TOTAL
-assert parent.episodes == FIRST
-
-if FAST and "taxi_scratch" in names():
-    scratch_history = load("taxi_scratch").history
-    scratch_note = ""
-else:
+    moved = Trainer(config, Schedule.fixed(6), seed=0)
+    first = episodes_to_success(moved, 40_000)
+    parent, switch = copy.deepcopy(moved), moved.episodes  # the length-6 model
+    moved.schedule = Schedule.fixed(6, 15)  # same weights, longer tracks
+    transferred = episodes_to_success(moved, 60_000)
     scratch = Trainer(config, Schedule.fixed(6, 15), seed=0)
-    scratch.train(128 if FAST else SCRATCH, progress=False)
-    scratch_history = scratch.history
-    scratch_note = FAST_NOTE and "  [fast mode: 128 episodes from scratch, not 56,000]"
+    fresh = episodes_to_success(scratch, 60_000)
+    history, scratch_history = moved.history, scratch.history
+print(f"length-6 phase: {first} episodes to 95%; then on lengths 6-15: transferred "
+      f"{transferred}, from scratch {fresh} (None: not reached in 60,000)")
+# the stored histories give the same counts
+assert episodes_to_target(history, B, end=switch) == first
+assert episodes_to_target(history, B, start=switch) == transferred
+assert episodes_to_target(scratch_history, B) == fresh
 
 # %% [markdown]
 # ## Results: Fig. 34, the first phase on length 6
 
 # %%
-plot_length_ratio(phase_history(history, 0, FIRST),
+plot_length_ratio(phase_history(history, 0, switch),
                   "Fig. 34: length over oracle length, first phase (length 6)",
                   labels=("default agent, length 6", ""), window=400)
 
@@ -148,52 +151,48 @@ plot_length_ratio(phase_history(history, 0, FIRST),
 # Both curves start at episode 0 of their 6-15 training.
 
 # %%
-after = phase_history(history, FIRST, np.inf)
-after["episodes"] = after["episodes"] - FIRST
+after = phase_history(history, switch, np.inf)
+after["episodes"] = after["episodes"] - switch
 plot_length_ratio(after, "Fig. 35: lengths 6-15, the length-6 model against from scratch",
                   compare=phase_history(scratch_history, 0, np.inf),
                   labels=("transferred from length 6", "from scratch"), window=400)
 
-# %%
-moved = episodes_to_target(history, start=FIRST)
-fresh = episodes_to_target(scratch_history)
-first = episodes_to_target(history, end=FIRST)
-print(f"episodes to 95% on lengths 6-15: transferred {moved}, from scratch {fresh}"
-      f"{scratch_note} (None: not reached)")
-print(f"episodes to 95% on length 6 in the first phase: {first}")
-
 # %% [markdown]
 # ## What the length-6 model already knows
-# The length-6 parent has never seen a track longer than 6 cells. Evaluate it and the final
-# agent greedily on 1,000 fresh length-10 episodes (evaluation seed 12345, as the README uses).
+# The length-6 parent has never seen a track longer than 6 cells. Evaluate it and the
+# transferred agent greedily on 1,000 fresh length-10 episodes (evaluation seed 12345, as the
+# README uses).
 
 # %%
-for name, run in (("length-6 parent", parent), ("after lengths 6-15", trainer)):
+for name, run in (("length-6 parent", parent), ("after lengths 6-15", moved)):
     rep = evaluate_agent(run.agent, run.predictor, config, 10, 1000, seed=12345)
     print(f"{name:20s} success {rep['success_rate']:.3f}  mean steps {rep['mean_steps']:.2f} "
           f"(scripted {rep['mean_scripted_steps']:.2f})")
-final = rep
 
 # %% [markdown]
 # ## The flat baseline: is the hierarchy what makes it work?
 # One LSTM layer of 15 units has about as many weights as the 2 x 8 M3LSTM. Both networks get
-# the previous action and reward as inputs. Same recipe, same curriculum, same budget. The flat
-# network has no indicator. Its closest number is the best single hidden unit on the same
-# pickup-alignment measure (`best_unit_alignment`).
+# the previous action and reward as inputs. Both are trained with the same recipe on the demo's
+# curriculum (16,000 episodes on length 6, then lengths 6-15 to 72,000). The flat network has
+# no indicator. Its closest number is the best single hidden unit on the same pickup-alignment
+# measure (`best_unit_alignment`). Fast mode loads the demo's agent and trains the flat network
+# for a few updates only.
 
 # %%
+if FAST:
+    m3 = load("taxi_agent").model
+else:
+    m3 = Trainer(config, schedule, seed=0).train(FULL["total"], progress=False)
 flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
-flat = Trainer(flat_config, schedule, seed=0)
-for name, run in (("M3LSTM 2 x 8", trainer), ("flat LSTM 15", flat)):
-    print(f"{name:14s} {sum(v.size for v in flat_params(run.agent.parts).values()):5d} weights")
-flat.train(128 if FAST else TOTAL, progress=False)
-flat_rep = evaluate_agent(flat.agent, flat.predictor, flat_config, 10, 1000, seed=12345)
-for name, rep, note in (("M3LSTM 2 x 8", final, ""), ("flat LSTM 15", flat_rep,
-                        FAST_NOTE and "  [fast mode: 128 episodes, not 72,000]")):
-    print(f"{name:14s} success {rep['success_rate']:.3f}  steps / scripted "
-          f"{rep['mean_steps'] / rep['mean_scripted_steps']:.3f}  best unit "
+flat = Trainer(flat_config, schedule, seed=0).train(128 if FAST else FULL["total"],
+                                                    progress=False)
+flat_note = "  [fast mode: 128 episodes, not 72,000]" if FAST else ""
+for name, run, note in (("M3LSTM 2 x 8", m3, ""), ("flat LSTM 15", flat, flat_note)):
+    rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
+    n_weights = sum(v.size for v in flat_params(run.agent.parts).values())
+    print(f"{name:14s} {n_weights:5d} weights  success {rep['success_rate']:.3f}  steps / "
+          f"scripted {rep['mean_steps'] / rep['mean_scripted_steps']:.3f}  best unit "
           f"{rep['best_unit_alignment']}{note}")
-assert 0.0 <= flat_rep["success_rate"] <= 1.0
 
 # %% [markdown]
 # ## What we found

@@ -234,20 +234,31 @@ plot_length_ratio(phase_history(history, 0, FULL["first"]),
 # %% [markdown]
 # ## Results: greedy evaluation on fresh episodes
 # The agent is compared with the scripted policy, which is Bayes-optimal under the default
-# start, on the same 1,000 length-10 episodes (evaluation seed 12345). For each layer,
-# `boundary_prf` gives precision, recall and F1 of the indicator's firings ($z > 0.5$)
-# against the pickup, within one step. `boundary_alignment` gives the fraction of successful
-# episodes whose indicator peak lies within one step of the pickup.
+# start, on the same 1,000 length-10 episodes (evaluation seed 12345). Does an indicator mark
+# the subgoal? Count every step where a layer's indicator fires ($z > 0.5$) as a predicted
+# boundary, match each to a pickup within one step (one to one), and score precision, recall
+# and F1 over all episodes (`boundary_prf`). F1 is 1 only if the indicator fires at the pickup
+# and nowhere else. A weaker measure, `boundary_alignment`, asks only whether the indicator's
+# largest departure from its median lies within one step of the pickup.
 
 # %%
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 1000, seed=12345)
 print(f"success {report['success_rate']:.3f}, mean steps {report['mean_steps']:.3f} against "
       f"the scripted {report['mean_scripted_steps']:.3f} "
       f"({report['mean_steps'] / report['mean_scripted_steps']:.3f} x)")
-for layer, (prf, align) in enumerate(zip(report["boundary_prf"], report["boundary_alignment"])):
-    print(f"layer {layer + 1}: z > 0.5 against the pickup: precision {prf['precision']:.3f}, "
-          f"recall {prf['recall']:.3f}, F1 {prf['f1']:.3f}; alignment {align:.2f}")
-print("best single hidden unit:", report["best_unit_alignment"])
+prf = report["boundary_prf"]
+best = max(range(len(prf)), key=lambda k: (prf[k]["f1"] or 0.0, -k))  # ties: the lower layer
+
+
+def fmt(v):
+    return "-" if v is None else f"{v:.3f}"  # None: the indicator never fires
+
+
+print(f"best indicator: layer {best + 1}, F1 {fmt(prf[best]['f1'])} against the pickup")
+for layer, (score, align) in enumerate(zip(prf, report["boundary_alignment"])):
+    print(f"  layer {layer + 1}: precision {fmt(score['precision'])}, recall "
+          f"{fmt(score['recall'])}, F1 {fmt(score['f1'])}; alignment {fmt(align)}")
+print("best single hidden unit on the alignment measure:", report["best_unit_alignment"])
 assert report["success_rate"] == 1.0
 
 # %% [markdown]

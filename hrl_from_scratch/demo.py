@@ -62,7 +62,8 @@ def write_figures(trainer, out, first_episodes, traces=None):
     if t3.z is not None:
         figs["fig27_indicators"] = plot_indicators(t3)
         figs["fig29_discrete_indicators"] = plot_discrete_indicators(t3)
-        figs["fig31_indicators_no_packet"] = plot_indicators(t5)
+        figs["fig31_indicators_no_packet"] = plot_indicators(
+            t5, "Fig. 31: the indicators on Table 4's layout (no packet)")
     first = phase_history(h, 0, first_episodes)
     if len(first["episodes"]):
         figs["fig34_length_ratio"] = plot_length_ratio(

@@ -68,10 +68,13 @@ fig
 # - Eq. (12), the dueling critic: $Q(s, a) = V(s) + A(s, a) - \mathrm{mean}_{a'} A(s, a')$. The
 #   mean is subtracted because otherwise $V$ and $A$ cannot be identified from $Q$.
 # - Eq. (13), the compositional critic: the state value is a sum of one part per layer,
-#   $V(s) = \sum_l V_l(s)$. Each part is read from its own layer's hidden state and is regressed
-#   on the discounted reward of the stretch of the episode that its layer's indicators delimit
-#   (`segment_value_grads` below gives the exact segments). The `default` preset uses this
-#   critic; $Q = \sum_l V_l + A - \mathrm{mean}_{a'} A$.
+#   $V(s) = \sum_l V_l(s)$, each read from its own layer's hidden state, and read so that every
+#   reward is counted once. $V_1$ predicts the discounted reward up to the end of the current
+#   layer-1 segment, $V_l$ the reward from there to the end of the current layer-$l$ segment,
+#   and the top layer's $V_L$ the rest of the episode. A layer's segment closes at step $t$
+#   when $z^l_t = 1$ (by Eq. (7) the layer then flushes at $t + 1$). The parts' targets add up
+#   to the return that $Q = \sum_l V_l + A - \mathrm{mean}_{a'} A$ is regressed on. The
+#   `default` preset uses this critic (`segment_value_grads` below).
 # - Algorithm 1 line 11: $r' = r + c \cdot \mathrm{error}(s' - S(s, a))$, the predictor's
 #   novelty. The default keeps $c = 0$.
 # - Lines 13-14, in reverse: $q^*(t) = r(t) + \gamma \max_a Q(s_{t+1}, a)$. The default preset

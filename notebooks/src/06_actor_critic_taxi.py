@@ -205,6 +205,9 @@ trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 
 # %% [markdown]
 # ## Results: Q values, indicators and the predictor (Figs. 26-29)
+# Fig. 29 draws the indicators as levels, one panel per layer, as the dissertation draws its
+# discrete gates. The `default` agent's gates are soft, so these levels are soft values; runs
+# with discrete gating are in `docs/experiments/taxi_recipe_variants.md`.
 
 # %%
 plot_q_values(t3)

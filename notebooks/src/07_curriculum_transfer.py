@@ -54,8 +54,9 @@ def show_source(obj):
 #   draws its track lengths uniformly from the phase it falls in. The `default` curriculum is
 #   16,000 episodes on $L = 6$, then $L \sim U\{6, \dots, 15\}$ up to 72,000 episodes in all.
 # - **Episodes to target**: the smallest number of episodes $n$ after which the success rate
-#   of the last $W = 400$ training episodes is at least 0.95. The exploration of that moment
-#   stays on. Episodes are counted over all $B$ agents, as the dissertation counts them.
+#   of the last $W = 400$ training episodes with a packet is at least 0.95, checked after every
+#   update of $B$ episodes. The exploration of that moment stays on. Episodes are counted over
+#   all $B$ agents, as the dissertation counts them.
 # - **Length ratio** (Figs. 34-35): episode length over the oracle's shortest length (the
 #   oracle knows where the packet is), clipped at 2. A ratio of 1 is optimal. The
 #   Bayes-optimal policy that does not know where the packet is searches, so it stays above 1.

@@ -6,7 +6,7 @@
 
 Discrete gating, slope annealing on, the default recipe of hrl_from_scratch.tasks.boundary_toy
 (train's defaults), or with --recipe ends the third search's (ENDS_RECIPE, about 10 minutes a
-seed; docs/experiments/boundary_toy_recipes.md); F1 exact to the step against the true word
+seed; docs/experiments/boundary_toy_searches.md); F1 exact to the step against the true word
 ends, on 64 fresh sequences of 60 symbols (first 5 steps skipped). Target: median over 3 seeds
 >= 0.9. For each seed it also trains a lone layer 1 (an LSTM of the same size, same recipe) and
 prints both next-symbol losses on the same fresh sequences: the 2-layer loss below the lone one

@@ -41,7 +41,7 @@ ENDS_RECIPE trains there. Rule "iid" draws the words independently (nothing to c
 Measured (tools/m3lstm_targets.py, seeds 0, 1, 2): exact F1 0.554, 0.200, 0.164, median 0.200,
 far below 0.9; next-symbol loss 0.214, 0.243, 0.279 against 0.307, 0.302, 0.299 for a lone
 layer 1. So the toy needs layer 2, but the indicators settle early on a pattern of positions
-that is nearly as good as the ends. docs/experiments/boundary_toy_recipes.md records every
+that is nearly as good as the ends. docs/experiments/boundary_toy_searches.md records every
 search (and the options they used that were removed from this file);
 docs/experiments/straight_through_oracle.md measures which patterns the toy rewards and what
 the straight-through gradient says about them.
@@ -75,7 +75,7 @@ RULES = ("iid", "sum", "fresh")
 # rule "fresh": (0 2 e) and (1 3 2 e), e in 0..3; index 4 a + e for the first symbol a
 FRESH_WORDS = tuple(((0, 2) if a == 0 else (1, 3, 2)) + (e,) for a in (0, 1) for e in range(4))
 LAGS = (1, 2)  # both rules read the words (or ends) one and two words back
-# The third search's recipe (docs/experiments/boundary_toy_recipes.md; `tools/m3lstm_targets.py
+# The third search's recipe (docs/experiments/boundary_toy_searches.md; `tools/m3lstm_targets.py
 # --recipe ends`): rule "fresh", whose ends beat every other sparse pattern by a wide margin once
 # layer 1 cannot hear layer 2 and the readout is linear, and a firing cost brought in slowly
 # while the learning rate decays.

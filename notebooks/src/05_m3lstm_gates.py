@@ -312,7 +312,7 @@ plot_switch_off(view, word_ends, names)
 #   estimator predicts 3-30 times less, with the wrong sign for two of four classes. The same
 #   blindness shows on a toy built so that only the ends pay (10-700 times, wrong sign at three
 #   of four ends).
-# - Every search behind these numbers is in `docs/experiments/boundary_toy_recipes.md` and
+# - Every search behind these numbers is in `docs/experiments/boundary_toy_searches.md` and
 #   `docs/experiments/straight_through_oracle.md`.
 
 # %% [markdown]

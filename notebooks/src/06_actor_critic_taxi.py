@@ -207,7 +207,7 @@ trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 # ## Results: Q values, indicators and the predictor (Figs. 26-29)
 # Fig. 29 draws the indicators as levels, one panel per layer, as the dissertation draws its
 # discrete gates. The `default` agent's gates are soft, so these levels are soft values; runs
-# with discrete gating are in `docs/experiments/taxi_recipe_variants.md`.
+# with discrete gating are in `docs/experiments/curriculum_transfer_variants.md`.
 
 # %%
 plot_q_values(t3)
@@ -276,7 +276,7 @@ assert report["success_rate"] == 1.0
 # - Table 5: on the empty track it patrols between the edges without dropping.
 # - Other training seeds mark the pickup less well or take more steps (seeds 1 and 2: 1.056 x
 #   and 1.061 x, layer-1 alignment 1.00 and 0.54). Every run is recorded in
-#   `docs/experiments/taxi_recipe_variants.md`.
+#   `docs/experiments/curriculum_transfer_variants.md`.
 
 # %% [markdown]
 # ## Exercises

@@ -207,8 +207,7 @@ for name, run, note in (("M3LSTM 2 x 8", m3, ""), ("flat LSTM 15", flat, flat_no
 #   network peaks within one step of the pickup in at least 0.88 of the episodes. The hierarchy
 #   adds a named signal, one designated indicator per layer, not a better policy.
 # - Every run behind these numbers, and the recipe variants tried for the indicators, are in
-#   `docs/experiments/taxi_transfer.md`, `docs/experiments/taxi_flat_baseline.md` and
-#   `docs/experiments/taxi_recipe_variants.md`.
+#   `docs/experiments/curriculum_transfer_variants.md`.
 
 # %% [markdown]
 # ## Exercises

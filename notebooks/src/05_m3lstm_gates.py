@@ -207,7 +207,7 @@ if FAST:
     toy_model, head, hist = shipped.model, shipped.parts["head"], shipped.history
     lone, lone_head = shipped_lone.model, shipped_lone.parts["head"]
     slope, lone_slope = shipped.info["slope"], shipped_lone.info["slope"]
-    print("loaded the shipped models of", shipped.info["command"])
+    print("loaded the shipped models, made by:", shipped.info["command"])
 else:
     toy_model, head, hist = boundary_toy.train(seed=0, progress=False)
     lone, lone_head, lone_hist = boundary_toy.train(seed=0, hidden_sizes=(3,), progress=False)

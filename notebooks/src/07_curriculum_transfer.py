@@ -122,7 +122,7 @@ if FAST:
     first, transferred = shipped.info["first_phase"], shipped.info["transferred"]
     fresh = scratch_run.info["scratch"]
     history, scratch_history = shipped.history, scratch_run.history
-    print("loaded:", shipped.info["command"])
+    print("loaded the shipped checkpoints, made by:", shipped.info["command"])
 else:
     moved = Trainer(config, Schedule.fixed(6), seed=0)
     first = episodes_to_success(moved, 40_000)
@@ -197,11 +197,14 @@ for name, run, note in (("M3LSTM 2 x 8", m3, ""), ("flat LSTM 15", flat, flat_no
 
 # %% [markdown]
 # ## What we found
-# - The curriculum transfers. On seed 0 (the cells above) the length-6 model reaches 95% on
-#   lengths 6-15 much sooner than a fresh agent. Over three seeds, with
-#   `tools/transfer_experiment.py --preset default`, it needs 1216 episodes (median) against
-#   32672 from scratch, a ratio of 0.037. The curriculum wins even with its length-6 phase
-#   counted (median 25824).
+# - The curriculum transfers. On seed 0 the length-6 phase takes 14,144 episodes; after it the
+#   agent reaches 95% on lengths 6-15 in 1,664 episodes, against 31,552 from scratch (0.053 of
+#   the episodes). Even counting its first phase (15,808 episodes in all) the curriculum is
+#   twice as fast. Over seeds 0-2 (`tools/transfer_experiment.py --preset default`, an earlier
+#   version of the code) the medians were 1,216 against 32,672.
+# - The length-6 model already generalises in part: on length 10 it delivers in 0.668 of the
+#   episodes (19.3 steps on average). After the 6-15 phase it delivers in all of them, at 12.57
+#   steps against the scripted policy's 11.87.
 # - The flat LSTM of 15 units (1,644 weights against 1,573) also solves the taxi. Over seeds 0-2
 #   its steps ratio is 1.000-1.042 against the M3LSTM's 1.000-1.061. Some single unit of either
 #   network peaks within one step of the pickup in at least 0.88 of the episodes. The hierarchy

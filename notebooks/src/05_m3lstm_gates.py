@@ -1,11 +1,11 @@
 # %% [markdown]
 # # 05 The M3LSTM: boundary indicators that gate UPDATE, COPY and FLUSH
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 3 minutes on a 2-core machine. It
-# trains the boundary-toy model (1,500 updates) and a lone-layer baseline, and runs the full set
-# of gradient checks. Fast mode (`HRL_FAST=1`): under a minute. It loads the shipped models of
-# those same training runs and runs one gradient check of the cell instead of five; every
-# number it prints is the full run's.
+# **Running time.** Full mode (without `HRL_FAST`): about 6 minutes on a 2-core machine. It
+# trains the boundary-toy model (1,500 updates), its soft-gated twin and a lone-layer baseline,
+# and runs the full set of gradient checks. Fast mode (`HRL_FAST=1`): under a minute. It loads
+# the shipped models of those same training runs and runs three gradient checks of the cell
+# instead of seven; every number it prints is the full run's.
 #
 # **Background.** Sec. 3.4.1.1 of the dissertation stacks LSTM layers and gives each layer one
 # scalar *indicator* $z$ per step. The indicator of the layer below decides whether a layer hears
@@ -194,8 +194,8 @@ for name in ("m3lstm_straight_through", "m3lstm_straight_through_L2"):
 # boundaries.
 #
 # The recipe: layers (3, 16), discrete gating, a slope annealed from $a = 0.2$, 1,500 updates of
-# 32 sequences x 40 symbols, seed 0; the lone layer with the same recipe. Fast mode loads the
-# shipped models of exactly these runs.
+# 32 sequences x 40 symbols, seed 0; the lone layer and a soft-gated twin with the same recipe.
+# Fast mode loads the shipped models of exactly these runs.
 
 # %%
 show_source(boundary_toy.make_batch)
@@ -204,19 +204,26 @@ show_source(boundary_toy.make_batch)
 start = time.perf_counter()
 if FAST:
     shipped, shipped_lone = load("boundary_toy"), load("boundary_toy_lstm")
+    shipped_soft = load("boundary_toy_soft")
     toy_model, head, hist = shipped.model, shipped.parts["head"], shipped.history
     lone, lone_head = shipped_lone.model, shipped_lone.parts["head"]
+    soft, soft_head = shipped_soft.model, shipped_soft.parts["head"]
     slope, lone_slope = shipped.info["slope"], shipped_lone.info["slope"]
+    soft_slope = shipped_soft.info["slope"]
     print("loaded the shipped models, made by:", shipped.info["command"])
 else:
     toy_model, head, hist = boundary_toy.train(seed=0, progress=False)
     lone, lone_head, lone_hist = boundary_toy.train(seed=0, hidden_sizes=(3,), progress=False)
-    slope, lone_slope = hist["slope"], lone_hist["slope"]
+    soft, soft_head, soft_hist = boundary_toy.train(seed=0, gating="soft", progress=False)
+    slope, lone_slope, soft_slope = hist["slope"], lone_hist["slope"], soft_hist["slope"]
 p, r, f1, loss = boundary_toy.evaluate(toy_model, head, slope)
 lone_loss = boundary_toy.evaluate(lone, lone_head, lone_slope)[3]
 print(f"M3LSTM (3, 16): z^1 against the word ends: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}"
       f"; next-symbol loss {loss:.3f} nats per symbol")
-print(f"lone 3-unit LSTM: next-symbol loss {lone_loss:.3f}  ({time.perf_counter() - start:.0f} s)")
+soft_loss = boundary_toy.evaluate(soft, soft_head, soft_slope)[3]
+print(f"lone 3-unit LSTM: next-symbol loss {lone_loss:.3f}")
+print(f"the same M3LSTM with soft gates: next-symbol loss {soft_loss:.3f}  "
+      f"({time.perf_counter() - start:.0f} s)")
 assert np.mean(hist["loss"][-50:]) < np.mean(hist["loss"][:5]) - 0.3
 assert toy_model.hidden_sizes == (3, 16) and not toy_model.has_z(2) and loss < lone_loss
 
@@ -232,6 +239,19 @@ o, _ = toy_model.forward(data.x, slope=slope)
 symbols, ends = data.x[:, 0].argmax(-1), data.ends[:, 0]
 plot_indicator_vs_ends(o.z[0][:, 0, 0], ends, symbols,
                        title=r"Where the trained $z^1$ fires, against the true word ends")
+
+# %% [markdown]
+# The same sequence through the soft-gated model (the contrast of Figs. 27 and 29). A soft
+# indicator takes any value in $[0, 1]$ and blends the three operations at every step; the
+# discrete one is a clean on/off event.
+
+# %%
+o_soft, _ = soft.forward(data.x, slope=soft_slope)
+plot_indicator_vs_ends(o_soft.z[0][:, 0, 0], ends, symbols,
+                       title=r"The soft-gated model's $z^1$ on the same sequence")
+
+# %% [markdown]
+# Back to the discrete model: its operations on that sequence.
 
 # %%
 ops2 = operations(o.z)

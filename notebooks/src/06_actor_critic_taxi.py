@@ -274,14 +274,16 @@ assert SHORT or report["success_rate"] == 1.0
 
 # %% [markdown]
 # ## What we found
-# - The `default` agent (seed 0) delivers on every one of the 1,000 length-10 episodes and takes
-#   1.000 x the scripted policy's mean steps. Its Table 3 trace is the optimal 14 steps.
-# - Its layer-1 indicator peaks within one step of the pickup in every successful episode
-#   (alignment 1.00); layer 2 does so in about half of them.
-# - Table 5: on the empty track it patrols between the edges without dropping.
-# - Other training seeds mark the pickup less well or take more steps (seeds 1 and 2: 1.056 x
-#   and 1.061 x, layer-1 alignment 1.00 and 0.54). Every run is recorded in
-#   `docs/experiments/curriculum_transfer_variants.md`.
+# - The `default` agent (training seed 0) delivers in all 1,000 length-10 episodes, at 12.15
+#   steps on average against the scripted policy's 11.87 (1.024 x).
+# - Its Table 3 trace delivers in 16 steps, not the optimal 14. It first steps left onto the
+#   edge, turns there, then sweeps right, picks at cell 7 and drives back to the base.
+# - The layer-2 indicator marks the pickup: F1 0.845 (precision 0.732, recall 1.000). Layer 1
+#   fires at the pickup too (recall 1.000) but also at most other steps (precision 0.091).
+#   Both layers peak at the pickup in every successful episode (alignment 1.00).
+# - Table 5: on the empty track it turns at both edges and never drops, but from step 29 it
+#   keeps pushing against the right edge until the episode ends.
+# - Runs on other seeds and recipes: `docs/experiments/curriculum_transfer_variants.md`.
 
 # %% [markdown]
 # ## Exercises

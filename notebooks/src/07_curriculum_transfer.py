@@ -209,10 +209,11 @@ for name, run, note in (("M3LSTM 2 x 8", m3, m3_note), ("flat LSTM 15", flat, fl
 # - The length-6 model already generalises in part: on length 10 it delivers in 0.668 of the
 #   episodes (19.3 steps on average). After the 6-15 phase it delivers in all of them, at 12.57
 #   steps against the scripted policy's 11.87.
-# - The flat LSTM of 15 units (1,644 weights against 1,573) also solves the taxi. Over seeds 0-2
-#   its steps ratio is 1.000-1.042 against the M3LSTM's 1.000-1.061. Some single unit of either
-#   network peaks within one step of the pickup in at least 0.88 of the episodes. The hierarchy
-#   adds a named signal, one designated indicator per layer, not a better policy.
+# - The flat LSTM of 15 units (1,644 weights against 1,573) also solves the taxi. In the
+#   recorded runs (seeds 0-2, an earlier version of the code) its steps ratio was 1.000-1.042
+#   against the M3LSTM's 1.000-1.061, and some single unit of either network peaked within one
+#   step of the pickup in at least 0.88 of the episodes. The hierarchy adds a named signal, one
+#   designated indicator per layer, not a better policy.
 # - Every run behind these numbers, and the recipe variants tried for the indicators, are in
 #   `docs/experiments/curriculum_transfer_variants.md`.
 

@@ -3,6 +3,24 @@
     level 1 visible: [obs (3 Bernoulli), action (4 softmax), level-1 label (4 softmax), reward]
     level 2 visible: [p(h1 | v1, u1) (H1 Bernoulli), level-2 label (2 softmax)]
     level 3 visible: [p(h2 | v2, u2) (H2 Bernoulli), level-3 label (2 softmax)]
+`StackConfig(level1_labels="hidden")` puts level 1's label and reward beside its hidden layer
+instead, as Sec. 3.2 does ("the hidden layer is presented with the policy ID, and reward
+signals R"): they then couple to the observation and action units (crbm.py's hidden_side), not
+to h1.
+Departure: the default keeps them in level 1's visible layer, connected to h1. Beside the hidden
+layer, h1 no longer carries the level-1 policy and the reward up to levels 2 and 3, which need
+them to tell the deliveries apart: measured with tools/rbm_targets.py --level1-labels hidden,
+the pinned top label still completes every episode (training lengths and length 20), the
+reward AUC stays 1.000, but held-out label inference falls from 1.000 / 1.000 to 0.930 / 0.500
+(levels 2 / 3; 0.5 is chance) and the next-observation bits from 0.918 to 0.696.
+Departure: the observation units are Bernoulli, where the text says visible nodes are "usually
+Gaussian". The cart's observations are three bits, and Bernoulli units keep level 1 enumerable
+(exact training and inference), which a Gaussian unit does not. Measured
+(tools/crbm_gaussian_study.py, level 1 alone, CD-1, mean-field reading, seeds 0-2), Gaussian
+observation units gain nothing over the stack's exact Bernoulli level 1: next-observation bits
+0.918 (the 3-frame Bayes ceiling, which the stack's exact Bernoulli level 1 also reaches) and
+the level-1 action right on every held-out step, as with Bernoulli units (read by mean-field,
+Bernoulli units got only 0.748 of the bits: the exact reading is what they need).
 Each level has its own history (newest first, zero frames before the episode) and is trained
 greedily on the level below's hidden probabilities, as in Taylor's stacking: levels 2 and 3
 with CD-k, level 1 by default with the exact gradient of log p(v | u) (crbm_exact.py).
@@ -29,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hrl_from_scratch.core.validate import check_float, check_int, check_rng
+from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rbm.cd import CDConfig
 from hrl_from_scratch.rbm.clamped import exact_clamped
 from hrl_from_scratch.rbm.crbm import CRBM, history_windows
@@ -68,6 +86,10 @@ class StackConfig:
     # that config's rate, momentum, decay and epochs (its `k` is unused)
     level1_exact: CDConfig | None = field(default_factory=lambda: CDConfig(
         k=1, lr=0.05, epochs=60, batch_size=100))
+    # where level 1's policy label and reward sit: "visible" (in the visible layer, connected to
+    # h1) or "hidden" (beside the hidden layer, as Sec. 3.2 places them: coupled to the
+    # observation and action units, not to h1; crbm.py's hidden_side; needs level1_exact)
+    level1_labels: str = "visible"
 
 
 class CRBMStack:
@@ -77,14 +99,22 @@ class CRBMStack:
         self.config = StackConfig() if config is None else config
         check_rng("rng", rng)
         H1, H2, H3 = (check_int("hidden", h, low=1) for h in self.config.hidden)
+        check_choice("level1_labels", self.config.level1_labels, ("visible", "hidden"))
+        beside_h1 = self.config.level1_labels == "hidden"
+        if beside_h1 and self.config.level1_exact is None:
+            raise ValueError("level1_labels: 'hidden' couples the label to the visible units, "
+                             "which CD's Gibbs chain cannot sample; expected level1_exact set, "
+                             "got None")
         layouts = [
             Layout([Group("obs", "bernoulli", N_OBS), Group("action", "softmax", N_ACTIONS),
                     Group("label", "softmax", LABEL_SIZES[0]), Group("reward", "bernoulli", 1)]),
             Layout([Group("h", "bernoulli", H1), Group("label", "softmax", LABEL_SIZES[1])]),
             Layout([Group("h", "bernoulli", H2), Group("label", "softmax", LABEL_SIZES[2])]),
         ]
-        self.levels = [CRBM(lay, H, n, rng, hidden_bias=-1.0)
-                       for lay, H, n in zip(layouts, self.config.hidden, self.config.order)]
+        sides = [("label", "reward") if beside_h1 else (), (), ()]
+        self.levels = [CRBM(lay, H, n, rng, hidden_bias=-1.0, hidden_side=side)
+                       for lay, H, n, side in zip(layouts, self.config.hidden, self.config.order,
+                                                  sides)]
 
     # ---------------------------------------------------------------- training
     def fit(self, traces, rng, progress=True):

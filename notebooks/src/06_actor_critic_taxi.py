@@ -25,7 +25,7 @@ from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.core.gradcheck import run_case
 from hrl_from_scratch.demo import FULL, phase_history, table_traces
 from hrl_from_scratch.envs.taxi_rules import DROP, TABLE2_LAYOUT, TABLE4_LAYOUT
-from hrl_from_scratch.pretrained import load, names
+from hrl_from_scratch.pretrained import load
 from hrl_from_scratch.viz.agent_figures import (
     plot_discrete_indicators,
     plot_indicators,
@@ -168,24 +168,20 @@ assert all(v < 1e-5 for v in worst.values())
 # %% [markdown]
 # ## Train with the curriculum (length 6, then random lengths 6-15)
 # Full mode trains 16,000 episodes on length 6, then lengths 6-15 up to 72,000 episodes, the
-# budget of `hrl-from-scratch demo`. Fast mode loads the checkpoint of that run. (Should the
-# installed package not ship it, fast mode trains 128 episodes instead, and every number below
-# then says that it is not the trained agent's.)
+# budget of `hrl-from-scratch demo`. Fast mode loads the checkpoint of that run.
 
 # %%
 config = Config.preset("default")
-SHORT = FAST and "taxi_agent" not in names()
-NOTE = "  [fast mode: an agent trained for 128 episodes only, not the full run]" if SHORT else ""
-if FAST and not SHORT:
+if FAST:
     shipped = load("taxi_agent")
     trainer, history = shipped.model, shipped.history
-    print("loaded the shipped agent, made by:", shipped.info.get("command", ""))
+    print("loaded the shipped agent, made by:", shipped.info["command"])
 else:
-    trainer = Trainer(config, Schedule.curriculum(64 if SHORT else FULL["first"], 6, 15), seed=0)
-    trainer.train(128 if SHORT else FULL["total"], progress=not SHORT)
+    trainer = Trainer(config, Schedule.curriculum(FULL["first"], 6, 15), seed=0)
+    trainer.train(FULL["total"])
     history = trainer.history
-assert trainer.config == config and (SHORT or trainer.episodes == FULL["total"])
-print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer.recent()}{NOTE}")
+assert trainer.config == config and trainer.episodes == FULL["total"]
+print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer.recent()}")
 
 # %% [markdown]
 # ## Results: Table 3 and Table 5
@@ -197,14 +193,14 @@ print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer
 # %%
 t3, t5 = table_traces(trainer)
 print(trace_table(t3, action_names=True))
-print(f"success {t3.success}, {t3.T} steps (optimal 14){NOTE}")
+print(f"success {t3.success}, {t3.T} steps (optimal 14)")
 assert t3.layout == TABLE2_LAYOUT and t3.z.shape == (t3.T, 2)
-assert SHORT or t3.success
+assert t3.success
 trace_table_figure(t3, "Table 3: greedy trace on Table 2's layout")
 
 # %%
 print(f"edge turns at steps {t5.edge_turn_steps.tolist()}, "
-      f"drops {int(np.sum(t5.actions == DROP))}{NOTE}")
+      f"drops {int(np.sum(t5.actions == DROP))}")
 assert t5.layout == TABLE4_LAYOUT
 trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 
@@ -256,7 +252,7 @@ plot_length_ratio(phase_history(history, 0, FULL["first"]),
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 1000, seed=12345)
 print(f"success {report['success_rate']:.3f}, mean steps {report['mean_steps']:.3f} against "
       f"the scripted {report['mean_scripted_steps']:.3f} "
-      f"({report['mean_steps'] / report['mean_scripted_steps']:.3f} x){NOTE}")
+      f"({report['mean_steps'] / report['mean_scripted_steps']:.3f} x)")
 prf = report["boundary_prf"]
 best = max(range(len(prf)), key=lambda k: (prf[k]["f1"] or 0.0, -k))  # ties: the lower layer
 
@@ -265,12 +261,12 @@ def fmt(v):
     return "-" if v is None else f"{v:.3f}"  # None: the indicator never fires
 
 
-print(f"best indicator: layer {best + 1}, F1 {fmt(prf[best]['f1'])} against the pickup{NOTE}")
+print(f"best indicator: layer {best + 1}, F1 {fmt(prf[best]['f1'])} against the pickup")
 for layer, (score, align) in enumerate(zip(prf, report["boundary_alignment"])):
     print(f"  layer {layer + 1}: precision {fmt(score['precision'])}, recall "
           f"{fmt(score['recall'])}, F1 {fmt(score['f1'])}; alignment {fmt(align)}")
 print("best single hidden unit on the alignment measure:", report["best_unit_alignment"])
-assert SHORT or report["success_rate"] == 1.0
+assert report["success_rate"] == 1.0
 
 # %% [markdown]
 # ## What we found

@@ -23,7 +23,7 @@ from hrl_from_scratch.agents.networks import flat_params
 from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.agents.transfer import episodes_to_success
 from hrl_from_scratch.demo import FULL, phase_history
-from hrl_from_scratch.pretrained import load, names
+from hrl_from_scratch.pretrained import load
 from hrl_from_scratch.viz.style import show_figures_inline
 from hrl_from_scratch.viz.training_figures import plot_length_ratio
 
@@ -177,22 +177,18 @@ for name, run in (("length-6 parent", parent), ("after lengths 6-15", moved)):
 # curriculum (16,000 episodes on length 6, then lengths 6-15 to 72,000). The flat network has
 # no indicator. Its closest number is the best single hidden unit on the same pickup-alignment
 # measure (`best_unit_alignment`). Fast mode loads the demo's agent and trains the flat network
-# for a few updates only. (Should the installed package not ship the demo's agent, fast mode
-# compares with the transferred agent above instead, and says so.)
+# for a few updates only.
 
 # %%
-m3_note = ""
-if FAST and "taxi_agent" in names():
+if FAST:
     m3 = load("taxi_agent").model
-elif FAST:
-    m3, m3_note = moved, "  [fast mode: the transferred agent above, not the demo's]"
 else:
     m3 = Trainer(config, schedule, seed=0).train(FULL["total"], progress=False)
 flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
 flat = Trainer(flat_config, schedule, seed=0).train(128 if FAST else FULL["total"],
                                                     progress=False)
 flat_note = "  [fast mode: 128 episodes, not 72,000]" if FAST else ""
-for name, run, note in (("M3LSTM 2 x 8", m3, m3_note), ("flat LSTM 15", flat, flat_note)):
+for name, run, note in (("M3LSTM 2 x 8", m3, ""), ("flat LSTM 15", flat, flat_note)):
     rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
     n_weights = sum(v.size for v in flat_params(run.agent.parts).values())
     print(f"{name:14s} {n_weights:5d} weights  success {rep['success_rate']:.3f}  steps / "

@@ -31,12 +31,10 @@
 #   \partial L/\partial z \cdot a/2$ inside $|s_z| < 1/a$, else 0.
 
 # %%
-import inspect
 import os
 import time
 
 import numpy as np
-from IPython.display import Markdown, display
 
 from hrl_from_scratch.core.gradcheck import run_case
 from hrl_from_scratch.pretrained import load
@@ -54,15 +52,11 @@ from hrl_from_scratch.viz.m3lstm_figures import (
     plot_straight_through,
     plot_switch_off,
 )
+from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
 
 show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-
-
-def show_source(obj):
-    """The library's own source of `obj`, displayed as a code block."""
-    display(Markdown(f"```python\n{inspect.getsource(obj)}```"))
 
 
 # %% [markdown]

@@ -8,11 +8,9 @@
 # agent's in both modes.
 
 # %%
-import inspect
 import os
 
 import numpy as np
-from IPython.display import Markdown, display
 
 from hrl_from_scratch.agents import agent_cases  # noqa: F401  (registers the gradcheck cases)
 from hrl_from_scratch.agents import losses, targets
@@ -32,6 +30,7 @@ from hrl_from_scratch.viz.agent_figures import (
     plot_predictor,
     plot_q_values,
 )
+from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
 from hrl_from_scratch.viz.tables import trace_table, trace_table_figure
 from hrl_from_scratch.viz.taxi import plot_track
@@ -39,11 +38,6 @@ from hrl_from_scratch.viz.training_figures import plot_critic_error, plot_length
 
 show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-
-
-def show_source(obj):
-    """The library's own source of `obj`, displayed as a code block."""
-    display(Markdown(f"```python\n{inspect.getsource(obj)}```"))
 
 
 # %% [markdown]

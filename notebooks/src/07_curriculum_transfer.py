@@ -10,11 +10,9 @@
 
 # %%
 import copy
-import inspect
 import os
 
 import numpy as np
-from IPython.display import Markdown, display
 
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
@@ -24,16 +22,12 @@ from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.agents.transfer import episodes_to_success
 from hrl_from_scratch.demo import FULL, phase_history
 from hrl_from_scratch.pretrained import load
+from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
 from hrl_from_scratch.viz.training_figures import plot_length_ratio
 
 show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-
-
-def show_source(obj):
-    """The library's own source of `obj`, displayed as a code block."""
-    display(Markdown(f"```python\n{inspect.getsource(obj)}```"))
 
 
 # %% [markdown]

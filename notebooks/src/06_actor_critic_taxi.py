@@ -165,17 +165,21 @@ assert all(v < 1e-5 for v in worst.values())
 # budget of `hrl-from-scratch demo`. Fast mode loads the checkpoint of that run.
 
 # %%
-config = Config.preset("default")
+config, NOTE = Config.preset("default"), ""
 if FAST:
     shipped = load("taxi_agent")
     trainer, history = shipped.model, shipped.history
     print("loaded the shipped agent, made by:", shipped.info["command"])
+    changed = sorted(k for k, v in config.to_dict().items() if trainer.config.to_dict()[k] != v)
+    if changed:  # the package's checkpoint predates a change of the default preset
+        NOTE = f"  [fast mode: the shipped agent's preset differs from today's in {changed}]"
+        config = trainer.config
 else:
     trainer = Trainer(config, Schedule.curriculum(FULL["first"], 6, 15), seed=0)
     trainer.train(FULL["total"])
     history = trainer.history
 assert trainer.config == config and trainer.episodes == FULL["total"]
-print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer.recent()}")
+print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer.recent()}{NOTE}")
 
 # %% [markdown]
 # ## Results: Table 3 and Table 5
@@ -187,14 +191,14 @@ print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer
 # %%
 t3, t5 = table_traces(trainer)
 print(trace_table(t3, action_names=True))
-print(f"success {t3.success}, {t3.T} steps (optimal 14)")
+print(f"success {t3.success}, {t3.T} steps (optimal 14){NOTE}")
 assert t3.layout == TABLE2_LAYOUT and t3.z.shape == (t3.T, 2)
 assert t3.success
 trace_table_figure(t3, "Table 3: greedy trace on Table 2's layout")
 
 # %%
 print(f"edge turns at steps {t5.edge_turn_steps.tolist()}, "
-      f"drops {int(np.sum(t5.actions == DROP))}")
+      f"drops {int(np.sum(t5.actions == DROP))}{NOTE}")
 assert t5.layout == TABLE4_LAYOUT
 trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 
@@ -246,7 +250,7 @@ plot_length_ratio(phase_history(history, 0, FULL["first"]),
 report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 1000, seed=12345)
 print(f"success {report['success_rate']:.3f}, mean steps {report['mean_steps']:.3f} against "
       f"the scripted {report['mean_scripted_steps']:.3f} "
-      f"({report['mean_steps'] / report['mean_scripted_steps']:.3f} x)")
+      f"({report['mean_steps'] / report['mean_scripted_steps']:.3f} x){NOTE}")
 prf = report["boundary_prf"]
 best = max(range(len(prf)), key=lambda k: (prf[k]["f1"] or 0.0, -k))  # ties: the lower layer
 
@@ -255,7 +259,7 @@ def fmt(v):
     return "-" if v is None else f"{v:.3f}"  # None: the indicator never fires
 
 
-print(f"best indicator: layer {best + 1}, F1 {fmt(prf[best]['f1'])} against the pickup")
+print(f"best indicator: layer {best + 1}, F1 {fmt(prf[best]['f1'])} against the pickup{NOTE}")
 for layer, (score, align) in enumerate(zip(prf, report["boundary_alignment"])):
     print(f"  layer {layer + 1}: precision {fmt(score['precision'])}, recall "
           f"{fmt(score['recall'])}, F1 {fmt(score['f1'])}; alignment {fmt(align)}")

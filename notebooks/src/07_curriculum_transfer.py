@@ -107,12 +107,15 @@ assert episodes_to_target({"episodes": [1, 2], "success": [1, 1]}, batch=1) is N
 # `taxi_scratch`.
 
 # %%
-config = Config.preset("default")
+config, NOTE = Config.preset("default"), ""
 B = config.num_agents
 if FAST:
     parent = load("taxi_agent_length6").model
     shipped, scratch_run = load("taxi_transfer"), load("taxi_scratch")
     moved, switch = shipped.model, shipped.info["switch"]
+    changed = sorted(k for k, v in config.to_dict().items() if moved.config.to_dict()[k] != v)
+    if changed:  # the package's checkpoints predate a change of the default preset
+        NOTE = f"  [fast mode: the shipped runs' preset differs from today's in {changed}]"
     first, transferred = shipped.info["first_phase"], shipped.info["transferred"]
     fresh = scratch_run.info["scratch"]
     history, scratch_history = shipped.history, scratch_run.history
@@ -127,7 +130,7 @@ else:
     fresh = episodes_to_success(scratch, 60_000)
     history, scratch_history = moved.history, scratch.history
 print(f"length-6 phase: {first} episodes to 95%; then on lengths 6-15: transferred "
-      f"{transferred}, from scratch {fresh} (None: not reached in 60,000)")
+      f"{transferred}, from scratch {fresh} (None: not reached in 60,000){NOTE}")
 # the stored histories give the same counts
 assert episodes_to_target(history, B, end=switch) == first
 assert episodes_to_target(history, B, start=switch) == transferred
@@ -160,9 +163,9 @@ plot_length_ratio(after, "Fig. 35: lengths 6-15, the length-6 model against from
 
 # %%
 for name, run in (("length-6 parent", parent), ("after lengths 6-15", moved)):
-    rep = evaluate_agent(run.agent, run.predictor, config, 10, 1000, seed=12345)
+    rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
     print(f"{name:20s} success {rep['success_rate']:.3f}  mean steps {rep['mean_steps']:.2f} "
-          f"(scripted {rep['mean_scripted_steps']:.2f})")
+          f"(scripted {rep['mean_scripted_steps']:.2f}){NOTE}")
 
 # %% [markdown]
 # ## The flat baseline: is the hierarchy what makes it work?
@@ -182,7 +185,7 @@ flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
 flat = Trainer(flat_config, schedule, seed=0).train(128 if FAST else FULL["total"],
                                                     progress=False)
 flat_note = "  [fast mode: 128 episodes, not 72,000]" if FAST else ""
-for name, run, note in (("M3LSTM 2 x 8", m3, ""), ("flat LSTM 15", flat, flat_note)):
+for name, run, note in (("M3LSTM 2 x 8", m3, NOTE), ("flat LSTM 15", flat, flat_note)):
     rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
     n_weights = sum(v.size for v in flat_params(run.agent.parts).values())
     print(f"{name:14s} {n_weights:5d} weights  success {rep['success_rate']:.3f}  steps / "

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hrl_from_scratch.agents.action_choice import noisy_argmax_q
 from hrl_from_scratch.envs.vector import VectorTaxi
 
 
@@ -108,7 +109,10 @@ def collect(agent, config, layouts, rng, eps=0.0, greedy=False, follow=None, rec
             net["z"][t] = z
         if info["done"].all():
             break
-        a = choose(pi, eps, rng, greedy)
+        if config.action_choice == "noisy_argmax_q":       # lines 7-8 literally: needs Q
+            a = noisy_argmax_q(agent.critic.forward(f)[0], eps, rng, greedy)
+        else:
+            a = choose(pi, eps, rng, greedy)
         for i in replaying:
             if t < len(follow[i]):
                 a[i] = follow[i][t]

@@ -62,7 +62,7 @@ class Trainer:
         self.opt = Adam(self.params, lr=self.config.lr)  # line 1
         self.opt_pred = Adam(self.pred_params, lr=self.config.lr)
         self.rng = np.random.default_rng([seed, 0])
-        self.store = TrajectoryStore()
+        self.store = TrajectoryStore(self.config.replay_max_size)
         self.updates = 0
         self.episodes = 0
         self.history = {k: [] for k in EPISODE_KEYS + UPDATE_KEYS}
@@ -120,7 +120,8 @@ class Trainer:
         target = None
         if self.target is not None:
             target = (self.target, self._features(self.target, ro.x))
-        losses, grads, diag = gradients(self.agent, ro, c, r_prime, target)           # 13-16
+        c_loss = c if self.episodes >= c.z_penalty_start else c.replace(z_penalty=0.0)
+        losses, grads, diag = gradients(self.agent, ro, c_loss, r_prime, target)      # 13-16
         total = sum(losses.values()) + l_p
         if not np.isfinite(total):
             raise FloatingPointError(f"update {k}: the loss is {total} (critic "
@@ -224,6 +225,7 @@ class Trainer:
                     break
         finally:
             bar.close()
+        self._apply_slope()  # the networks carry the slope reached, as after Trainer.load
         if out is not None:
             self.save(checkpoint_path(out))
         return self

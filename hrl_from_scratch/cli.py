@@ -332,10 +332,10 @@ def _pin_bench_threads(argv):
     from hrl_from_scratch.bench.timing import pin_numpy_threads
 
     peek = argparse.ArgumentParser(add_help=False)
-    peek.add_argument("--threads", type=int, default=1)
-    known, _ = peek.parse_known_args(argv[1:])
-    if 1 <= known.threads <= 256:   # out of range: the real parser's check reports it
-        pin_numpy_threads(known.threads)
+    peek.add_argument("--threads", default="1")
+    threads = peek.parse_known_args(argv[1:])[0].threads
+    if threads.isdigit() and 1 <= int(threads) <= 256:   # else the real parser reports it
+        pin_numpy_threads(int(threads))
 
 
 def main(argv=None):

@@ -12,8 +12,11 @@ import os
 
 import numpy as np
 
-from hrl_from_scratch.agents import agent_cases  # noqa: F401  (registers the gradcheck cases)
-from hrl_from_scratch.agents import losses, targets
+from hrl_from_scratch.agents import (
+    agent_cases,  # noqa: F401  (registers the gradcheck cases)
+    losses,
+    targets,
+)
 from hrl_from_scratch.agents.actor_critic import segment_value_grads
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
@@ -91,8 +94,8 @@ fig
 # | 4 | Initialize world to length of track, random positions of cart and packet and base ... initial state $s_0$ | `envs.taxi_rules.sample_layout` |
 # | 5 | For steps until goal or max steps | the loop of `agents.rollout.collect` |
 # | 6 | $s$ = get observable features of external part of factored state | `VectorTaxi` observations, `rollout.make_input` |
-# | 7 | $q = \max(Q(s, [a]) = V + A)$ with some noise added in $[q]$ | `agent.heads` (the critic) in `collect`; the noise is `eps` in `rollout.choose` |
-# | 8 | $a = \mathrm{argmax}(A(s))$ or $a$ = good trajectories$(s_0, s)$ | `rollout.choose`; `TrajectoryStore.choose` and `collect(..., follow=...)` |
+# | 7 | $q = \max(Q(s, [a]) = V + A)$ with some noise added in $[q]$ | `agent.heads` (the critic) in `collect`; literally `action_choice.noisy_argmax_q`, the default's noise is `eps` in `rollout.choose` |
+# | 8 | $a = \mathrm{argmax}(A(s))$ or $a$ = good trajectories$(s_0, s)$ | `rollout.choose` (the actor's policy) or `noisy_argmax_q`; `TrajectoryStore.choose` and `collect(..., follow=...)` |
 # | 9 | $s'$ = world$(a)$ | `VectorTaxi.step` |
 # | 10 | $s'', r = S(s, a)$ predictor | `actor_critic.predictor_step` |
 # | 11 | $r' = r + c \cdot \mathrm{error}(s - s')$ | `r_prime = ro.rewards + c.intrinsic_c * err` in `Trainer.update` |
@@ -128,10 +131,12 @@ show_source(losses.policy_gradient_loss)
 show_source(losses.predictor_loss)
 
 # %% [markdown]
-# Eq. (13): the compositional critic and the regression of each layer's value on its segment:
+# Eq. (13): the compositional critic, the telescoping targets of its parts, and the regression
+# of each layer's value on its part:
 
 # %%
 show_source(CompositionalCritic.forward)
+show_source(targets.telescoping_targets)
 show_source(segment_value_grads)
 
 # %% [markdown]
@@ -251,15 +256,14 @@ report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, 1000, seed
 print(f"success {report['success_rate']:.3f}, mean steps {report['mean_steps']:.3f} against "
       f"the scripted {report['mean_scripted_steps']:.3f} "
       f"({report['mean_steps'] / report['mean_scripted_steps']:.3f} x){NOTE}")
-prf = report["boundary_prf"]
-best = max(range(len(prf)), key=lambda k: (prf[k]["f1"] or 0.0, -k))  # ties: the lower layer
+prf, best = report["boundary_prf"], report["best_f1_layer"]
 
 
 def fmt(v):
     return "-" if v is None else f"{v:.3f}"  # None: the indicator never fires
 
 
-print(f"best indicator: layer {best + 1}, F1 {fmt(prf[best]['f1'])} against the pickup{NOTE}")
+print(f"best indicator: layer {best + 1}, F1 {fmt(report['best_f1'])} against the pickup{NOTE}")
 for layer, (score, align) in enumerate(zip(prf, report["boundary_alignment"])):
     print(f"  layer {layer + 1}: precision {fmt(score['precision'])}, recall "
           f"{fmt(score['recall'])}, F1 {fmt(score['f1'])}; alignment {fmt(align)}")

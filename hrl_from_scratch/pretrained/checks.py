@@ -14,12 +14,14 @@ EVAL_SEED = 12345   # the README's evaluation seed for the taxi agents (never us
 
 
 def taxi_numbers(trainer, length, episodes, seed=EVAL_SEED):
-    """Greedy success and mean steps / the scripted policy's mean steps on fresh episodes."""
+    """Greedy success, mean steps / the scripted policy's mean steps, and the best layer's
+    indicator F1 against the pickup (None if no indicator fires) on fresh episodes."""
     from hrl_from_scratch.agents.evaluate import evaluate_agent
     rep = evaluate_agent(trainer.agent, trainer.predictor, trainer.config, length, episodes,
                          seed)
     return {f"success_L{length}": float(rep["success_rate"]),
-            f"steps_ratio_L{length}": float(rep["mean_steps"] / rep["mean_scripted_steps"])}
+            f"steps_ratio_L{length}": float(rep["mean_steps"] / rep["mean_scripted_steps"]),
+            f"best_f1_L{length}": rep["best_f1"]}
 
 
 def recent_success(history, end_episode, window=400):

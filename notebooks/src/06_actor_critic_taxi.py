@@ -272,16 +272,16 @@ assert report["success_rate"] == 1.0
 
 # %% [markdown]
 # ## What we found
-# - The `default` agent (training seed 0) delivers in all 1,000 length-10 episodes, at 12.15
-#   steps on average against the scripted policy's 11.87 (1.024 x).
-# - Its Table 3 trace delivers in 16 steps, not the optimal 14. It first steps left onto the
-#   edge, turns there, then sweeps right, picks at cell 7 and drives back to the base.
-# - The layer-2 indicator marks the pickup: F1 0.845 (precision 0.732, recall 1.000). Layer 1
-#   fires at the pickup too (recall 1.000) but also at most other steps (precision 0.091).
-#   Both layers peak at the pickup in every successful episode (alignment 1.00).
-# - Table 5: on the empty track it turns at both edges and never drops, but from step 29 it
-#   keeps pushing against the right edge until the episode ends.
-# - Runs on other seeds and recipes: `docs/experiments/curriculum_transfer_variants.md`.
+# - The `default` agent (training seed 0) delivers in all 1,000 length-10 episodes, at 12.30
+#   steps on average against the scripted policy's 11.87 (1.036 x).
+# - Its Table 3 trace is the optimum: right x6, pick, left x6, drop, 14 steps. Both indicators
+#   reach 1.00 at the pick.
+# - The layer-2 indicator marks the pickup: F1 0.834 (precision 0.715, recall 1.000). Layer 1
+#   fires at the pickup too (recall 1.000) but also at many other steps (precision 0.191).
+#   Trained with seeds 1 and 2, the best layer's F1 is 1.000 on both.
+# - Table 5 shows what the agent has not learnt: on a track without a packet it turns at the
+#   right edge, then presses drop at the left edge until the episode ends (21 drops).
+# - Runs on other seeds and recipes: `docs/experiments/subgoal_discovery.md`.
 
 # %% [markdown]
 # ## Exercises

@@ -11,7 +11,7 @@
    1,000 fresh held-out sequences of length 32, and on their rollover steps alone.
 
 Times are wall-clock and CPU seconds of the training alone. On a shared machine the wall time
-includes waiting for a core, so the load average is printed with every line.
+includes waiting for a core, so each line also says how busy the machine was.
 """
 
 import argparse

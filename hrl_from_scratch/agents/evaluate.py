@@ -1,4 +1,4 @@
-"""Greedy evaluation of a trained taxi agent on fresh episodes (issue 7's targets) and the
+"""Greedy evaluation of a trained taxi agent on fresh episodes and the
 Traces behind Tables 3 and 5 and Figs. 26-29.
 
     traces, feats = greedy_traces(agent, predictor, config, layouts)

@@ -27,8 +27,8 @@ def _aligned(x, pickup, tolerance):
 
 def boundary_alignment(traces, layer, tolerance=1):
     """Among successful traces, the fraction whose z[:, layer] peak_step is within `tolerance`
-    steps of pickup_step: the spike of Table 3 and Fig. 27 (issue 7's subgoal-discovery
-    measure); None if no trace succeeded."""
+    steps of pickup_step: the spike of Table 3 and Fig. 27 (where the indicator is most unusual,
+    not whether it marks the subgoal: see boundary_prf); None if no trace succeeded."""
     layer = _check_layer(traces, layer)
     won = [tr for tr in traces if tr.success]
     if not won:
@@ -151,7 +151,7 @@ def indicator_stats(traces, layer):
 
 def summarize_evaluation(traces, oracle_steps=None, scripted_steps=None, threshold=0.5,
                          tolerance=1):
-    """The dict `hrl-from-scratch evaluate` prints for greedy episodes (issue 7's targets).
+    """The dict `hrl-from-scratch evaluate` prints for greedy episodes.
 
     mean_ratio_to_oracle / _to_scripted: mean over episodes of T / that policy's steps on the
     same episode (unclipped); mean_scripted_steps lets the "<= 1.05 x scripted mean" target be

@@ -74,12 +74,21 @@ def save_checkpoint(path, params, config=None, rng=None, optim=None, extra=None)
     arrays["__config__"] = np.array(json.dumps(config or {}, sort_keys=True))
     arrays["__rng__"] = np.array(json.dumps(None if rng is None else rng.bit_generator.state))
     arrays["__format__"] = np.array(FORMAT)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=folder)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    atomic_write(path, lambda f: np.savez(f, **arrays))
+    return path
+
+
+def atomic_write(path, write_to, mode="wb", permissions=None):
+    """Call write_to(f) on a temporary file beside `path`, then move it over `path` in one step,
+    so a reader never sees a half-written file; on any error the temporary file is removed.
+    permissions: an octal mode for the new file (mkstemp's default, 0o600, if None)."""
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=os.path.dirname(os.path.abspath(path)))
     try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
+        if permissions is not None:
+            os.chmod(tmp, permissions)
+        with os.fdopen(fd, mode) as f:
+            write_to(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -87,7 +96,6 @@ def save_checkpoint(path, params, config=None, rng=None, optim=None, extra=None)
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
-    return path
 
 
 NOT_OURS = "is not a checkpoint of this library"

@@ -9,11 +9,10 @@ temporary file in the same folder, then os.replace.
 
 import json
 import os
-import tempfile
 
 import numpy as np
 
-from hrl_from_scratch.core.io import FORMAT, load_checkpoint
+from hrl_from_scratch.core.io import FORMAT, atomic_write, load_checkpoint
 
 DATA_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 
@@ -52,24 +51,11 @@ def write(name, parts, config, history, info, folder=None):
     arrays["__rng__"] = np.array(json.dumps(None))
     arrays["__format__"] = np.array(FORMAT)
     os.makedirs(os.path.dirname(npz), exist_ok=True)
-    _atomic(npz, lambda f: np.savez_compressed(f, **arrays), "wb")
-    _atomic(side, lambda f: f.write(json.dumps(info, indent=2, sort_keys=True) + "\n"), "w")
+    # package data: readable by everyone, like any installed file
+    atomic_write(npz, lambda f: np.savez_compressed(f, **arrays), "wb", permissions=0o644)
+    atomic_write(side, lambda f: f.write(json.dumps(info, indent=2, sort_keys=True) + "\n"), "w",
+                 permissions=0o644)
     return npz, side
-
-
-def _atomic(path, write_to, mode):
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=os.path.dirname(path))
-    try:
-        os.chmod(tmp, 0o644)  # package data: readable by everyone, like any installed file
-        with os.fdopen(fd, mode) as f:
-            write_to(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
 
 
 def read(name, folder=None):

@@ -1,7 +1,7 @@
 # %% [markdown]
 # # 06 The M3LSTM actor-critic on the sparse taxi (Algorithm 1)
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 5 minutes on one idle core. It trains
+# **Running time.** Full mode (without `HRL_FAST`): about 2 minutes on one core (94 s of CPU). It trains
 # the `default` agent exactly as `hrl-from-scratch demo` does (72,000 episodes). Fast mode
 # (`HRL_FAST=1`): a few seconds. It loads the shipped checkpoint of that same training run
 # (seed 0) and its training history, so the tables, figures and numbers below are the trained

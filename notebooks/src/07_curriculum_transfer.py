@@ -194,13 +194,12 @@ for name, run, note in (("M3LSTM 2 x 8", m3, NOTE), ("flat LSTM 15", flat, flat_
 
 # %% [markdown]
 # ## What we found
-# - The curriculum transfers. On seed 0 the length-6 phase takes 14,144 episodes; after it the
-#   agent reaches 95% on lengths 6-15 in 1,664 episodes, against 31,552 from scratch (0.053 of
-#   the episodes). Even counting its first phase (15,808 episodes in all) the curriculum is
-#   twice as fast. Over seeds 0-2 (`tools/transfer_experiment.py --preset default`, an earlier
-#   version of the code) the medians were 1,216 against 32,672.
-# - The length-6 model already generalises in part: on length 10 it delivers in 0.668 of the
-#   episodes (19.3 steps on average). After the 6-15 phase it delivers in all of them, at 12.57
+# - The curriculum transfers. On seed 0 the length-6 phase takes 21,632 episodes; after it the
+#   agent reaches 95% on lengths 6-15 in 4,544 episodes, against 29,856 from scratch. Over
+#   seeds 0-2 (`tools/transfer_experiment.py --seeds 0 1 2 --first-budget 40000 --budget
+#   60000`) the medians are 1,536 against 27,744 (0.055 of the episodes).
+# - The length-6 model already generalises in part: on length 10 it delivers in 0.853 of the
+#   episodes (15.2 steps on average). After the 6-15 phase it delivers in all of them, at 12.56
 #   steps against the scripted policy's 11.87.
 # - The flat LSTM of 15 units (1,644 weights against 1,573) also solves the taxi. In the
 #   recorded runs (seeds 0-2, an earlier version of the code) its steps ratio was 1.000-1.042

@@ -1,10 +1,9 @@
 # %% [markdown]
 # # 07 Curriculum and transfer: length 6 first, then lengths 6-15
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 25 minutes on a 2-core machine. It
-# runs the transfer experiment on seed 0 (a length-6 phase, the move to lengths 6-15, and the
-# same from scratch; about 10 minutes), then trains the demo's agent and a flat LSTM baseline
-# (about 5 and 2 minutes). Fast mode (`HRL_FAST=1`): under a minute. It loads the shipped
+# **Running time.** Full mode (without `HRL_FAST`): about 4 minutes on one core (198 s of CPU).
+# It runs the transfer experiment on seed 0 (a length-6 phase, the move to lengths 6-15, and the
+# same from scratch), then trains the demo's agent and a flat LSTM baseline. Fast mode (`HRL_FAST=1`): under a minute. It loads the shipped
 # checkpoints and training histories of the same runs instead of training them, and labels
 # every number that then differs from the full run.
 
@@ -201,11 +200,11 @@ for name, run, note in (("M3LSTM 2 x 8", m3, NOTE), ("flat LSTM 15", flat, flat_
 # - The length-6 model already generalises in part: on length 10 it delivers in 0.853 of the
 #   episodes (15.2 steps on average). After the 6-15 phase it delivers in all of them, at 12.56
 #   steps against the scripted policy's 11.87.
-# - The flat LSTM of 15 units (1,644 weights against 1,573) also solves the taxi. In the
-#   recorded runs (seeds 0-2, an earlier version of the code) its steps ratio was 1.000-1.042
-#   against the M3LSTM's 1.000-1.061, and some single unit of either network peaked within one
-#   step of the pickup in at least 0.88 of the episodes. The hierarchy adds a named signal, one
-#   designated indicator per layer, not a better policy.
+# - The flat LSTM of 15 units (1,689 weights against the M3LSTM's 1,621) also solves the taxi
+#   on seed 0: success 1.000 at 1.018 x the scripted steps, against the M3LSTM's 1.036 x, and
+#   one of its units peaks within a step of the pickup in every episode, as one of the
+#   M3LSTM's does. The hierarchy adds a named signal, one designated indicator per layer that
+#   marks the pickup (notebook 06), not a better policy.
 # - Every run behind these numbers, and the recipe variants tried for the indicators, are in
 #   `docs/experiments/curriculum_transfer_variants.md`.
 

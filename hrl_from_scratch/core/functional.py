@@ -43,10 +43,12 @@ def tanh_into(x, out):
     """out <- tanh(x) in place (out may be x itself); for float64 arrays of 256 entries or more as
     tanh(x) = 1 - 2 / (1 + exp(2x)).
 
-    Why: NumPy's float64 tanh costs about five times its exp (47 vs 10 ns per entry measured here),
-    while on small arrays the four extra calls cost more than they save. The exp form differs from
-    np.tanh by at most 4e-16 (absolute; not relatively accurate near 0). exp(2x) overflows to inf
-    for x > 354, which gives the limit 1; call it inside np.errstate(over="ignore").
+    Why: how fast NumPy's float64 tanh is depends on the CPU's SIMD path. On an AMD EPYC it cost
+    about five times its exp (47 vs 10 ns per entry), and this form won; on an Intel Xeon np.tanh
+    itself is faster (1.3-2.4 ns per entry against this form's 2.1-10, from 64k down to 256
+    entries). On small arrays the four extra calls cost more than they save. The exp form differs
+    from np.tanh by at most 4e-16 (absolute; not relatively accurate near 0). exp(2x) overflows
+    to inf for x > 354, which gives the limit 1; call it inside np.errstate(over="ignore").
     """
     if out.dtype != np.float64 or out.size < 256:
         return np.tanh(x, out=out)

@@ -7,6 +7,7 @@
                                                curriculum, print Tables 3 and 5, write figures
     hrl-from-scratch train --length 6 [--max-length 15] --agents 8 --episodes N --seed S
                            --out DIR [--resume] [--arch m3lstm|lstm] [--preset default]
+                           [--reference]
     hrl-from-scratch evaluate CHECKPOINT --length N --episodes M --seed S [--no-packet] [--json]
     hrl-from-scratch bench [--quick] [--out FILE.md] [--threads N]
                                                timings beside PyTorch, as markdown tables
@@ -144,7 +145,7 @@ def _train_setup(args):
         from hrl_from_scratch.core.io import CheckpointError
 
         try:
-            trainer = Trainer.load(path)
+            trainer = Trainer.load(path, reference=args.reference)
         except CheckpointError as e:
             raise ArgumentError(f"--resume: {e}") from None
         if args.episodes <= trainer.episodes:
@@ -183,7 +184,7 @@ def _train_setup(args):
         raise ArgumentError(f"{flag}: {e}") from None
     from hrl_from_scratch.agents.trainer import Trainer
 
-    return Trainer(config, schedule, args.seed), path
+    return Trainer(config, schedule, args.seed, reference=args.reference), path
 
 
 def cmd_train(args):
@@ -301,6 +302,9 @@ def build_parser():
     p.add_argument("--seed", type=int_flag, default=0)
     p.add_argument("--out", required=True, help="folder for checkpoint.npz")
     p.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.npz")
+    p.add_argument("--reference", action="store_true",
+                   help="train through the readable reference networks (rnn/) instead of their "
+                        "fast twins (fast/); slower, the same within rounding")
     p.add_argument("--arch", choices=("m3lstm", "lstm"), default="m3lstm")
     p.add_argument("--preset", choices=tuple(PRESETS), default="default")
     p.add_argument("--hidden", default=None, help="hidden sizes, e.g. '8,8' or '16'")

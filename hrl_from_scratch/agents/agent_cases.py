@@ -4,6 +4,8 @@ through BPTT over a short masked episode batch, for the M3LSTM base and the flat
 
 The targets y and advantages adv are held fixed (they are stop-gradient constants in the
 update), every parameter is randomised, and some tracks end early so the mask is exercised.
+The networks are the readable references (reference=True); tests/test_agent_fast_path.py holds
+the fast twins that training uses to them.
 """
 
 import numpy as np
@@ -33,18 +35,13 @@ def fake_rollout(agent, config, rng):
     ends = np.array([T - 1, 2, 3])
     mask = np.arange(T)[:, None] <= ends[None, :]
     end = (np.arange(T)[:, None] == ends[None, :]).astype(float)
-    state, feats, zs, caches = agent.base.zero_state(B), [], [], []
 
     def run():
-        nonlocal state
-        state = agent.base.zero_state(B)
-        feats.clear(), zs.clear(), caches.clear()
-        for t in range(T + 1):
-            f, z, state, c = agent.base.step(x[t], state)
-            feats.append(f), zs.append(z), caches.append(c)
-        return Rollout(x, np.stack(feats), None if zs[0] is None else np.stack(zs), list(caches),
-                       actions, rewards, obs_next, end.copy(), end, mask, {}, [], ends + 1,
-                       end.any(axis=0), np.zeros(B, bool))
+        rec = agent.base.start(B, T + 1)
+        feats, zs = zip(*(agent.base.advance(rec, x[t]) for t in range(T + 1)))
+        return Rollout(x, np.stack(feats), None if zs[0] is None else np.stack(zs),
+                       agent.base.finish(rec), actions, rewards, obs_next, end.copy(), end, mask,
+                       {}, [], ends + 1, end.any(axis=0), np.zeros(B, bool))
 
     actions = rng.integers(0, 4, size=(T, B))
     rewards = rng.normal(size=(T, B))
@@ -54,7 +51,7 @@ def fake_rollout(agent, config, rng):
 
 def network_case(name, config, seed=0):
     rng = np.random.default_rng(seed)
-    agent = ActorCritic(config, rng)
+    agent = ActorCritic(config, rng, reference=True)
     _random(agent.parts, rng)
     run = fake_rollout(agent, config, rng)
     y, adv = rng.normal(size=(T, B)), rng.normal(size=(T, B))
@@ -71,7 +68,8 @@ def network_case(name, config, seed=0):
 
 def predictor_case(name, config, seed=1):
     rng = np.random.default_rng(seed)
-    agent, predictor = ActorCritic(config, rng), Predictor(config, rng)
+    agent = ActorCritic(config, rng, reference=True)
+    predictor = Predictor(config, rng, reference=True)
     _random(predictor.parts, rng)
     ro = fake_rollout(agent, config, rng)()
     params = flat_params(predictor.parts)

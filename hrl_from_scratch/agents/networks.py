@@ -10,13 +10,13 @@ and records every step, so the update is one BPTT pass over the whole episode:
     base.forward_sequence(x (T, B, D)) -> (features (T, B, F), cache)   # inputs known up front
     base.backward(dfeatures (T, B, F), cache, dz=None) -> grads (keyed like base.params)
 
-For M3Base the run is the M3LSTM's SequenceRecorder, so the rollout's cache is the fast
-sequence path's (rnn/m3lstm_sequence.py) and backward is its BPTT. The readable reference stays:
-    base.zero_state(B) -> state;  base.step(x_t, state) -> (features, z, state, step_cache)
-steps through the loop of rnn/m3lstm_step.py, and backward given the list of step caches runs
-M3LSTM.backward_reference; tests hold the fast path to it within 1e-12.
+For M3Base the run is the network's recorder, so the rollout's cache is the one its forward
+would have made and backward is its BPTT. Networks are built as the fast twins
+(fast/m3lstm.FastM3LSTM) unless reference=True (`hrl-from-scratch train --reference`), which
+builds the readable references of rnn/ with the same parameters; tests/test_agent_fast_path.py
+holds the two to each other within 1e-12 on real rollouts.
 
-M3Base wraps rnn.m3lstm.M3LSTM (features = every layer's h concatenated, Fig. 23's heads read all
+M3Base wraps an M3LSTM (features = every layer's h concatenated, Fig. 23's heads read all
 levels); LSTMBase wraps rnn.lstm.LSTMCell, the flat baseline without indicators.
 Shapes: batch rows, so the text's `W h` for one column vector is `h @ W` here.
 """
@@ -25,6 +25,7 @@ import numpy as np
 
 from hrl_from_scratch.core.functional import sigmoid, softmax
 from hrl_from_scratch.core.layers import DuelingHead, Linear
+from hrl_from_scratch.fast.m3lstm import FastM3LSTM
 from hrl_from_scratch.rnn.lstm import LSTMCell
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3Output
 
@@ -32,26 +33,21 @@ N_ACTIONS = 4
 
 
 class M3Base:
-    """The M3LSTM of Sec. 3.4.1.1 as a stepping feature extractor (features = concat of h^l)."""
+    """The M3LSTM of Sec. 3.4.1.1 as a stepping feature extractor (features = concat of h^l).
+
+    reference=False builds the fast twin (fast/m3lstm.FastM3LSTM), True the readable reference
+    (rnn/m3lstm.M3LSTM); both have the same parameters and API, so nothing below depends on
+    which one it is."""
 
     def __init__(self, input_size, hidden_sizes, rng, gating="soft", slope=1.0, peepholes=False,
-                 z_bias=0.0, top_indicator=True):
-        self.net = M3LSTM(input_size, tuple(hidden_sizes), rng, gating=gating, slope=slope,
-                          peepholes=peepholes, z_bias=z_bias, top_indicator=top_indicator)
+                 z_bias=0.0, top_indicator=True, reference=False):
+        cls = M3LSTM if reference else FastM3LSTM
+        self.net = cls(input_size, tuple(hidden_sizes), rng, gating=gating, slope=slope,
+                       peepholes=peepholes, z_bias=z_bias, top_indicator=top_indicator)
         self.params = self.net.params
         self.n_features = int(sum(hidden_sizes))
         self.n_layers = len(hidden_sizes)
         self.hidden_sizes = tuple(hidden_sizes)
-
-    def zero_state(self, B):
-        return self.net.initial_state(B)
-
-    def step(self, x_t, state):
-        """The reference step (the loop of rnn/m3lstm_step.py): (feats, z, state, step_cache)."""
-        out, cache = self.net.forward_reference(x_t[None], state)
-        feats = self.net.concat_h(tuple(h[0] for h in out.h))
-        z = np.concatenate([z[0] for z in out.z], axis=1)
-        return feats, z, out.final, cache["steps"][0]
 
     def start(self, B, T_max):
         return self.net.recorder(B, T_max)
@@ -72,12 +68,8 @@ class M3Base:
         return self.net.split_h(feats)
 
     def backward(self, dfeats, cache, dz=None):
-        """BPTT from dfeatures (T, B, F) and optionally dz (T, B, L) on the indicators. cache:
-        from finish or forward_sequence (the sequence path), or a list of reference step caches
-        (M3LSTM.backward_reference)."""
-        T, B = dfeats.shape[:2]
-        if isinstance(cache, list):
-            cache = {"steps": cache, "z_given": False, "T": T, "B": B}
+        """BPTT from dfeatures (T, B, F) and optionally dz (T, B, L) on the indicators; cache
+        from finish or forward_sequence."""
         dz = None if dz is None else tuple(dz[..., [k]] for k in range(self.n_layers))
         dout = M3Output(self.net.split_h(dfeats), dz, None)
         _, grads = self.net.backward(dout, cache)
@@ -85,9 +77,13 @@ class M3Base:
 
 
 class LSTMBase:
-    """One LSTM layer (rnn.lstm.LSTMCell) as the flat baseline: features = h, no indicators."""
+    """One LSTM layer (rnn.lstm.LSTMCell) as the flat baseline: features = h, no indicators.
 
-    def __init__(self, input_size, hidden_sizes, rng, peepholes=False, **_):
+    Its rollout steps the reference cell and backward is the reference loop (rnn/sequence.py's
+    BPTT written out): the flat baseline has no stepping twin, so reference=True and False
+    build the same network."""
+
+    def __init__(self, input_size, hidden_sizes, rng, peepholes=False, reference=False):
         (H,) = hidden_sizes
         self.cell = LSTMCell(input_size, H, rng, peepholes=peepholes)
         self.params = self.cell.params
@@ -95,20 +91,14 @@ class LSTMBase:
         self.n_layers = 0
         self.hidden_sizes = (H,)
 
-    def zero_state(self, B):
-        return self.cell.zero_state(B)
-
-    def step(self, x_t, state):
-        new, cache = self.cell.step_forward(x_t, state)
-        return new.h, None, new, cache
-
     def start(self, B, T_max):
-        return {"state": self.zero_state(B), "caches": []}
+        return {"state": self.cell.zero_state(B), "caches": []}
 
     def advance(self, run, x_t):
-        f, _, run["state"], c = self.step(x_t, run["state"])
-        run["caches"].append(c)
-        return f, None
+        new, cache = self.cell.step_forward(np.array(x_t), run["state"])   # x_t copied in
+        run["state"] = new
+        run["caches"].append(cache)
+        return new.h.copy(), None
 
     def finish(self, run):
         return run["caches"]
@@ -131,11 +121,15 @@ class LSTMBase:
         return grads
 
 
-def make_base(config, input_size, rng):
-    cls = M3Base if config.arch == "m3lstm" else LSTMBase
-    return cls(input_size, config.hidden_sizes, rng, gating=config.gating, slope=config.slope,
-               peepholes=config.peepholes, z_bias=config.z_bias,
-               top_indicator=config.top_indicator)
+def make_base(config, input_size, rng, reference=False):
+    """The config's recurrent base: the fast twins by default, the references with
+    reference=True (`hrl-from-scratch train --reference`); the two agree within 1e-12."""
+    if config.arch == "lstm":
+        return LSTMBase(input_size, config.hidden_sizes, rng, peepholes=config.peepholes,
+                        reference=reference)
+    return M3Base(input_size, config.hidden_sizes, rng, gating=config.gating, slope=config.slope,
+                  peepholes=config.peepholes, z_bias=config.z_bias,
+                  top_indicator=config.top_indicator, reference=reference)
 
 
 class CompositionalCritic:
@@ -195,9 +189,9 @@ class ActorCritic:
     """Fig. 23: base -> features; critic Q = V + A (Eq. 12, or Eq. 13's sum of layer values);
     actor logits over the 4 actions, pi = softmax(logits)."""
 
-    def __init__(self, config, rng):
+    def __init__(self, config, rng, reference=False):
         self.config = config
-        self.base = make_base(config, config.input_size, rng)
+        self.base = make_base(config, config.input_size, rng, reference)
         F = self.base.n_features
         if config.critic == "compositional":
             self.critic = CompositionalCritic(self.base.hidden_sizes, N_ACTIONS, rng)
@@ -237,8 +231,8 @@ class Predictor:
     """Fig. 22's predictor: the same topology as the base, fed [obs_t, one-hot a_t] (8 inputs),
     predicting the next observation (4 sigmoids) and the reward (1 linear output)."""
 
-    def __init__(self, config, rng):
-        self.base = make_base(config, 4 + N_ACTIONS, rng)
+    def __init__(self, config, rng, reference=False):
+        self.base = make_base(config, 4 + N_ACTIONS, rng, reference)
         self.out = Linear(self.base.n_features, 5, rng)
         self.parts = {"base": self.base, "out": self.out}
 

@@ -41,21 +41,22 @@ UPDATE_KEYS = ("update_episodes", "q_error_targets", "q_error_qstar", "eps", "lo
                "loss_actor", "loss_predictor", "entropy", "grad_norm")
 
 
-def build_networks(config, seed):
-    """The agent and the predictor, initialised from their own generator (seed, 'init')."""
+def build_networks(config, seed, reference=False):
+    """The agent and the predictor, initialised from their own generator (seed, 'init'); the
+    fast twins, or the readable references with reference=True (agents/networks.make_base)."""
     rng = np.random.default_rng([seed, 1])
-    return ActorCritic(config, rng), Predictor(config, rng)
+    return ActorCritic(config, rng, reference), Predictor(config, rng, reference)
 
 
 class Trainer:
-    def __init__(self, config, schedule=None, seed=0):
+    def __init__(self, config, schedule=None, seed=0, reference=False):
         self.config = config if isinstance(config, Config) else Config.from_dict(config)
         self.schedule = Schedule.fixed(6) if schedule is None else schedule
         self.seed = check_int("seed", seed, low=0)
-        self.agent, self.predictor = build_networks(self.config, seed)
+        self.agent, self.predictor = build_networks(self.config, seed, reference)
         self.target = None
         if self.config.target_every > 1:  # the double network of Sec. 3.3.3
-            self.target = ActorCritic(self.config, np.random.default_rng(0))
+            self.target = ActorCritic(self.config, np.random.default_rng(0), reference)
             self._refresh_target()
         self.params = flat_params(self.agent.parts)
         self.pred_params = flat_params(self.predictor.parts)
@@ -246,15 +247,16 @@ class Trainer:
         return save_checkpoint(path, params, meta, self.rng, optim, extra)
 
     @classmethod
-    def load(cls, path, schedule=None):
-        """The trainer saved at `path`; CheckpointError (naming the reason) for any other file."""
+    def load(cls, path, schedule=None, reference=False):
+        """The trainer saved at `path`; CheckpointError (naming the reason) for any other file.
+        reference: build the readable reference networks instead of the fast twins."""
         ck = load_checkpoint(path)
         if ck.config.get("kind") != "taxi_actor_critic":
             raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a checkpoint of this "
                                   f"library but not of a taxi actor-critic trainer (kind "
                                   f"{ck.config.get('kind')!r})")
         try:
-            return cls._from_checkpoint(ck, schedule)
+            return cls._from_checkpoint(ck, schedule, reference)
         except KeyError as e:
             raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is not a checkpoint of this "
                                   f"library's trainer: the entry {e} is missing") from None
@@ -265,9 +267,9 @@ class Trainer:
                                   f"library's trainer: {e}") from None
 
     @classmethod
-    def _from_checkpoint(cls, ck, schedule):
+    def _from_checkpoint(cls, ck, schedule, reference=False):
         sched = Schedule.parse(ck.config["schedule"]) if schedule is None else schedule
-        tr = cls(Config.from_dict(ck.config["agent_config"]), sched, ck.config["seed"])
+        tr = cls(Config.from_dict(ck.config["agent_config"]), sched, ck.config["seed"], reference)
         section = lambda p: {k[len(p):]: v for k, v in ck.params.items() if k.startswith(p)}  # noqa: E731
         assign_params(tr.params, section("agent/"), "checkpoint")
         assign_params(tr.pred_params, section("predictor/"), "checkpoint")

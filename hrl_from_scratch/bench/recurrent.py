@@ -20,8 +20,8 @@ import numpy as np
 
 from hrl_from_scratch.bench import torch_twins
 from hrl_from_scratch.core.gradcheck import randomize_params
-from hrl_from_scratch.rnn.lstm import LSTM
-from hrl_from_scratch.rnn.m3lstm import M3LSTM
+from hrl_from_scratch.fast.lstm import FastLSTM
+from hrl_from_scratch.fast.m3lstm import FastM3LSTM
 from hrl_from_scratch.rnn.mdlstm import DIRECTIONS, MDLSTMSequence
 
 MDLSTM_LARGE_T = 1  # 8 x 8 grid x 4 sublayers x 128 units: one step is 15 batched diagonal steps
@@ -64,7 +64,7 @@ def lstm_pair(size, dtype, torch=None, seed=0):
     weight-copying cross-check is tests/test_lstm_torch.py).
     """
     rng = np.random.default_rng(seed)
-    net = randomize_params(LSTM(size.H, size.H, rng), rng).astype(dtype)
+    net = randomize_params(FastLSTM(size.H, size.H, rng), rng).astype(dtype)
     x, R = _data(rng, size, dtype, size.H, (size.T, size.B, size.H))
 
     def ours():
@@ -92,7 +92,7 @@ def m3lstm_pair(size, dtype, torch=None, gating="soft", seed=0):
     """(ours, theirs) for a two-layer M3LSTM with `gating` "soft" or "discrete"."""
     rng = np.random.default_rng(seed)
     sizes = (size.H, size.H)
-    net = randomize_params(M3LSTM(size.H, sizes, rng, gating=gating), rng).astype(dtype)
+    net = randomize_params(FastM3LSTM(size.H, sizes, rng, gating=gating), rng).astype(dtype)
     x, R = _data(rng, size, dtype, size.H, (size.T, size.B, size.H))
     dout_h = (R, R)
 

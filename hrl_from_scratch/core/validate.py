@@ -91,3 +91,17 @@ def check_rng(name, rng):
 
 def _range_str(low, high):
     return f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
+
+
+def check_input(name, x, shape, dtype):
+    """check_array(name, x, shape=shape), then x as a new array of `dtype`, the dtype of the
+    module's parameters: the module's own copy, which its cache may keep (the caller may edit x
+    after forward), and the one cast of a float32 x into a float64 module (or back)."""
+    return np.array(check_array(name, x, shape=shape), dtype=dtype)
+
+
+def check_grad(name, g, shape, dtype):
+    """An upstream gradient (a backward's dout or dstate): check_array(name, g, shape=shape), so
+    a wrongly shaped, non-float or non-finite gradient is refused instead of broadcast, then cast
+    to `dtype` (no copy when it already has it: backward never writes into its dout)."""
+    return check_array(name, g, shape=shape).astype(dtype, copy=False)

@@ -19,17 +19,27 @@ import numpy as np
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import sigmoid
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_int, check_rng
-from hrl_from_scratch.rnn.lstm_sequence import sequence_backward, sequence_forward
-from hrl_from_scratch.rnn.sequence import SequenceLayer
+from hrl_from_scratch.core.validate import check_input, check_int, check_rng
+from hrl_from_scratch.rnn.sequence import SequenceLayer, check_state, copy_state
 
 GATES = ("f", "i", "o", "g")
 
 
-def gate_slice(name, H):
-    """The columns of gate `name` ("f", "i", "o" or "g") in a (.., 4H) pre-activation."""
-    k = GATES.index(name)
-    return slice(k * H, (k + 1) * H)
+def gate_slice(name, H, gates=GATES + ("z",), through=None):
+    """The columns of gate `name` in a pre-activation whose gates are laid side by side in the
+    order `gates`, each H wide except the M3LSTM's boundary indicator "z" (1 wide, after g).
+
+    The one gate-layout helper of the package: the LSTM (f | i | o | g), the M3LSTM
+    (f | i | o | g | z), the MDLSTM (f_up | f_left [| f_time] | i | o | g, passed as `gates`)
+    and their fast twins all reach a gate's block through it. through: the last gate of a run of
+    neighbouring gates, e.g. gate_slice("f", H, through="o") is the f, i, o block.
+    """
+    k = gates.index(name)
+    last = gates.index(name if through is None else through)
+    if last < k:
+        raise ValueError(f"through: expected a gate at or after {name!r} in {gates}, "
+                         f"got {through!r}")
+    return slice(k * H, last * H + (1 if gates[last] == "z" else H))
 
 
 class LSTMState(NamedTuple):
@@ -41,7 +51,7 @@ def init_lstm_params(rng, D, H, peepholes, forget_bias=1.0):
     """W: Xavier per gate; U: orthogonal per gate; b: zeros except forget_bias on the f slice."""
     W = np.concatenate([init.xavier_uniform(rng, D, H) for _ in GATES], axis=1)
     U = np.concatenate([init.orthogonal(rng, (H, H)) for _ in GATES], axis=1)
-    b = np.zeros(4 * H)
+    b = np.zeros(gate_slice("g", H).stop)
     b[gate_slice("f", H)] = forget_bias
     params = {"W": W, "U": U, "b": b}
     if peepholes:
@@ -106,7 +116,7 @@ class LSTMCell(Module):
         ds_i = dm * g * i * (1.0 - i)
         ds_g = dm * i * (1.0 - g * g)
         dm_prev = dm * f
-        ds = np.empty((x.shape[0], 4 * H), dtype=np.result_type(x, dh))
+        ds = np.empty((x.shape[0], gate_slice("g", H).stop), dtype=np.result_type(x, dh))
         ds[:, gate_slice("f", H)], ds[:, gate_slice("i", H)] = ds_f, ds_i
         ds[:, gate_slice("o", H)], ds[:, gate_slice("g", H)] = ds_o, ds_g
         grads = {"W": x.T @ ds, "U": h_prev.T @ ds, "b": ds.sum(axis=0)}
@@ -117,49 +127,34 @@ class LSTMCell(Module):
         return ds @ p["W"].T, LSTMState(ds @ p["U"].T, dm_prev), grads
 
     def forward(self, x, state):
-        """Module form of one step: (x (B, D), state) -> (state_new, cache)."""
-        check_array("x", x, shape=(None, self.input_size))
-        B = x.shape[0]
-        if not isinstance(state, LSTMState):
-            raise ValueError(f"state: expected an LSTMState(h, m), got {type(state).__name__}")
-        check_array("state.h", state.h, shape=(B, self.hidden_size))
-        check_array("state.m", state.m, shape=(B, self.hidden_size))
-        return self.step_forward(x, state)
+        """Module form of one step: (x (B, D), state) -> (state_new, cache). x and state are
+        copied in (and cast to the parameters' dtype), state_new is copied out, so that neither
+        the caller's arrays nor the returned ones are arrays of the cache."""
+        dt = self.params["W"].dtype
+        x = check_input("x", x, (None, self.input_size), dt)
+        state = check_state("state", state, LSTMState, (x.shape[0], self.hidden_size), dt)
+        new, cache = self.step_forward(x, state)
+        return copy_state(new), cache
 
     def backward(self, dstate, cache):
-        """(dstate_new, cache) -> ((dx, dstate_prev), grads)."""
+        """(dstate_new, cache) -> ((dx, dstate_prev), grads); dstate checked like any dout."""
+        dstate = check_state("dstate", dstate, LSTMState,
+                             cache[0].shape[:1] + (self.hidden_size,), self.params["W"].dtype,
+                             grad=True)
         dx, dstate_prev, grads = self.step_backward(dstate, cache)
         return (dx, dstate_prev), grads
 
 
 class LSTM(SequenceLayer):
-    """An LSTM over x (T, B, D).
+    """An LSTM over x (T, B, D): the loop of LSTMCell steps of rnn/sequence.py (Fig. 6 unrolled).
 
     forward(x, state0=None, truncate=None) -> ((hs (T, B, H), final LSTMState), cache)
     backward((dhs, dfinal), cache) -> ((dx, dstate0), grads)    (dstate0 is None if state0 was)
-    Computed by rnn/lstm_sequence.py, which takes the input projections and the weight gradients
-    out of the time loop; SequenceLayer.forward/backward (a loop of LSTMCell steps) is the
-    readable reference it is tested against.
+    This is the readable reference; fast/lstm.FastLSTM computes the same with the input
+    projections and the weight gradients taken out of the time loop.
     """
 
     def __init__(self, input_size, hidden_size, rng, peepholes=False, forget_bias=1.0,
                  dtype=np.float64):
         super().__init__(LSTMCell(input_size, hidden_size, rng, peepholes, forget_bias, dtype))
         self.peepholes = self.cell.peepholes
-
-    def forward(self, x, state0=None, truncate=None):
-        """x (T, B, D) -> ((hs (T, B, H), final LSTMState), cache); arguments as SequenceLayer."""
-        state, given = self._start(x, state0, truncate)
-        hs, seq_cache = sequence_forward(self.params, x, state.h, state.m, self.peepholes)
-        ms = seq_cache[2]
-        out = (hs[1:].astype(x.dtype), LSTMState(hs[-1], ms[-1]))
-        return out, (seq_cache, given, truncate, x.dtype)
-
-    def backward(self, dout, cache):
-        """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
-        seq_cache, given, truncate, dtype = cache
-        T, B, _ = seq_cache[0].shape
-        dhs, dfinal, _ = self._start_backward(dout, T, B, dtype)
-        dx, dstate0, grads = sequence_backward(self.params, dhs, dfinal.h, dfinal.m, seq_cache,
-                                               truncate, given)
-        return (dx.astype(dtype, copy=False), LSTMState(*dstate0) if given else None), grads

@@ -29,6 +29,10 @@ the decision threshold, so indicators start undecided and fire on about half the
 Gating: "soft" uses z = hard_sigm(s_z) in [0, 1] (exact gradient); "discrete" uses z = 1[z~ > 0.5]
 and the straight-through estimator (rnn/slope.py). In both modes the gradient reaches z through the
 product-form selectors and through the gated top-down and bottom-up terms.
+
+This is the readable reference: forward is a loop over time of the layer-step functions of
+rnn/m3lstm_step.py, backward the reversed loop (the ones the gradient check checks and the lessons
+show). fast/m3lstm.FastM3LSTM computes the same with the same API, faster; training uses it.
 """
 
 from typing import NamedTuple
@@ -38,18 +42,15 @@ import numpy as np
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import (
-    check_array,
     check_choice,
     check_float,
+    check_grad,
+    check_input,
     check_int,
     check_rng,
 )
-from hrl_from_scratch.rnn.m3lstm_sequence import (
-    SequenceRecorder,
-    sequence_backward,
-    sequence_forward,
-)
-from hrl_from_scratch.rnn.m3lstm_step import gate_slices, layer_step_backward, layer_step_forward
+from hrl_from_scratch.rnn.lstm import gate_slice
+from hrl_from_scratch.rnn.m3lstm_step import layer_step_backward, layer_step_forward
 from hrl_from_scratch.rnn.slope import GATINGS
 
 
@@ -91,10 +92,9 @@ class M3LSTM(Module):
         for l in range(1, self.L + 1):
             H, n = sizes[l], self._n_cols(l)
             b = np.zeros(n)
-            sl = gate_slices(H)
-            b[sl["f"]] = 1.0
+            b[gate_slice("f", H)] = 1.0
             if self.has_z(l):
-                b[sl["z"]] = z_bias
+                b[gate_slice("z", H)] = z_bias
             self.params[f"W{l}"] = init.xavier_uniform(rng, sizes[l - 1], n)
             self.params[f"U{l}"] = init.xavier_uniform(rng, H, n)
             if l < self.L:
@@ -110,7 +110,7 @@ class M3LSTM(Module):
         return l < self.L or self.top_indicator
 
     def _n_cols(self, l):
-        return 4 * self.hidden_sizes[l - 1] + (1 if self.has_z(l) else 0)
+        return gate_slice("z" if self.has_z(l) else "g", self.hidden_sizes[l - 1]).stop
 
     def layer_params(self, l):
         """The parameters of layer l (1-based) under their generic names W, U, U_td, b, p_*."""
@@ -126,47 +126,81 @@ class M3LSTM(Module):
                        tuple(np.zeros((batch, H), dt) for H in self.hidden_sizes),
                        tuple(np.zeros((batch, 1), dt) for _ in self.hidden_sizes))
 
-    def _check_layers(self, name, part, lead, width=None, allow_none=False):
-        """part: one array per layer, each of shape lead + (H_l,), or lead + (width,) if given."""
+    def _dtype(self):
+        return self.params["W1"].dtype
+
+    def _check_layers(self, name, part, lead, width=None, allow_none=False, grad=False):
+        """part: one array per layer, each of shape lead + (H_l,), or lead + (width,) if given.
+        Returns a list of the module's own arrays in its dtype (core/validate.check_input), or,
+        grad=True, of the checked gradients (check_grad); None entries stay None."""
         if not isinstance(part, (tuple, list)) or len(part) != self.L:
             got = type(part).__name__
             if isinstance(part, (tuple, list)):
                 got += f" of length {len(part)}"
             raise ValueError(f"{name}: expected a tuple of {self.L} arrays, got {got}")
+        check, out = check_grad if grad else check_input, []
         for k, a in enumerate(part):
-            if a is None and allow_none:
-                continue
             H = self.hidden_sizes[k] if width is None else width
-            check_array(f"{name}[{k}]", a, shape=(*lead, H))
+            out.append(None if a is None and allow_none else
+                       check(f"{name}[{k}]", a, (*lead, H), self._dtype()))
+        return out
 
     def _check_state(self, name, state, B):
         if not isinstance(state, M3State):
             raise ValueError(  # noqa: TRY004 (house rule: bad input raises ValueError)
                 f"{name}: expected an M3State(h, m, z), got {type(state).__name__}")
-        for field, width in (("h", None), ("m", None), ("z", 1)):
-            self._check_layers(f"{name}.{field}", getattr(state, field), (B,), width)
-        return state
+        return M3State(*(tuple(self._check_layers(f"{name}.{field}", getattr(state, field),
+                                                  (B,), width))
+                         for field, width in (("h", None), ("m", None), ("z", 1))))
 
     def _check_dout(self, dout, T, B):
         """dout: an M3Output whose h, z (tuples over layers) and final may be None, as may any
-        entry; every given array must have its output's exact shape (no broadcasting)."""
+        entry; every given array must have its output's exact shape (no broadcasting) and be
+        finite. Returns (dh list, dz list, [dh_final, dm_final, dz_final] lists), None for zero.
+        """
         if not isinstance(dout, M3Output):
             raise ValueError(f"dout: expected an M3Output(h, z, final), got {type(dout).__name__}")
-        for field, width in (("h", None), ("z", 1)):
-            if getattr(dout, field) is not None:
-                self._check_layers(f"dout.{field}", getattr(dout, field), (T, B), width, True)
+        none = [None] * self.L
+        dh, dz = ([none if getattr(dout, field) is None else
+                   self._check_layers(f"dout.{field}", getattr(dout, field), (T, B), width, True,
+                                      True)
+                   for field, width in (("h", None), ("z", 1))])
         if dout.final is None:
-            return
+            return dh, dz, [none, none, none]
         if not isinstance(dout.final, M3State):
             raise ValueError(f"dout.final: expected None or an M3State, "
                              f"got {type(dout.final).__name__}")
-        for field, width in (("h", None), ("m", None), ("z", 1)):
-            if getattr(dout.final, field) is not None:
-                self._check_layers(f"dout.final.{field}", getattr(dout.final, field), (B,),
-                                   width, True)
+        dfinal = [none if getattr(dout.final, field) is None else
+                  self._check_layers(f"dout.final.{field}", getattr(dout.final, field), (B,),
+                                     width, True, True)
+                  for field, width in (("h", None), ("m", None), ("z", 1))]
+        return dh, dz, dfinal
 
     def _check_slope(self, slope):
         return self.slope if slope is None else check_float("slope", slope, low=0.0, low_open=True)
+
+    def _check_forward(self, x, state0, slope, z_given):
+        """Validate forward's inputs; returns the module's own copies of x, state0 (or the zero
+        state) and z_given (or None), in its dtype, and the slope."""
+        x = check_input("x", x, (None, None, self.input_size), self._dtype())
+        T, B, _ = x.shape
+        state = self.initial_state(B) if state0 is None else self._check_state("state0", state0, B)
+        slope = self._check_slope(slope)
+        if z_given is not None:
+            if not isinstance(z_given, (tuple, list)) or len(z_given) != self.L:
+                raise ValueError(f"z_given: expected a tuple of {self.L} arrays (T, B, 1), "
+                                 f"got {type(z_given).__name__}")
+            z_given = tuple(check_input(f"z_given[{k}]", zg, (T, B, 1), self._dtype())
+                            for k, zg in enumerate(z_given))
+        return x, state, slope, z_given
+
+    def _check_recorder(self, batch, T_max, state0, slope):
+        """Validate recorder's arguments; returns (batch, T_max, state0 or zeros, slope)."""
+        batch = check_int("batch", batch, low=1)
+        T_max = check_int("T_max", T_max, low=1)
+        state = self.initial_state(batch) if state0 is None else self._check_state("state0",
+                                                                                    state0, batch)
+        return batch, T_max, state, self._check_slope(slope)
 
     # ---------------------------------------------------------------- one step
     def _step(self, x_t, state, slope, z_given_t=None):
@@ -188,93 +222,19 @@ class M3LSTM(Module):
             h_below, z_below = h, z
         return M3State(tuple(hs), tuple(ms), tuple(zs)), caches
 
-    def step(self, x_t, state, slope=None):
-        """One step for rollouts, no sequence cache: (h tuple, z tuple, new_state).
-
-        x_t (B, D); state an M3State (initial_state(B) to start).
-        """
-        check_array("x_t", x_t, shape=(None, self.input_size))
-        self._check_state("state", state, x_t.shape[0])
-        new_state, _ = self._step(x_t, state, self._check_slope(slope))
-        return new_state.h, new_state.z, new_state
-
-    def recorder(self, batch, T_max, state0=None, slope=None):
-        """A stepper of the fast sequence path for callers that choose each input from the last
-        output (rollouts): rec.step(x_t) -> (h tuple (B, H_l), z tuple (B, 1)) for up to T_max
-        steps, then backward(dout, rec.cache()) is the sequence path's BPTT over the steps taken
-        (rnn/m3lstm_sequence.SequenceRecorder). Checks its arguments here, once; rec.step does
-        not check x_t (see SequenceRecorder)."""
-        batch = check_int("batch", batch, low=1)
-        T_max = check_int("T_max", T_max, low=1)
-        state = self.initial_state(batch) if state0 is None else self._check_state("state0",
-                                                                                    state0, batch)
-        return SequenceRecorder(self, T_max, batch, state, self._check_slope(slope),
-                                self.params["W1"].dtype)
-
     # ---------------------------------------------------------------- sequence
     def forward(self, x, state0=None, slope=None, z_given=None):
-        """Run Eqs. (6)-(10) over a sequence x (T, B, D) from state0 (zeros if None).
+        """Run Eqs. (6)-(10) over a sequence x (T, B, D) from state0 (zeros if None): a plain
+        loop over time of _step (the layer-step functions of rnn/m3lstm_step.py).
 
         slope: the hard sigmoid's slope a for this call (default: self.slope; anneal it with
         rnn.slope.SlopeSchedule). z_given: optional tuple over layers of (T, B, 1) indicator
         values that replace the computed ones (z frozen; ignored on a top layer without an
         indicator); backward then also returns their gradient.
-        Returns (M3Output(h, z, final), cache). For T > 1 this runs rnn/m3lstm_sequence.py (the
-        products that are not on the recurrence taken out of the time loop), tested against
-        forward_reference, the plain loop over the step functions; cache["steps"][t][k] then
-        holds layer k+1's selectors zF, zU, zC and s_z at step t. A single step (T = 1) has
-        nothing to take out of a loop and runs forward_reference, whose cache["steps"][0] is the
-        list of StepCaches that stepping callers (agents.networks.M3Base) collect and hand back
-        to backward.
+        Returns (M3Output(h, z, final), cache); cache["steps"][t][k] is layer k+1's StepCache at
+        step t (its selectors zF, zU, zC, s_z and slope are what the lessons plot).
         """
-        state, slope = self._check_forward(x, state0, slope, z_given)
-        if x.shape[0] == 1:
-            return self._forward_steps(x, state, slope, z_given)
-        h_seq, z_seq, final, cache = sequence_forward(self, x, state, slope, z_given)
-        return M3Output(h_seq, z_seq, M3State(*final)), cache
-
-    def backward(self, dout, cache):
-        """BPTT over the cache of forward (rnn/m3lstm_sequence.py); a cache made of step caches
-        (forward_reference, a T = 1 forward, or step caches gathered by a stepping caller) goes
-        through backward_reference.
-
-        dout: an M3Output of gradients (any entry may be None for zero), dout.final an M3State.
-        Returns ((dx, dstate0), grads), or ((dx, dstate0, dz_given), grads) after a forward
-        with z_given.
-        """
-        if "layers" not in cache:
-            return self.backward_reference(dout, cache)
-        T, B, L = cache["T"], cache["B"], self.L
-        self._check_dout(dout, T, B)
-        dfinal = [[_get(dout.final, field, k) for k in range(L)] for field in ("h", "m", "z")]
-        dx, dstate0, dz_given, grads = sequence_backward(
-            self, _fill(dout.h, L), _fill(dout.z, L), dfinal, cache)
-        dstate0 = M3State(*(tuple(a) for a in dstate0))
-        dinputs = (dx, dstate0) if dz_given is None else (dx, dstate0, tuple(dz_given))
-        return dinputs, grads
-
-    def _check_forward(self, x, state0, slope, z_given):
-        """Validate forward's inputs; returns (state0 or the zero state, slope)."""
-        check_array("x", x, shape=(None, None, self.input_size))
-        T, B, _ = x.shape
-        state = self.initial_state(B) if state0 is None else self._check_state("state0", state0, B)
-        slope = self._check_slope(slope)
-        if z_given is not None:
-            if not isinstance(z_given, (tuple, list)) or len(z_given) != self.L:
-                raise ValueError(f"z_given: expected a tuple of {self.L} arrays (T, B, 1), "
-                                 f"got {type(z_given).__name__}")
-            for k, zg in enumerate(z_given):
-                check_array(f"z_given[{k}]", zg, shape=(T, B, 1))
-        return state, slope
-
-    def forward_reference(self, x, state0=None, slope=None, z_given=None):
-        """forward as a plain loop over time of _step (the layer-step functions of
-        rnn/m3lstm_step.py): the readable reference the fast forward is tested against.
-        cache["steps"][t][k] is layer k+1's StepCache at step t."""
-        state, slope = self._check_forward(x, state0, slope, z_given)
-        return self._forward_steps(x, state, slope, z_given)
-
-    def _forward_steps(self, x, state, slope, z_given):
+        x, state, slope, z_given = self._check_forward(x, state0, slope, z_given)
         T, B, _ = x.shape
         steps = []
         h_seq = [np.empty((T, B, H), x.dtype) for H in self.hidden_sizes]
@@ -285,12 +245,21 @@ class M3LSTM(Module):
             steps.append(caches)
             for k in range(self.L):
                 h_seq[k][t], z_seq[k][t] = state.h[k], state.z[k]
-        out = M3Output(tuple(h_seq), tuple(z_seq), state)
+        final = M3State(*(tuple(a.copy() for a in part) for part in state))  # not the cache's
+        out = M3Output(tuple(h_seq), tuple(z_seq), final)
         return out, {"steps": steps, "z_given": z_given is not None, "T": T, "B": B}
 
-    def backward_reference(self, dout, cache):
-        """backward over the cache of forward_reference: a reversed loop over time; within a step,
-        layers from top to bottom (layer_step_backward).
+    def recorder(self, batch, T_max, state0=None, slope=None):
+        """forward one step at a time, for callers that choose each input from the last output
+        (rollouts): rec.step(x_t) -> (h tuple (B, H_l), z tuple (B, 1)) for up to T_max steps,
+        then backward(dout, rec.cache()) is BPTT over the steps taken. Checks its arguments here,
+        once; rec.step does not check x_t (it copies it)."""
+        batch, T_max, state, slope = self._check_recorder(batch, T_max, state0, slope)
+        return StepRecorder(self, batch, T_max, state, slope)
+
+    def backward(self, dout, cache):
+        """BPTT over the cache of forward (or of a recorder): a reversed loop over time; within
+        a step, layers from top to bottom (layer_step_backward).
 
         dout: an M3Output of gradients (any entry may be None for zero), dout.final an M3State.
         Returns ((dx, dstate0), grads), or ((dx, dstate0, dz_given), grads) after a forward
@@ -298,13 +267,12 @@ class M3LSTM(Module):
         z_t^l; layer l at step t reads h_{t-1}^{l+1}, whose gradient is carried to step t-1.
         """
         T, B, L = cache["T"], cache["B"], self.L
-        self._check_dout(dout, T, B)
-        dt = self.params["W1"].dtype
+        dh_out, dz_out, dfinal = self._check_dout(dout, T, B)
+        dt = self._dtype()
         zero = M3State(*self.initial_state(B))
-        dh_out, dz_out, dfinal = _fill(dout.h, L), _fill(dout.z, L), dout.final
-        dh_c = [_or_zero(_get(dfinal, "h", k), zero.h[k]) for k in range(L)]
-        dm_c = [_or_zero(_get(dfinal, "m", k), zero.m[k]) for k in range(L)]
-        dz_c = [_or_zero(_get(dfinal, "z", k), zero.z[k]) for k in range(L)]
+        dh_c = [_or_zero(dfinal[0][k], zero.h[k]) for k in range(L)]
+        dm_c = [_or_zero(dfinal[1][k], zero.m[k]) for k in range(L)]
+        dz_c = [_or_zero(dfinal[2][k], zero.z[k]) for k in range(L)]
         grads = self.zero_grads()
         dx = np.zeros((T, B, self.input_size), dt)
         dz_given = [np.zeros((T, B, 1), dt) for _ in range(L)] if cache["z_given"] else None
@@ -344,14 +312,34 @@ class M3LSTM(Module):
         return tuple(np.split(dfeatures, edges, axis=-1))
 
 
-def _fill(part, L):
-    return [None] * L if part is None else list(part)
+class StepRecorder:
+    """M3LSTM.forward one step at a time (M3LSTM.recorder): step t runs _step on x_t and keeps
+    its layer caches, so that cache() is the cache forward would have returned for the inputs
+    given so far, and M3LSTM.backward runs on it directly.
 
+        rec = net.recorder(B, T_max)
+        h, z = rec.step(x_t)            # tuples over layers of (B, H_l) and (B, 1), copies
+        cache = rec.cache()             # for net.backward
+    """
 
-def _get(state, field, k):
-    if state is None or getattr(state, field) is None:
-        return None
-    return getattr(state, field)[k]
+    def __init__(self, net, B, T_max, state0, slope):
+        self.net, self.B, self.T_max, self.state, self.slope = net, B, T_max, state0, slope
+        self.steps = []
+
+    def step(self, x_t):
+        """One step of every layer from x_t (B, D), which is copied (not checked)."""
+        if len(self.steps) >= self.T_max:
+            raise ValueError(f"step: expected at most T_max = {self.T_max} steps, got one more")
+        x_t = np.array(x_t, dtype=self.net.params["W1"].dtype)
+        self.state, caches = self.net._step(x_t, self.state, self.slope)
+        self.steps.append(caches)
+        return tuple(h.copy() for h in self.state.h), tuple(z.copy() for z in self.state.z)
+
+    def cache(self):
+        """forward's cache over the steps taken."""
+        if not self.steps:
+            raise ValueError("cache: expected at least one step, got none")
+        return {"steps": list(self.steps), "z_given": False, "T": len(self.steps), "B": self.B}
 
 
 def _or_zero(a, zero):

@@ -25,7 +25,7 @@ from hrl_from_scratch.core.gradcheck import (
     unflatten_like,
 )
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.rnn import m3lstm_sequence, m3lstm_step
+from hrl_from_scratch.rnn import m3lstm_step
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3State
 from hrl_from_scratch.rnn.slope import binarize, straight_through_backward
 
@@ -140,14 +140,14 @@ def straight_through_case():
 
 @contextmanager
 def _indicator_replaced(fn):
-    """Temporarily replace the indicator that m3lstm_step and m3lstm_sequence call (restored even
-    on error)."""
-    originals = m3lstm_step.indicator, m3lstm_sequence.indicator
-    m3lstm_step.indicator = m3lstm_sequence.indicator = fn
+    """Temporarily replace the indicator that the reference's step functions (m3lstm_step) call
+    (restored even on error)."""
+    original = m3lstm_step.indicator
+    m3lstm_step.indicator = fn
     try:
         yield
     finally:
-        m3lstm_step.indicator, m3lstm_sequence.indicator = originals
+        m3lstm_step.indicator = original
 
 
 class Surrogate(Module):

@@ -2,7 +2,7 @@
 
 Shapes: batch rows, so the dissertation's `U h` for one column vector is `h @ U` here, with
 h (B, H) and U (H, n). The pre-activation s has n = 4H + 1 columns, sliced in the order of Eq. (9):
-f | i | o | g | z (a top layer without an indicator has only 4H columns).
+f | i | o | g | z by rnn.lstm.gate_slice (a top layer without an indicator has only 4H columns).
 
 The three operations of Eq. (7) are written once, as a product form whose selectors are
     flush  zF = z_{t-1}^l,  update  zU = (1 - z_{t-1}^l) z_t^{l-1},
@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from hrl_from_scratch.core.functional import sigmoid_into, tanh_into
+from hrl_from_scratch.rnn.lstm import gate_slice
 from hrl_from_scratch.rnn.slope import indicator, straight_through_backward
 
 
@@ -55,12 +56,6 @@ def _tanh(a):
     return tanh_into(a, np.empty(a.shape, a.dtype))
 
 
-def gate_slices(H):
-    """Named column slices of the pre-activation: f, i, o, g (width H each) and z (width 1)."""
-    return {"f": slice(0, H), "i": slice(H, 2 * H), "o": slice(2 * H, 3 * H),
-            "g": slice(3 * H, 4 * H), "z": slice(4 * H, 4 * H + 1)}
-
-
 def pre_activation(p, h_prev, h_above_prev, z_prev, h_below, z_below):
     """Eq. (10): s_rec = U h_{t-1}^l; s_td = z_{t-1}^l U_td h_{t-1}^{l+1};
     s_bu = z_t^{l-1} W h_t^{l-1}.
@@ -92,17 +87,16 @@ def gates(s, m_prev, p, H, slope, gating):
     "discrete". Runs inside np.errstate(over="ignore") (layer_step_forward's), as does
     hidden_update: see core/functional.sigmoid_into.
     """
-    sl = gate_slices(H)
-    a_f, a_i = s[:, sl["f"]], s[:, sl["i"]]
+    a_f, a_i = s[:, gate_slice("f", H)], s[:, gate_slice("i", H)]
     if "p_f" in p:
         a_f = a_f + p["p_f"] * m_prev
         a_i = a_i + p["p_i"] * m_prev
-    f, i, g = _sigm(a_f), _sigm(a_i), _tanh(s[:, sl["g"]])
+    f, i, g = _sigm(a_f), _sigm(a_i), _tanh(s[:, gate_slice("g", H)])
     s_z = z = None
-    if s.shape[1] > 4 * H:
-        s_z = s[:, sl["z"]]
+    if s.shape[1] > gate_slice("g", H).stop:            # the layer has an indicator column
+        s_z = s[:, gate_slice("z", H)]
         z = indicator(s_z, slope, gating)[1]
-    return f, i, s[:, sl["o"]], g, s_z, z
+    return f, i, s[:, gate_slice("o", H)], g, s_z, z
 
 
 def selectors(z_prev, z_below):

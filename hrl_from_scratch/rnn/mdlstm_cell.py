@@ -29,7 +29,7 @@ from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import sigmoid_into, tanh_into
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import check_array, check_int, check_rng
-from hrl_from_scratch.rnn.lstm import LSTMState
+from hrl_from_scratch.rnn.lstm import LSTMState, gate_slice
 
 
 def _T(A):
@@ -56,8 +56,7 @@ class MDLSTMCell(Module):
             raise ValueError(f"dims: expected distinct dimension names, got {dims!r}")
         self.dims = tuple(dims)
         self.gates = tuple(f"f_{k}" for k in self.dims) + ("i", "o", "g")
-        G = len(self.gates) * H
-        self._slices = {name: slice(n * H, (n + 1) * H) for n, name in enumerate(self.gates)}
+        G = gate_slice(self.gates[-1], H, self.gates).stop
         b = np.zeros((nd, G))
         for k in self.dims:
             b[:, self.gate_slice(f"f_{k}")] = forget_bias
@@ -69,8 +68,9 @@ class MDLSTMCell(Module):
         self.params = {k: v.astype(dtype) for k, v in params.items()}
 
     def gate_slice(self, name):
-        """Columns of gate `name` (f_up, f_left, f_time, i, o, g) in the G-wide pre-activation."""
-        return self._slices[name]
+        """Columns of gate `name` (f_up, f_left, f_time, i, o, g) in the G-wide pre-activation
+        (rnn.lstm.gate_slice over this cell's gate order)."""
+        return gate_slice(name, self.hidden_size, self.gates)
 
     def direction(self, d):
         """A one-direction cell whose params are views of direction d's slices of this one."""
@@ -132,7 +132,7 @@ class MDLSTMCell(Module):
         preds, inv_n, f, i, o, g, tanh_m = cache
         dh, dm_in = dstate
         dm = dm_in + dh * o * (1.0 - tanh_m * tanh_m)
-        ds = np.empty(o.shape[:2] + (len(self.gates) * self.hidden_size,), np.result_type(o, dh))
+        ds = np.empty(o.shape[:2] + (self.gate_slice(self.gates[-1]).stop,), np.result_type(o, dh))
         ds_gate = {name: ds[..., self.gate_slice(name)] for name in self.gates}
         np.multiply(dh * tanh_m, o * (1.0 - o), out=ds_gate["o"])
         np.multiply(dm * g, i * (1.0 - i), out=ds_gate["i"])

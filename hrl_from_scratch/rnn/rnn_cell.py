@@ -12,8 +12,8 @@ import numpy as np
 
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_int, check_rng
-from hrl_from_scratch.rnn.sequence import SequenceLayer
+from hrl_from_scratch.core.validate import check_input, check_int, check_rng
+from hrl_from_scratch.rnn.sequence import SequenceLayer, check_state, copy_state
 
 
 class RNNState(NamedTuple):
@@ -52,12 +52,19 @@ class RNNCell(Module):
         return ds @ p["W"].T, RNNState(ds @ p["U"].T), grads
 
     def forward(self, x, state):
-        """Module form of one step: (x (B, D), state) -> (state_new, cache)."""
-        check_array("x", x, shape=(None, self.input_size))
-        check_array("state.h", state.h, shape=(x.shape[0], self.hidden_size))
-        return self.step_forward(x, state)
+        """Module form of one step: (x (B, D), state) -> (state_new, cache). x and state are
+        copied in (and cast to the parameters' dtype), state_new is copied out, so that neither
+        the caller's arrays nor the returned ones are arrays of the cache."""
+        dt = self.params["W"].dtype
+        x = check_input("x", x, (None, self.input_size), dt)
+        state = check_state("state", state, RNNState, (x.shape[0], self.hidden_size), dt)
+        new, cache = self.step_forward(x, state)
+        return copy_state(new), cache
 
     def backward(self, dstate, cache):
+        """(dstate_new, cache) -> ((dx, dstate_prev), grads); dstate checked like any dout."""
+        dstate = check_state("dstate", dstate, RNNState, cache[0].shape[:1] + (self.hidden_size,),
+                             self.params["W"].dtype, grad=True)
         dx, dstate_prev, grads = self.step_backward(dstate, cache)
         return (dx, dstate_prev), grads
 

@@ -13,7 +13,24 @@ gradient carried from step t + 1, and sum the parameter gradients over steps.
 import numpy as np
 
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_int
+from hrl_from_scratch.core.validate import check_grad, check_input, check_int
+
+
+def check_state(name, state, cls, shape, dtype, grad=False):
+    """A state (or, grad=True, a state gradient) of NamedTuple type `cls`, every field of the
+    given shape: checked, and returned as a `cls` of the module's own arrays in `dtype`
+    (core/validate.check_input, or check_grad for a gradient)."""
+    if not (isinstance(state, tuple) and len(state) == len(cls._fields)):
+        raise ValueError(f"{name}: expected a {cls.__name__}{cls._fields} of {shape} arrays, "
+                         f"got {type(state).__name__}")
+    check = check_grad if grad else check_input
+    return cls(*(check(f"{name}.{k}", a, shape, dtype) for k, a in zip(cls._fields, state)))
+
+
+def copy_state(state):
+    """A state whose arrays are new copies: what a public forward returns, so that a caller who
+    edits it in place (the usual reset of finished episodes) does not edit the cache."""
+    return type(state)(*(a.copy() for a in state))
 
 
 class SequenceLayer(Module):
@@ -32,12 +49,8 @@ class SequenceLayer(Module):
     def params(self, value):
         self.cell.params = value
 
-    def _check_state(self, state, B, what="state0"):
-        fields = type(self.cell.zero_state(1))._fields
-        if not (isinstance(state, tuple) and len(state) == len(fields)):
-            raise ValueError(f"{what}: expected a {fields} tuple of (B, H) arrays, got {state!r}")
-        for name, a in zip(fields, state):
-            check_array(f"{what}.{name}", a, shape=(B, self.hidden_size))
+    def _dtype(self):
+        return self.params["W"].dtype
 
     def forward(self, x, state0=None, truncate=None):
         """x (T, B, D) -> ((hs (T, B, H), final_state), cache).
@@ -46,7 +59,7 @@ class SequenceLayer(Module):
         gradient every k steps (truncated BPTT over chunks [0, k), [k, 2k), ...); the forward pass
         is unchanged.
         """
-        state, given = self._start(x, state0, truncate)
+        x, state, given = self._start(x, state0, truncate)
         T, B, _ = x.shape
         hs = np.empty((T, B, self.hidden_size), dtype=x.dtype)
         caches = []
@@ -54,36 +67,39 @@ class SequenceLayer(Module):
             state, c = self.cell.step_forward(x[t], state)
             hs[t] = state.h
             caches.append(c)
-        return (hs, state), (caches, given, truncate, x.shape, x.dtype)
+        return (hs, copy_state(state)), (caches, given, truncate, x.shape)
 
     def _start(self, x, state0, truncate):
-        """Check forward's arguments; return (initial state, whether state0 was given)."""
-        check_array("x", x, shape=(None, None, self.input_size))
+        """Check forward's arguments; return (x and the initial state as the layer's own arrays
+        in its parameters' dtype, whether state0 was given)."""
+        x = check_input("x", x, (None, None, self.input_size), self._dtype())
         if truncate is not None:
             check_int("truncate", truncate, low=1)
-        given = state0 is not None
-        state = self.cell.zero_state(x.shape[1], x.dtype) if state0 is None else state0
-        if given:
-            self._check_state(state, x.shape[1])
-            state = type(self.cell.zero_state(1))(*state)
-        return state, given
+        B = x.shape[1]
+        if state0 is None:
+            return x, self.cell.zero_state(B, x.dtype), False
+        cls = type(self.cell.zero_state(1))
+        return x, check_state("state0", state0, cls, (B, self.hidden_size), x.dtype), True
 
-    def _start_backward(self, dout, T, B, dtype):
+    def _start_backward(self, dout, T, B):
         """Check backward's (dhs, dfinal); return (dhs, the state gradient at t = T, zero state)."""
+        if not (isinstance(dout, tuple) and len(dout) == 2):
+            raise ValueError(f"dout: expected a (dhs, dfinal) pair, got {type(dout).__name__}")
         dhs, dfinal = dout
+        dt = self._dtype()
         if dhs is not None:
-            check_array("dhs", dhs, shape=(T, B, self.hidden_size))
+            dhs = check_grad("dhs", dhs, (T, B, self.hidden_size), dt)
+        zero = self.cell.zero_state(B, dt)
         if dfinal is not None:
-            self._check_state(dfinal, B, "dfinal")
-        zero = self.cell.zero_state(B, dtype)   # float32 stays float32 (no silent upcast)
-        return dhs, (zero if dfinal is None else type(zero)(*dfinal)), zero
+            dfinal = check_state("dfinal", dfinal, type(zero), (B, self.hidden_size), dt, True)
+        return dhs, (zero if dfinal is None else dfinal), zero
 
     def backward(self, dout, cache):
         """((dhs, dfinal), cache) -> ((dx, dstate0), grads); dhs or dfinal may be None (zeros)."""
-        caches, given, truncate, (T, B, D), dtype = cache
-        dhs, dstate, zero = self._start_backward(dout, T, B, dtype)
+        caches, given, truncate, (T, B, D) = cache
+        dhs, dstate, zero = self._start_backward(dout, T, B)
         grads = self.cell.zero_grads()
-        dx = np.empty((T, B, D), dtype=dtype)
+        dx = np.empty((T, B, D), dtype=zero.h.dtype)
         for t in reversed(range(T)):
             if dhs is not None:
                 dstate = dstate._replace(h=dstate.h + dhs[t])

@@ -66,7 +66,7 @@ from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import log_softmax
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
-from hrl_from_scratch.rnn.m3lstm import M3LSTM
+from hrl_from_scratch.fast.m3lstm import FastM3LSTM
 from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 WORDS = ((0, 1, 2), (0, 1, 3), (2, 3, 4, 0), (2, 3, 4, 1))
@@ -233,7 +233,7 @@ def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="di
     lr_final = None if lr_final is None else check_float("lr_final", lr_final, low=0.0)
     rng = np.random.default_rng(seed)
     V = vocab_of(rule)
-    model = M3LSTM(V, hidden_sizes, rng, gating=gating, top_indicator=top_indicator)
+    model = FastM3LSTM(V, hidden_sizes, rng, gating=gating, top_indicator=top_indicator)
     td_keys = [] if top_down else without_top_down(model)
     head = Readout(sum(model.hidden_sizes), V, rng, readout_hidden)
     opt = Adam({**model.params, **head.params}, lr=lr)

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from hrl_from_scratch.core.validate import check_choice, check_int, check_rng
-from hrl_from_scratch.rnn.lstm import LSTM
+from hrl_from_scratch.fast.lstm import FastLSTM
 from hrl_from_scratch.rnn.rnn_cell import RNN
 from hrl_from_scratch.rnn.train import SequenceClassifier, accuracy, fit
 
@@ -64,7 +64,7 @@ def train_recall(cell="lstm", delay=50, hidden_size=32, seed=0, steps=1500, batc
     delay = check_int("delay", delay, low=0)
     rng = np.random.default_rng(seed)
     val = delayed_recall_batch(np.random.default_rng(seed + 10_000), n_val, delay, n_symbols)
-    layer = (LSTM if cell == "lstm" else RNN)(val[0].shape[2], hidden_size, rng)
+    layer = (FastLSTM if cell == "lstm" else RNN)(val[0].shape[2], hidden_size, rng)
     model = SequenceClassifier(layer, n_symbols, rng)
     wall, cpu = time.perf_counter(), time.process_time()
     history = fit(model, _recall_sampler(batch_size, delay, n_symbols), steps, rng, lr=lr,

@@ -25,6 +25,7 @@ from hrl_from_scratch.core.optim import SGD, Adam, RMSprop
 from hrl_from_scratch.envs.cart_delivery import CartDelivery
 from hrl_from_scratch.envs.taxi import Taxi1D
 from hrl_from_scratch.envs.vector import VectorTaxi
+from hrl_from_scratch.fast import FastLSTM, FastM3LSTM
 from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient
 from hrl_from_scratch.rbm.crbm import CRBM
 from hrl_from_scratch.rbm.rbm import RBM
@@ -171,9 +172,8 @@ FORWARDS = {
     "StackedLSTM": ("x", _seq(), lambda x: StackedLSTM(3, [4, 2], rng()).forward(x)),
     "BidirectionalLSTM": ("x", _seq(), lambda x: BidirectionalLSTM(3, 4, rng()).forward(x)),
     "M3LSTM": ("x", _seq(), lambda x: M3LSTM(3, (4, 2), rng()).forward(x)),
-    "M3LSTM.step": ("x_t", rng().normal(size=(2, 3)),
-                    lambda x: M3LSTM(3, (4,), rng()).step(x, M3LSTM(3, (4,), rng())
-                                                          .initial_state(2))),
+    "FastM3LSTM": ("x", _seq(), lambda x: FastM3LSTM(3, (4, 2), rng()).forward(x)),
+    "FastLSTM": ("x", _seq(), lambda x: FastLSTM(3, 4, rng()).forward(x)),
     "MDLSTM2D": ("x", rng().normal(size=(2, 2, 3, 3)),
                  lambda x: MDLSTM2D(3, 2, (2, 3), rng()).forward(x)),
     "MDLSTMSequence": ("x", _seq(), lambda x: MDLSTMSequence(3, 2, (2, 2), rng()).forward(x)),

@@ -45,61 +45,16 @@ def test_forget_gate_slice_drives_the_cell_carry():
 
 
 def test_sequence_equals_loop_of_cell_steps():
-    # 1e-12, not bit-exact: LSTM.forward (rnn/lstm_sequence.py) adds x W for all steps before the
-    # loop and computes sigm and tanh from exp, so its sums and roundings differ from the cell's.
+    """LSTM is the loop of LSTMCell steps (rnn/sequence.py): bit for bit the cell's module form.
+    Its fast twin is held to it in tests/test_fast.py."""
     layer, rng = _lstm(1, peepholes=True)
     x = rng.normal(size=(T, B, D))
     (hs, final), _ = layer.forward(x)
     state = layer.cell.zero_state(B)
     for t in range(T):
         state, _ = layer.cell.forward(x[t], state)
-        np.testing.assert_allclose(hs[t], state.h, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(final.m, state.m, rtol=0, atol=1e-12)
-
-
-@pytest.mark.parametrize("peepholes", [False, True])
-@pytest.mark.parametrize("truncate", [None, 2])
-@pytest.mark.parametrize("given", [False, True])
-def test_fast_sequence_equals_the_cell_loop_reference(peepholes, truncate, given):
-    """LSTM.forward/backward against SequenceLayer's loop of LSTMCell steps (the readable form):
-    outputs, final state, dx, dstate0 and every parameter gradient, to 1e-12."""
-    from hrl_from_scratch.rnn.sequence import SequenceLayer
-
-    layer, rng = _lstm(7, peepholes)
-    x, dhs = rng.normal(size=(T, B, D)), rng.normal(size=(T, B, H))
-    state0 = LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H))) if given else None
-    dfinal = LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H)))
-    (hs, fin), c = layer.forward(x, state0, truncate)
-    (hs_ref, fin_ref), c_ref = SequenceLayer.forward(layer, x, state0, truncate)
-    (dx, ds0), g = layer.backward((dhs, dfinal), c)
-    (dx_ref, ds0_ref), g_ref = SequenceLayer.backward(layer, (dhs, dfinal), c_ref)
-    pairs = [(hs, hs_ref), (fin.h, fin_ref.h), (fin.m, fin_ref.m), (dx, dx_ref)]
-    pairs += [(g[k], g_ref[k]) for k in g_ref]
-    assert set(g) == set(g_ref)
-    if given:
-        pairs += [(ds0.h, ds0_ref.h), (ds0.m, ds0_ref.m)]
-    else:
-        assert ds0 is None and ds0_ref is None
-    for a, b in pairs:
-        assert a.shape == b.shape and a.dtype == b.dtype
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
-
-
-def test_fast_sequence_in_float32_matches_the_float64_reference():
-    from hrl_from_scratch.rnn.sequence import SequenceLayer
-
-    layer, rng = _lstm(8)
-    x, dhs = rng.normal(size=(T, B, D)), rng.normal(size=(T, B, H))
-    (hs_ref, _), c_ref = SequenceLayer.forward(layer, x)
-    (dx_ref, _), g_ref = SequenceLayer.backward(layer, (dhs, None), c_ref)
-    layer32 = layer.astype(np.float32)
-    (hs, _), c = layer32.forward(x.astype(np.float32))
-    (dx, _), g = layer32.backward((dhs.astype(np.float32), None), c)
-    assert hs.dtype == dx.dtype == np.float32 and all(v.dtype == np.float32 for v in g.values())
-    np.testing.assert_allclose(hs, hs_ref, atol=1e-5)
-    np.testing.assert_allclose(dx, dx_ref, atol=1e-4)
-    for k in g_ref:
-        np.testing.assert_allclose(g[k], g_ref[k], atol=1e-4)
+        assert np.array_equal(hs[t], state.h)
+    assert np.array_equal(final.m, state.m)
 
 
 def test_final_state_chains_into_the_next_chunk():

@@ -7,9 +7,10 @@ import pytest
 
 from hrl_from_scratch.core.functional import hard_sigmoid
 from hrl_from_scratch.core.gradcheck import flatten, randomize_params, registered_cases
+from hrl_from_scratch.fast.m3lstm import FastM3LSTM
 from hrl_from_scratch.rnn import m3lstm_cases
+from hrl_from_scratch.rnn.lstm import gate_slice
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3Output, M3State
-from hrl_from_scratch.rnn.m3lstm_step import gate_slices
 from hrl_from_scratch.rnn.slope import SlopeSchedule, binarize, straight_through_backward
 
 
@@ -35,19 +36,20 @@ def test_parameter_names_and_shapes():
     assert p["W1"].shape == (3, 21) and p["U1"].shape == (5, 21) and p["U_td1"].shape == (4, 21)
     assert p["W2"].shape == (5, 16) and p["U2"].shape == (4, 16) and "U_td2" not in p
     assert p["p_f1"].shape == (5,) and p["b2"].shape == (16,)
-    sl = gate_slices(5)
-    assert np.all(p["b1"][sl["f"]] == 1.0) and p["b1"][sl["z"]] == 0.0
-    assert np.all(p["b1"][sl["i"]] == 0.0)
+    assert np.all(p["b1"][gate_slice("f", 5)] == 1.0) and p["b1"][gate_slice("z", 5)] == 0.0
+    assert np.all(p["b1"][gate_slice("i", 5)] == 0.0)
+    assert gate_slice("z", 5) == slice(20, 21) and gate_slice("f", 5, through="o") == slice(0, 15)
 
 
 @pytest.mark.parametrize("gating", ["soft", "discrete"])
 def test_copy_step_is_bit_identical(gating):
     model, rng = make(L=2, gating=gating)
-    model.params["b1"][gate_slices(4)["z"]] = -1e3  # layer 1 never fires: z^1 = 0
+    model.params["b1"][gate_slice("z", 4)] = -1e3  # layer 1 never fires: z^1 = 0
     state = M3State(tuple(rng.normal(size=(3, 4)) for _ in range(2)),
                     tuple(rng.normal(size=(3, 4)) for _ in range(2)),
                     (np.ones((3, 1)), np.zeros((3, 1))))
-    _h, z, new = model.step(rng.normal(size=(3, 3)), state)
+    out, _ = model.forward(rng.normal(size=(1, 3, 3)), state)
+    z, new = tuple(a[0] for a in out.z), out.final
     assert np.all(z[0] == 0.0)
     assert np.array_equal(new.h[1], state.h[1]) and np.array_equal(new.m[1], state.m[1])
     assert not np.allclose(new.h[0], state.h[0])  # layer 1 (z_prev = 1) flushed instead
@@ -75,7 +77,7 @@ def test_first_layer_never_copies(gating):
 @pytest.mark.parametrize("gating", ["soft", "discrete"])
 def test_top_layer_never_flushes_without_indicator(gating):
     model, rng = make(L=2, gating=gating, top_indicator=False)
-    model.params["b1"][gate_slices(4)["z"]] = 0.5
+    model.params["b1"][gate_slice("z", 4)] = 0.5
     out, cache = model.forward(rng.normal(size=(10, 4, 3)), model.initial_state(4))
     assert np.all(out.z[1] == 0.0) and model.params["b2"].shape == (16,)
     assert all(np.all(step[1].zF == 0.0) for step in cache["steps"])
@@ -84,7 +86,7 @@ def test_top_layer_never_flushes_without_indicator(gating):
 
 def test_top_indicator_flushes_top_layer():
     model, rng = make(L=2, gating="discrete")
-    model.params["b2"][gate_slices(4)["z"]] = 1e3
+    model.params["b2"][gate_slice("z", 4)] = 1e3
     _, cache = model.forward(rng.normal(size=(4, 2, 3)))
     assert all(np.all(step[1].zF == 1.0) for step in cache["steps"][1:])
 
@@ -113,16 +115,15 @@ def test_straight_through_reaches_the_z_bias():
     _, grads = model.backward(dout, cache)
     s_z = cache["steps"][0][0].s_z
     expect = np.sum(straight_through_backward(dz[0], s_z, 1.5))
-    assert np.isclose(grads["b1"][gate_slices(4)["z"]][0], expect, rtol=1e-12, atol=0)
+    assert np.isclose(grads["b1"][gate_slice("z", 4)][0], expect, rtol=1e-12, atol=0)
     assert 0 < np.sum(np.abs(1.5 * s_z) < 1) < 6  # both sides of the kink are exercised
 
 
 def test_straight_through_check_catches_a_wrong_estimator(monkeypatch):
     """The model-level check fails when backward drops the hard sigmoid's factor (plain identity):
     so it really tests the definition, not just that the code runs."""
-    from hrl_from_scratch.rnn import m3lstm_sequence, m3lstm_step
-    for module in (m3lstm_step, m3lstm_sequence):
-        monkeypatch.setattr(module, "straight_through_backward", lambda dz, s_z, a: dz)
+    from hrl_from_scratch.rnn import m3lstm_step
+    monkeypatch.setattr(m3lstm_step, "straight_through_backward", lambda dz, s_z, a: dz)
     rows = m3lstm_cases.straight_through_model_case("st_identity", 2, False, True)
     assert not all(r.passed for r in rows)
 
@@ -137,21 +138,26 @@ def test_surrogate_forward_equals_the_discrete_forward():
     assert set(np.unique(out0.z[0])) <= {0.0, 1.0}
 
 
-def test_step_matches_forward_exactly():
-    """step runs the same layer-step functions as forward_reference: bit-identical. forward over
-    T > 1 (rnn/m3lstm_sequence.py) sums in another order: within 1e-12, the same indicators."""
+def test_recorder_matches_forward_exactly():
+    """The recorder runs the same layer-step functions as forward: bit-identical, and its cache
+    gives backward the same gradients bit for bit. The fast twin (fast/m3lstm.py) sums in another
+    order: within 1e-12, the same indicators."""
     model, rng = make(L=3, gating="discrete", peepholes=True)
+    fast = FastM3LSTM(3, (4,) * 3, np.random.default_rng(0), gating="discrete", peepholes=True)
+    fast.params.update({k: v.copy() for k, v in model.params.items()})
     x = rng.normal(size=(6, 2, 3))
-    ref, _ = model.forward_reference(x, slope=1.7)
-    out, _ = model.forward(x, slope=1.7)
-    state = model.initial_state(2)
+    ref, cache = model.forward(x, slope=1.7)
+    out, _ = fast.forward(x, slope=1.7)
+    rec = model.recorder(2, 6, slope=1.7)
     for t in range(6):
-        h, z, state = model.step(x[t], state, slope=1.7)
+        h, z = rec.step(x[t])
         for k in range(3):
             assert np.array_equal(h[k], ref.h[k][t]) and np.array_equal(z[k], ref.z[k][t])
             np.testing.assert_allclose(h[k], out.h[k][t], rtol=0, atol=1e-12)
             assert np.array_equal(z[k], out.z[k][t])
-    assert all(np.array_equal(a, b) for a, b in zip(flatten(state), flatten(ref.final)))
+    dout = M3Output(tuple(rng.normal(size=a.shape) for a in ref.h), None, None)
+    g_ref, g_rec = model.backward(dout, cache)[1], model.backward(dout, rec.cache())[1]
+    assert all(np.array_equal(g_ref[k], g_rec[k]) for k in g_ref)
 
 
 def test_concat_and_split():
@@ -216,8 +222,8 @@ def test_bad_forward_inputs():
         model.forward(rng.normal(size=(5, 2, 3)), slope=0.0)
     with pytest.raises(ValueError, match="z_given"):
         model.forward(rng.normal(size=(5, 2, 3)), z_given=(np.zeros((5, 2, 1)),))
-    with pytest.raises(ValueError, match="x_t"):
-        model.step(rng.normal(size=(2, 2)), model.initial_state(2))
+    with pytest.raises(ValueError, match="x"):
+        model.forward(rng.normal(size=(1, 2, 2)), model.initial_state(2))
 
 
 def test_update_everywhere_equals_plain_lstm():

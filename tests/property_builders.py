@@ -106,6 +106,24 @@ def b_m3lstm(d, rng):
     return model, (_normal(rng, d["T"], d["B"], d["D"]), s0), 1e-4
 
 
+def b_fast_lstm(d, rng):
+    from hrl_from_scratch.fast.lstm import FastLSTM
+
+    peep = d["K"] == 2
+    x, s = _normal(rng, d["T"], d["B"], d["D"]), _lstm_state(rng, d["B"], d["H"])
+    return FastLSTM(d["D"], d["H"], rng, peepholes=peep), (x, s), 1e-5
+
+
+def b_fast_m3lstm(d, rng):
+    from hrl_from_scratch.fast.m3lstm import FastM3LSTM
+
+    model, inputs, eps = b_m3lstm(d, rng)
+    fast = FastM3LSTM(d["D"], model.hidden_sizes, np.random.default_rng(0), slope=model.slope,
+                      top_indicator=model.top_indicator, peepholes=model.peepholes)
+    fast.params.update(model.params)
+    return fast, inputs, eps
+
+
 def b_mdlstm_cell(d, rng):
     from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
 
@@ -179,10 +197,13 @@ class PredictorModule:
 
     def forward(self, x):
         p, r, cache = self.predictor.forward(x)
-        return (p, r), (cache, p)
+        return (p, r), (cache, p.copy())       # the adapter's own copy of what it returns
 
     def backward(self, dout, cache):
-        (dp, dr), (inner, p) = dout, cache
+        from hrl_from_scratch.core.validate import check_grad
+
+        (dp, dr), (inner, p) = dout, cache      # checked like Predictor.backward checks dy
+        dp, dr = check_grad("dp", dp, p.shape, p.dtype), check_grad("dr", dr, p.shape[:2], p.dtype)
         dy = np.concatenate([dp * p * (1.0 - p), dr[..., None]], axis=-1)
         g_base, g_out = self.predictor.backward(dy, inner)
         return (None,), {**{f"base/{k}": v for k, v in g_base.items()},
@@ -221,6 +242,8 @@ BUILDERS = {
     "hrl_from_scratch.rnn.stacked.BidirectionalLSTM": b_bidirectional,
     "hrl_from_scratch.rnn.train.SequenceClassifier": b_classifier,
     "hrl_from_scratch.rnn.m3lstm.M3LSTM": b_m3lstm,
+    "hrl_from_scratch.fast.lstm.FastLSTM": b_fast_lstm,
+    "hrl_from_scratch.fast.m3lstm.FastM3LSTM": b_fast_m3lstm,
     "hrl_from_scratch.rnn.mdlstm_cell.MDLSTMCell": b_mdlstm_cell,
     "hrl_from_scratch.rnn.mdlstm.MDLSTM2D": b_mdlstm2d,
     "hrl_from_scratch.rnn.mdlstm.MDLSTMSequence": b_mdlstm_sequence,

@@ -92,7 +92,7 @@ def test_predictor_gradients_equal_the_reference(name):
     _, predictor, ro = real_rollout(config, 2)
     ref_predictor = as_reference(predictor, config, Predictor)
     loss, grads, err = predictor_step(predictor, ro)
-    # the reference: the predictor's base stepped, its output layer, backward_reference
+    # the reference: the predictor's base stepped, its output layer, the reference's backward
     x = predictor_inputs(ro)
     T, B, _ = x.shape
     feats, _, caches = reference_run(ref_predictor.base, x)

@@ -25,6 +25,7 @@ import numpy as np
 
 from hrl_from_scratch.core.functional import sigmoid, softmax
 from hrl_from_scratch.core.layers import DuelingHead, Linear
+from hrl_from_scratch.core.validate import check_grad, check_input
 from hrl_from_scratch.fast.m3lstm import FastM3LSTM
 from hrl_from_scratch.rnn.lstm import LSTMCell
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3Output
@@ -163,6 +164,8 @@ class CompositionalCritic:
 
     def forward(self, feats):
         """Eq. (13) then Eq. (12): Q = sum_l V_l + A - mean_a A. Returns (Q (N, 4), cache)."""
+        feats = check_input("feats", feats, (None, sum(self.hidden_sizes)),
+                            self.params["W_A"].dtype)       # copied in: the cache's own array
         V_l = self.layer_values(feats)
         A = feats @ self.params["W_A"] + self.params["b_A"]
         Q = V_l.sum(axis=1, keepdims=True) + A - A.mean(axis=1, keepdims=True)
@@ -172,6 +175,9 @@ class CompositionalCritic:
         """Gradients from dQ (N, 4) and optionally from losses on each V_l directly (N, L)."""
         feats, V_l = cache
         p = self.params
+        dQ = check_grad("dQ", dQ, (feats.shape[0], p["W_A"].shape[1]), p["W_A"].dtype)
+        if dV_l is not None:
+            dV_l = check_grad("dV_l", dV_l, V_l.shape, p["W_A"].dtype)
         dV = dQ.sum(axis=1, keepdims=True)
         dA = dQ - dQ.mean(axis=1, keepdims=True)
         dVl = np.repeat(dV, V_l.shape[1], axis=1) if dV_l is None else dV + dV_l
@@ -247,6 +253,7 @@ class Predictor:
     def backward(self, dy, cache):
         """dy (T, B, 5): gradient w.r.t. the pre-sigmoid logits and the reward output."""
         caches, o_cache, T, B = cache
+        dy = check_grad("dy", dy, (T, B, 5), self.out.params["W"].dtype)
         (dfeats,), g_out = self.out.backward(dy.reshape(T * B, 5), o_cache)
         g_base = self.base.backward(dfeats.reshape(T, B, -1), caches)
         return g_base, g_out

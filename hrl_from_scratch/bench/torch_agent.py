@@ -8,7 +8,7 @@ draws from the trainer's generator, the base stepped in torch without a graph), 
 (agents/targets.py on the detached values), same losses (agents/losses.py's, written in torch),
 the same clipping by global norm and Adam (torch.optim.Adam). What differs is only how the
 gradients are made: torch records the forward over the episode and differentiates it, where the
-library runs its hand-written BPTT (rnn/m3lstm_sequence.py).
+library runs its hand-written BPTT (fast/m3lstm.py).
 
     twin = TorchAgent(Config.preset("default"), Schedule.fixed(10), seed=0)
     twin.update()                      # one update over config.num_agents episodes

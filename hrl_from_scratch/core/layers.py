@@ -4,7 +4,7 @@ import numpy as np
 
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.core.validate import check_grad, check_input, check_int, check_rng
 
 
 class Linear(Module):
@@ -21,14 +21,15 @@ class Linear(Module):
         }
 
     def forward(self, x):
-        """y = x W + b."""
-        check_array("x", x, shape=(None, self.n_in))
+        """y = x W + b. x is copied in (cast to the parameters' dtype): the cache is the layer's
+        own array, whatever the caller does with x afterwards."""
+        x = check_input("x", x, (None, self.n_in), self.params["W"].dtype)
         return x @ self.params["W"] + self.params["b"], x
 
     def backward(self, dy, cache):
         """dx = dy W^T, dW = x^T dy, db = sum over the batch of dy."""
         x = cache
-        check_array("dy", dy, shape=(x.shape[0], self.n_out))
+        dy = check_grad("dy", dy, (x.shape[0], self.n_out), self.params["W"].dtype)
         grads = {"W": x.T @ dy, "b": dy.sum(axis=0)}
         return (dy @ self.params["W"].T,), grads
 
@@ -62,7 +63,7 @@ class DuelingHead(Module):
 
     def forward(self, h):
         """Eq. (12): Q = V + (A - mean_a A)."""
-        check_array("h", h, shape=(None, self.n_in))
+        h = check_input("h", h, (None, self.n_in), self.params["W_A"].dtype)   # copied in
         V, A = self.value_and_advantage(h)
         Q = V + A - A.mean(axis=1, keepdims=True)
         return Q, h
@@ -70,7 +71,7 @@ class DuelingHead(Module):
     def backward(self, dQ, cache):
         """dV = sum_a dQ; dA = dQ - mean_a dQ (the mean subtraction's Jacobian, transposed)."""
         h, p = cache, self.params
-        check_array("dQ", dQ, shape=(h.shape[0], self.n_actions))
+        dQ = check_grad("dQ", dQ, (h.shape[0], self.n_actions), p["W_A"].dtype)
         dV = dQ.sum(axis=1, keepdims=True)
         dA = dQ - dQ.mean(axis=1, keepdims=True)
         grads = {"w_V": h.T @ dV, "b_V": dV.sum(axis=0), "W_A": h.T @ dA, "b_A": dA.sum(axis=0)}

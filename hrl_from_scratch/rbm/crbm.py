@@ -31,7 +31,13 @@ import numpy as np
 
 from hrl_from_scratch.core.functional import sigmoid, softmax, softplus
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_float, check_int, check_rng
+from hrl_from_scratch.core.validate import (
+    check_array,
+    check_float,
+    check_grad,
+    check_int,
+    check_rng,
+)
 from hrl_from_scratch.rbm.exact import MAX_ENUMERATED, binary_states
 from hrl_from_scratch.rbm.units import Layout
 
@@ -167,14 +173,16 @@ class CRBM(Module):
         return np.where(self.layout.gaussian, x, self.layout.sample(x, check_rng("rng", rng)))
 
     def forward(self, v, u):
-        """Free energy F(v | u) of every row: (F (B,), cache)."""
+        """Free energy F(v | u) of every row: (F (B,), cache). v and u are copied in (cast to
+        the parameters' dtype), so that the cache holds no array of the caller's."""
         v, u = self._vu(v, u)
+        v, u = (np.array(a, self.params["W"].dtype) for a in (v, u))
         return self.free_energy(v, u), CRBMCache(v, u, self.p_h(v, u))
 
     def backward(self, dF, cache):
         """dF (B,) -> ((dv, du), grads for W, A, B, a, b)."""
         v, u, p_h = cache
-        dF = check_array("dF", dF, shape=(v.shape[0],))
+        dF = check_grad("dF", dF, (v.shape[0],), self.params["W"].dtype)
         a_hat, _ = self.dynamic_biases(u)
         da_hat, dv_bias = self.layout.energy_term_grad(v, a_hat)
         da_hat = dF[:, None] * da_hat

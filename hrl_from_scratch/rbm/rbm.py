@@ -21,6 +21,8 @@ from hrl_from_scratch.core.validate import (
     check_array,
     check_choice,
     check_float,
+    check_grad,
+    check_input,
     check_int,
     check_rng,
 )
@@ -127,7 +129,9 @@ class RBM(Module):
             softplus(self.params["b"] + v @ self.params["W"]), axis=1)
 
     def forward(self, v):
-        """Free energy of every row: (F (B,), cache)."""
+        """Free energy of every row: (F (B,), cache). v is copied in (cast to the parameters'
+        dtype), so that the cache holds no array of the caller's."""
+        v = check_input("v", v, (None, self.n_visible), self.params["W"].dtype)
         F = self.free_energy(v)
         return F, FreeEnergyCache(v, self.p_h_given_v(v))
 
@@ -135,7 +139,7 @@ class RBM(Module):
         """dF (B,) -> ((dv,), grads): dF/dW = -v^T p(h|v), dF/db = -p(h|v), dF/da from the
         layout."""
         v, p_h = cache
-        dF = check_array("dF", dF, shape=(v.shape[0],))
+        dF = check_grad("dF", dF, (v.shape[0],), self.params["W"].dtype)
         da, dv_bias = self.layout.energy_term_grad(v, self.params["a"])
         weighted = dF[:, None] * p_h
         grads = {"W": -v.T @ weighted, "a": dF @ da, "b": -weighted.sum(axis=0)}

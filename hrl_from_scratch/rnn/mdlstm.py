@@ -145,7 +145,8 @@ class MDLSTM2D(Module):
         self._check(x, state_prev, shared)
         nd, (R, C), H, B = len(self.directions), self.grid, self.hidden_size, x.shape[0]
         p = self.params
-        dt = np.result_type(x, p["W"])   # float32 stays float32 (no silent upcast)
+        dt = p["W"].dtype                # x is cast once, here, to the parameters' dtype
+        x = x.astype(dt, copy=False)
         if shared:
             xW = x @ p["W"] + p["b"][:, None, :]                               # (nd, B, G)
         else:
@@ -301,6 +302,7 @@ class MDLSTMSequence(Module):
     def forward(self, x, state0=None, return_states=False):
         """return_states=True also returns the per-step grid states (for Fig. 14) in the cache."""
         xs, shared = self._grid_input(x)
+        xs = np.array(xs, self.params["W"].dtype)  # copied in: the cache holds the layer's own
         T, B = xs.shape[:2]
         if state0 is not None:
             want = (len(self.layer.directions), B) + self.grid + (self.hidden_size,)

@@ -28,8 +28,9 @@ import numpy as np
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import sigmoid_into, tanh_into
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_int, check_rng
+from hrl_from_scratch.core.validate import check_input, check_int, check_rng
 from hrl_from_scratch.rnn.lstm import LSTMState, gate_slice
+from hrl_from_scratch.rnn.sequence import check_state
 
 
 def _T(A):
@@ -152,19 +153,25 @@ class MDLSTMCell(Module):
         return ds, dpreds, grads
 
     def forward(self, x, preds, inv_n):
-        """Module form: preds is a tuple of LSTMStates in the order of self.dims."""
-        nd, H = self.n_directions, self.hidden_size
-        check_array("x", x, shape=(nd, None, self.input_size))
+        """Module form: preds is a tuple of LSTMStates in the order of self.dims. x, preds and
+        inv_n are copied in (cast to the parameters' dtype), so the cache holds no array of the
+        caller's; the returned state is not in the cache."""
+        nd, H, dt = self.n_directions, self.hidden_size, self.params["W"].dtype
+        x = check_input("x", x, (nd, None, self.input_size), dt)
         M = x.shape[1]
         if not (isinstance(preds, tuple) and len(preds) == len(self.dims)):
             raise ValueError(f"preds: expected a tuple of {len(self.dims)} LSTMStates "
                              f"({self.dims}), got {type(preds).__name__}")
-        for k, st in zip(self.dims, preds):
-            check_array(f"preds.{k}.h", st.h, shape=(nd, M, H))
-            check_array(f"preds.{k}.m", st.m, shape=(nd, M, H))
-        check_array("inv_n", inv_n, shape=(M, 1))
-        return self.step_forward(x, dict(zip(self.dims, preds)), inv_n)
+        preds = {k: check_state(f"preds.{k}", st, LSTMState, (nd, M, H), dt)
+                 for k, st in zip(self.dims, preds)}
+        inv_n = check_input("inv_n", inv_n, (M, 1), dt)
+        return self.step_forward(x, preds, inv_n)
 
     def backward(self, dstate, cache):
+        """(dstate, cache) -> ((dx, dpreds tuple in the order of self.dims, None), grads);
+        dstate (an LSTMState of (n_dir, M, H) arrays) checked like any dout."""
+        x = cache[0]
+        dstate = check_state("dstate", dstate, LSTMState, x.shape[:2] + (self.hidden_size,),
+                             self.params["W"].dtype, grad=True)
         dx, dpreds, grads = self.step_backward(dstate, cache)
         return (dx, tuple(dpreds[k] for k in self.dims), None), grads

@@ -18,6 +18,7 @@ from hrl_from_scratch.core.validate import (
     check_array,
     check_choice,
     check_float,
+    check_grad,
     check_int,
     check_rng,
 )
@@ -53,6 +54,8 @@ class SequenceClassifier(Composite):
 
     def backward(self, dlogits, cache):
         c_rnn, c_out, shape = cache
+        dlogits = check_grad("dlogits", dlogits, shape[:2] + (self.n_classes,),
+                             self.layers["out"].params["W"].dtype)
         self._sync()
         (dys,), g_out = self.layers["out"].backward(dlogits.reshape(-1, self.n_classes), c_out)
         (dx, _), g_rnn = self.layers["rnn"].backward((dys.reshape(shape), None), c_rnn)

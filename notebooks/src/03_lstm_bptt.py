@@ -70,8 +70,8 @@ show_source(LSTMCell.step_backward)
 # %% [markdown]
 # BPTT is then a reversed loop over the step caches: add the output gradient $\partial L/\partial
 # h_t$ to the state gradient carried from $t + 1$, step back, and sum the parameter gradients
-# over steps. (`LSTM` runs a faster version of the same loop, `rnn/lstm_sequence.py`, which the
-# tests hold against this one.)
+# over steps. (`LSTM` is exactly this loop; its fast twin `fast/lstm.py`, `FastLSTM`, computes
+# the same with the products taken out of the loop, and the tests hold it to this one.)
 
 # %%
 show_source(SequenceLayer.backward)

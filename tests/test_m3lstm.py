@@ -252,3 +252,21 @@ def test_update_everywhere_equals_plain_lstm():
             for k in gl:
                 g = g3[f"{k}1"][..., :4 * H] if k in "WUb" else g3[f"{k}1"]
                 assert np.allclose(g, gl[k], rtol=1e-12, atol=1e-14), k
+
+
+@pytest.mark.parametrize("cls", [M3LSTM, FastM3LSTM])
+@pytest.mark.parametrize("T", [1, 3])
+def test_no_returned_array_shares_memory_with_an_input(cls, T):
+    """Outputs and final state are the module's own arrays at every T (at T = 1 with z_given,
+    out.final.z[k] is not a view of the caller's z_given[k])."""
+    rng = np.random.default_rng(5)
+    model = cls(3, (4, 2), rng, gating="discrete")
+    x = rng.normal(size=(T, 2, 3))
+    state0 = m3lstm_cases.random_state(rng, 2, H=4, batch=2)
+    state0 = state0._replace(h=(state0.h[0], state0.h[1][:, :2]), m=(state0.m[0],
+                                                                      state0.m[1][:, :2]))
+    z_given = tuple(rng.integers(0, 2, size=(T, 2, 1)).astype(float) for _ in range(2))
+    out, _ = model.forward(x, state0, z_given=z_given)
+    for a in flatten(out):
+        for b in [x, *flatten(state0), *z_given]:
+            assert not np.shares_memory(a, b)

@@ -16,9 +16,23 @@ same classes, draws and shapes as tests/test_properties.py):
 import numpy as np
 import pytest
 from property_builders import BUILDERS
-from test_properties import CLASS_DRAWS, _id, build, cast_tree, copies, random_dout
+from test_properties import (
+    CLASS_DRAWS,
+    DRAWS,
+    _id,
+    build,
+    cast_tree,
+    copies,
+    draw_dims,
+    random_dout,
+)
 
 from hrl_from_scratch.core.gradcheck import flatten, unflatten_like
+
+# test_properties' draws, plus the first draw with K = 2 (peepholes, Gaussian visible units), which
+# the default three draws do not reach
+K2 = next(k for k in range(DRAWS, 100) if draw_dims(k)["K"] == 2)
+BOUNDARY_DRAWS = CLASS_DRAWS + [(c, K2) for c in sorted(BUILDERS)]
 
 
 def _leaves(tree):
@@ -52,7 +66,7 @@ def _start(cls_draw):
     return module, inputs, out, cache, random_dout(out, np.random.default_rng(k), np.float64)
 
 
-@pytest.mark.parametrize("cls_draw", CLASS_DRAWS, ids=_id)
+@pytest.mark.parametrize("cls_draw", BOUNDARY_DRAWS, ids=_id)
 def test_wrong_upstream_gradients_are_refused(cls_draw):
     module, _, out, cache, dout = _start(cls_draw)
     leaves = flatten(dout)
@@ -69,7 +83,7 @@ def test_wrong_upstream_gradients_are_refused(cls_draw):
                 f"{_id(cls_draw)}: dout leaf {j} with {what} reached NumPy: {e.value}"
 
 
-@pytest.mark.parametrize("cls_draw", CLASS_DRAWS, ids=_id)
+@pytest.mark.parametrize("cls_draw", BOUNDARY_DRAWS, ids=_id)
 def test_editing_returned_arrays_leaves_backward_unchanged(cls_draw):
     module, _, out, cache, dout = _start(cls_draw)
     dout_saved = copies(dout)
@@ -81,7 +95,7 @@ def test_editing_returned_arrays_leaves_backward_unchanged(cls_draw):
           f"{_id(cls_draw)}: backward after editing what forward and backward returned")
 
 
-@pytest.mark.parametrize("cls_draw", CLASS_DRAWS, ids=_id)
+@pytest.mark.parametrize("cls_draw", BOUNDARY_DRAWS, ids=_id)
 def test_editing_inputs_after_forward_leaves_backward_unchanged(cls_draw):
     module, inputs, out, cache, dout = _start(cls_draw)
     saved = copies(_results(module.backward(dout, cache)))

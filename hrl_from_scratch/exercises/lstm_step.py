@@ -169,7 +169,7 @@ def diagnose(case, mismatch, got):
                               "is wrong, before any gate: dm = dm_next + dh * o * "
                               "(1 - tanh(m)^2).", case.hint)
     if gate is not None:
-        cols = f"{GATES.index(gate) * H}:{(GATES.index(gate) + 1) * H}"
+        cols = f"{gate_slice(gate, H).start}:{gate_slice(gate, H).stop}"
         return join_hints(f"The worst entry is in the {gate} slice (columns {cols}). "
                           + GATE_HINTS[gate], case.hint)
     return join_hints(OUTPUT_HINTS.get(mismatch.name, ""), case.hint)

@@ -76,3 +76,27 @@ def test_train_takes_the_presets_agent_count_unless_told(extra, agents, tmp_path
     assert main(["train", "--length", "6", "--episodes", "1", "--out", str(tmp_path),
                  "--hidden", "2,2", "--no-progress", *extra]) == 0
     assert f"with {agents} agents" in capsys.readouterr().out
+
+
+def test_train_reference_gives_the_same_run_within_rounding(tmp_path, capsys):
+    """--reference trains through rnn/'s readable networks instead of fast/'s twins: the same
+    run up to rounding (the twins agree with the references within 1e-12 per update)."""
+    import numpy as np
+
+    args = ["train", "--length", "6", "--agents", "4", "--episodes", "8", "--no-progress"]
+    assert main(args + ["--out", str(tmp_path / "fast")]) == 0
+    assert main(args + ["--out", str(tmp_path / "ref"), "--reference"]) == 0
+    assert main(["train", "--out", str(tmp_path / "ref"), "--resume", "--episodes", "12",
+                 "--no-progress", "--reference"]) == 0
+    assert main(["train", "--out", str(tmp_path / "fast"), "--resume", "--episodes", "12",
+                 "--no-progress"]) == 0
+    capsys.readouterr()
+    with np.load(tmp_path / "fast" / "checkpoint.npz") as a, \
+            np.load(tmp_path / "ref" / "checkpoint.npz") as b:
+        assert set(a.files) == set(b.files)
+        for k in a.files:
+            if a[k].dtype.kind == "f":
+                scale = max(1.0, float(np.max(np.abs(a[k]), initial=0.0)))
+                assert np.max(np.abs(a[k] - b[k]), initial=0.0) <= 1e-9 * scale, k
+            else:
+                assert np.array_equal(a[k], b[k]), k

@@ -93,11 +93,14 @@ def _range_str(low, high):
     return f"[{'-inf' if low is None else low}, {'inf' if high is None else high}]"
 
 
-def check_input(name, x, shape, dtype):
+def check_input(name, x, shape, dtype, copy=True):
     """check_array(name, x, shape=shape), then x as a new array of `dtype`, the dtype of the
     module's parameters: the module's own copy, which its cache may keep (the caller may edit x
-    after forward), and the one cast of a float32 x into a float64 module (or back)."""
-    return np.array(check_array(name, x, shape=shape), dtype=dtype)
+    after forward), and the one cast of a float32 x into a float64 module (or back).
+    copy=False: cast only (no copy when x has the dtype), for a caller that copies x into
+    arrays of its own anyway."""
+    x = check_array(name, x, shape=shape)
+    return np.array(x, dtype=dtype) if copy else x.astype(dtype, copy=False)
 
 
 def check_grad(name, g, shape, dtype):

@@ -41,7 +41,9 @@ class FastM3LSTM(M3LSTM):
 
     def forward(self, x, state0=None, slope=None, z_given=None):
         """Eqs. (6)-(10) over x (T, B, D); arguments and result as M3LSTM.forward."""
-        x, state, slope, z_given = self._check_forward(x, state0, slope, z_given)
+        # x uncopied: sequence_forward copies it into the recorder's own array, state0 and
+        # z_given likewise
+        x, state, slope, z_given = self._check_forward(x, state0, slope, z_given, copy=False)
         h_seq, z_seq, final, cache = sequence_forward(self, x, state, slope, z_given)
         return M3Output(h_seq, z_seq, M3State(*final)), cache
 

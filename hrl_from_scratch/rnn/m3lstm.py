@@ -179,10 +179,11 @@ class M3LSTM(Module):
     def _check_slope(self, slope):
         return self.slope if slope is None else check_float("slope", slope, low=0.0, low_open=True)
 
-    def _check_forward(self, x, state0, slope, z_given):
+    def _check_forward(self, x, state0, slope, z_given, copy=True):
         """Validate forward's inputs; returns the module's own copies of x, state0 (or the zero
-        state) and z_given (or None), in its dtype, and the slope."""
-        x = check_input("x", x, (None, None, self.input_size), self._dtype())
+        state) and z_given (or None), in its dtype, and the slope. copy=False leaves x uncopied
+        (only cast), for a forward that copies it into arrays of its own."""
+        x = check_input("x", x, (None, None, self.input_size), self._dtype(), copy)
         T, B, _ = x.shape
         state = self.initial_state(B) if state0 is None else self._check_state("state0", state0, B)
         slope = self._check_slope(slope)

@@ -5,9 +5,12 @@ A cell provides
     zero_state(B)                            -> state (a NamedTuple of (B, H) arrays)
     step_forward(x_t, state)                 -> (state_new, cache)
     step_backward(dstate_new, cache)         -> (dx_t, dstate_prev, grads)
-and `state.h` is the step's output. The layer's cache is the list of step caches, so BPTT below
-is the whole algorithm: walk the caches backwards, add the output gradient dh_t to the state
-gradient carried from step t + 1, and sum the parameter gradients over steps.
+and `state.h` is the step's output (CONTRIBUTING.md, "Recurrent cells and sequence layers"). The
+layer's cache is the list of step caches, so BPTT below is the whole algorithm: walk the caches
+backwards, add the output gradient dh_t to the state gradient carried from step t + 1, and sum
+the parameter gradients over steps. The layer's forward and backward are the public boundary:
+x and state0 are checked and copied in (cast to the parameters' dtype), the final state is
+copied out, and dhs, dfinal are checked before any work.
 """
 
 import numpy as np

@@ -162,10 +162,11 @@ class CompositionalCritic:
         return np.concatenate([h @ self.params[f"w_V{k}"] + self.params[f"b_V{k}"]
                                for k, h in enumerate(hs, 1)], axis=1)
 
-    def forward(self, feats):
-        """Eq. (13) then Eq. (12): Q = sum_l V_l + A - mean_a A. Returns (Q (N, 4), cache)."""
+    def forward(self, feats, copy=True):
+        """Eq. (13) then Eq. (12): Q = sum_l V_l + A - mean_a A. Returns (Q (N, 4), cache).
+        feats is copied in, unless copy=False (as core.layers.Linear)."""
         feats = check_input("feats", feats, (None, sum(self.hidden_sizes)),
-                            self.params["W_A"].dtype)       # copied in: the cache's own array
+                            self.params["W_A"].dtype, copy)
         V_l = self.layer_values(feats)
         A = feats @ self.params["W_A"] + self.params["b_A"]
         Q = V_l.sum(axis=1, keepdims=True) + A - A.mean(axis=1, keepdims=True)
@@ -207,9 +208,10 @@ class ActorCritic:
         self.parts = {"base": self.base, "critic": self.critic, "actor": self.actor}
 
     def heads(self, feats):
-        """(Q, logits, pi, caches) for features (N, F)."""
-        Q, c_cache = self.critic.forward(feats)
-        logits, a_cache = self.actor.forward(feats)
+        """(Q, logits, pi, caches) for features (N, F) made by the base (not edited before the
+        heads' backward, so the heads keep feats itself in their caches)."""
+        Q, c_cache = self.critic.forward(feats, copy=False)
+        logits, a_cache = self.actor.forward(feats, copy=False)
         return Q, logits, softmax(logits), (c_cache, a_cache)
 
     def policy(self, feats):
@@ -246,7 +248,7 @@ class Predictor:
         """x (T, B, 8) -> (p_next_obs (T, B, 4), r_hat (T, B), cache)."""
         T, B, _ = x.shape
         feats, caches = self.base.forward_sequence(x)
-        y, o_cache = self.out.forward(feats.reshape(T * B, -1))
+        y, o_cache = self.out.forward(feats.reshape(T * B, -1), copy=False)   # the base's own
         y = y.reshape(T, B, 5)
         return sigmoid(y[..., :4]), y[..., 4], (caches, o_cache, T, B)
 

@@ -20,10 +20,11 @@ class Linear(Module):
             "b": np.zeros(self.n_out, dtype=dtype),
         }
 
-    def forward(self, x):
+    def forward(self, x, copy=True):
         """y = x W + b. x is copied in (cast to the parameters' dtype): the cache is the layer's
-        own array, whatever the caller does with x afterwards."""
-        x = check_input("x", x, (None, self.n_in), self.params["W"].dtype)
+        own array, whatever the caller does with x afterwards. copy=False keeps x itself in the
+        cache, for the library's own loops, which never edit x before the backward."""
+        x = check_input("x", x, (None, self.n_in), self.params["W"].dtype, copy)
         return x @ self.params["W"] + self.params["b"], x
 
     def backward(self, dy, cache):
@@ -61,9 +62,9 @@ class DuelingHead(Module):
         p = self.params
         return h @ p["w_V"] + p["b_V"], h @ p["W_A"] + p["b_A"]
 
-    def forward(self, h):
-        """Eq. (12): Q = V + (A - mean_a A)."""
-        h = check_input("h", h, (None, self.n_in), self.params["W_A"].dtype)   # copied in
+    def forward(self, h, copy=True):
+        """Eq. (12): Q = V + (A - mean_a A). h is copied in, unless copy=False (as Linear)."""
+        h = check_input("h", h, (None, self.n_in), self.params["W_A"].dtype, copy)
         V, A = self.value_and_advantage(h)
         Q = V + A - A.mean(axis=1, keepdims=True)
         return Q, h

@@ -164,7 +164,7 @@ def sequence_backward(p, dhs, dh_final, dm_final, cache, truncate, need_dstate0)
         if truncate is not None and t % truncate == 0:
             dh_carry, dm = np.zeros_like(dh), np.zeros_like(dm)
         elif t > 0 or need_dstate0:
-            dh_carry = np.dot(da, U_T)                 # np.dot: a little less per call than @
+            dh_carry = np.dot(da, U_T)                 # np.dot: less call overhead than @
     dA2 = dA.reshape(T * B, len(GATES) * H)
     grads = {"W": x.reshape(T * B, D).T @ dA2, "U": hs[:-1].reshape(T * B, H).T @ dA2,
              "b": dA2.sum(axis=0)}

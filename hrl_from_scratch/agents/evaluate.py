@@ -20,6 +20,7 @@ from hrl_from_scratch.core.validate import check_int
 from hrl_from_scratch.envs.taxi_rules import MIN_LENGTH, sample_layout
 
 EVAL_STREAM = 2
+MAX_EPISODES = 100_000   # evaluation episodes per call (each holds its trace in memory)
 
 
 def greedy_traces(agent, predictor, config, layouts, batch=250):
@@ -45,18 +46,18 @@ def greedy_traces(agent, predictor, config, layouts, batch=250):
     return traces, feats
 
 
-def evaluation_layouts(length, episodes, seed, start="default", no_packet=False):
+def evaluation_layouts(length, episodes, seed, no_packet=False):
     rng = np.random.default_rng([check_int("seed", seed, low=0), EVAL_STREAM])
     length = check_int("length", length, low=MIN_LENGTH)
-    return [sample_layout(rng, length, start, 1.0 if no_packet else 0.0)
-            for _ in range(check_int("episodes", episodes, low=1))]
+    return [sample_layout(rng, length, p_no_packet=1.0 if no_packet else 0.0)
+            for _ in range(check_int("episodes", episodes, low=1, high=MAX_EPISODES))]
 
 
 def evaluate_agent(agent, predictor, config, length, episodes=1000, seed=1, no_packet=False):
     """Greedy success, steps against the oracle and the scripted policy on the same episodes,
     boundary alignment per layer (metrics.summarize_evaluation) and, for every architecture, the
     best single hidden unit on the same alignment measure (the flat baseline's number)."""
-    layouts = evaluation_layouts(length, episodes, seed, config.start, no_packet)
+    layouts = evaluation_layouts(length, episodes, seed, no_packet=no_packet)
     traces, feats = greedy_traces(agent, predictor, config, layouts)
     if no_packet:
         out = summarize_evaluation(traces)

@@ -134,8 +134,7 @@ class LSTMBase:
 def make_base(config, input_size, rng):
     cls = M3Base if config.arch == "m3lstm" else LSTMBase
     return cls(input_size, config.hidden_sizes, rng, gating=config.gating, slope=config.slope,
-               peepholes=config.peepholes, z_bias=config.z_bias,
-               top_indicator=config.top_indicator)
+               peepholes=config.peepholes, z_bias=config.z_bias)
 
 
 class CompositionalCritic:

@@ -80,7 +80,12 @@ class Trainer:
         """Algorithm 1 line 2's constant lr, or, when lr_end > 0, a linear decay from lr at
         lr_decay_start episodes to lr_end lr_decay_episodes later.
         Departure: the text keeps lr fixed; annealing it lets the policy settle late in training
-        without undoing the subgoal segmentation learnt earlier."""
+        without undoing the subgoal segmentation learnt earlier.
+        Only the agent's lr follows this schedule; the predictor's Adam keeps config.lr for the
+        whole run. The anneal was chosen to settle the policy; the predictor instead has to keep
+        tracking the observations of a policy that still changes (its error is line 11's
+        intrinsic reward and Fig. 28's prediction), and every shipped model was trained so.
+        Decaying it too is untested."""
         c = self.config
         if c.lr_end <= 0.0:
             return c.lr
@@ -110,7 +115,7 @@ class Trainer:
         c, rng, k = self.config, self.rng, self.updates
         B = c.num_agents
         lengths = self.schedule.lengths(self.episodes, B, rng)
-        layouts = [sample_layout(rng, int(L), c.start, c.p_no_packet) for L in lengths]  # line 4
+        layouts = [sample_layout(rng, int(L), p_no_packet=c.p_no_packet) for L in lengths]  # line 4
         eps = self.exploration()
         ratio = decayed(c.replay_start, self.episodes, c.replay_decay_episodes)
         follow = self.store.choose(layouts, ratio, rng)                                 # line 8
@@ -182,16 +187,15 @@ class Trainer:
             h["oracle_steps"].append(oracle_steps(lay))
             h["success"].append(bool(ro.delivered[b]))
             h["length"].append(lay.length)
-        if self.updates % self.config.history_every == 0:
-            h["update_episodes"].append(self.episodes)
-            h["q_error_targets"].append(diag["q_error_targets"])
-            h["q_error_qstar"].append(self.q_star_error(ro, diag["Q"]))
-            h["eps"].append(eps)
-            h["loss_critic"].append(losses["critic"])
-            h["loss_actor"].append(losses["actor"])
-            h["loss_predictor"].append(l_p)
-            h["entropy"].append(diag["entropy"])
-            h["grad_norm"].append(norm)
+        h["update_episodes"].append(self.episodes)
+        h["q_error_targets"].append(diag["q_error_targets"])
+        h["q_error_qstar"].append(self.q_star_error(ro, diag["Q"]))
+        h["eps"].append(eps)
+        h["loss_critic"].append(losses["critic"])
+        h["loss_actor"].append(losses["actor"])
+        h["loss_predictor"].append(l_p)
+        h["entropy"].append(diag["entropy"])
+        h["grad_norm"].append(norm)
 
     # ------------------------------------------------------------------ the loop
     def recent(self, n=200):

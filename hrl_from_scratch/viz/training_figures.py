@@ -24,7 +24,7 @@ EPISODES_LABEL = "episodes (all agents)"
 
 def plot_critic_error(history, title=None):
     """Figs. 32-33: the critic's Q error over training, one line per error key present (the
-    mean over the steps of one update's episodes, logged every config.history_every updates)."""
+    mean over the steps of one update's episodes, logged after every update)."""
     keys = [k for k in CRITIC_CURVES if k in history]
     if not keys:
         raise ValueError(f"history: expected a key among {list(CRITIC_CURVES)}, got "

@@ -69,7 +69,7 @@ def test_fast_demo_writes_figures(tmp_path, capsys):
     assert "checkpoint.npz" in names and "summary.json" in names
 
 
-@pytest.mark.parametrize("extra, agents", [([], 32), (["--preset", "dueling"], 32),
+@pytest.mark.parametrize("extra, agents", [([], 32), (["--preset", "default"], 32),
                                            (["--preset", "dissertation"], 8),
                                            (["--agents", "4"], 4)])
 def test_train_takes_the_presets_agent_count_unless_told(extra, agents, tmp_path, capsys):

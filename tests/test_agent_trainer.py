@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.agents import actor_critic
-from hrl_from_scratch.agents.config import DUELING, Config
+from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent
 from hrl_from_scratch.agents.trainer import Trainer, checkpoint_path
@@ -13,6 +13,10 @@ from hrl_from_scratch.core.io import load_checkpoint
 
 SMALL = dict(hidden_sizes=(4, 4), num_agents=4, checkpoint_every=3, replay_start=0.3,
              target_every=2, intrinsic_c=0.1)
+# the default recipe up to the 28,000-episode demo (docs/experiments/removed_config_fields.md)
+DUELING = dict(critic="dueling", eps_end=0.0, eps_decay_episodes=40_000, lr_end=0.0,
+               replay_start=0.0, z_bias=0.0, slope_end=0.0, peepholes=False, z_penalty=0.0,
+               p_no_packet=0.0)
 
 
 def same_state(a, b):
@@ -49,7 +53,7 @@ def test_learning_rate_decays_linearly_between_the_given_episodes():
     np.testing.assert_allclose(seen, [1e-2, 1e-2, 1e-2, 5.5e-3, 1e-3])
     assert tr.learning_rate() == pytest.approx(1e-3)
     assert Trainer(Config.preset("default", lr=2e-3), seed=0).learning_rate() == 2e-3
-    sub = Trainer(Config.preset("subgoal", num_agents=2), seed=0)
+    sub = Trainer(Config(num_agents=2, lr_decay_start=36_000, lr_decay_episodes=54_000), seed=0)
     sub.update()
     assert sub.opt.lr == 3e-3 and sub.config.critic == "compositional"
 
@@ -83,13 +87,14 @@ def test_seeded_length_6_run_learns():
     compositional critic); the default's own fast variant sits at 62.5% on length 6 from 6,144
     to 12,288 episodes at lr 1e-2, and reaches 89.5% only after 16,384 episodes at its lr 3e-3."""
     cfg = Config(**{**DUELING, "num_agents": 16, "lr": 1e-2})
+    assert cfg.critic == "dueling" and cfg.p_no_packet == 0.0
     tr = Trainer(cfg, Schedule.fixed(6), seed=0).train(6144, progress=False)
     report = evaluate_agent(tr.agent, tr.predictor, cfg, 6, 200, seed=11)
     assert report["success_rate"] >= 0.9, report["success_rate"]
 
 
 def test_slope_anneals_linearly_in_every_network_and_survives_resume(tmp_path):
-    cfg = Config.preset("subgoal", **SMALL, gating="discrete", slope_end=3.0,
+    cfg = Config(**SMALL, gating="discrete", slope_end=3.0,
                         slope_anneal_episodes=8)
     tr = Trainer(cfg, Schedule.fixed(6), seed=0)
     seen = []

@@ -141,9 +141,9 @@ def test_set_bare_word_is_a_string_and_values_are_typed():
     from hrl_from_scratch.cli_checks import parse_set
 
     assert parse_set(["critic=dueling", "gamma=0.9", "num_agents=4", "peepholes=true",
-                      "hidden_sizes=[3, 2]", 'start="random"']) == {
+                      "hidden_sizes=[3, 2]", 'gating="discrete"']) == {
         "critic": "dueling", "gamma": 0.9, "num_agents": 4, "peepholes": True,
-        "hidden_sizes": (3, 2), "start": "random"}
+        "hidden_sizes": (3, 2), "gating": "discrete"}
 
 
 # ------------------------------------------------------------------------- checkpoints

@@ -89,29 +89,31 @@ def predictor_case(name, config, seed=1):
     return check_function(name, loss, params, grads, TOL_BPTT, eps=EPS)
 
 
-SMALL = dict(hidden_sizes=(3, 3), prev_action_input=True, prev_reward_input=True,
+SMALL = dict(hidden_sizes=(3, 3), critic="dueling", peepholes=False, z_bias=0.0, z_penalty=0.0,
              entropy_coef=0.1)
+FLAT = dict(arch="lstm", hidden_sizes=(4,))
+
+
+def small(**changes):
+    return Config(**{**SMALL, **changes})
+
 
 CASES = {
-    "agent_m3lstm_dueling_pg": Config(**SMALL, actor_loss="policy_gradient"),
-    "agent_m3lstm_dueling_argmax": Config(**SMALL, actor_loss="argmax_advantage"),
-    "agent_m3lstm_compositional": Config(**SMALL, critic="compositional",
-                                         actor_loss="policy_gradient"),
-    "agent_m3lstm_compositional_3layers": Config(**{**SMALL, "hidden_sizes": (2, 3, 1)},
-                                                 critic="compositional",
-                                                 actor_loss="policy_gradient"),
-    "agent_m3lstm_z_penalty": Config(**SMALL, z_penalty=0.3, actor_loss="policy_gradient"),
-    "agent_lstm_pg": Config(**{**SMALL, "hidden_sizes": (4,)}, arch="lstm",
-                            actor_loss="policy_gradient"),
-    "agent_lstm_compositional": Config(**{**SMALL, "hidden_sizes": (4,)}, arch="lstm",
-                                       critic="compositional", actor_loss="policy_gradient"),
+    "agent_m3lstm_dueling_pg": small(actor_loss="policy_gradient"),
+    "agent_m3lstm_dueling_argmax": small(actor_loss="argmax_advantage"),
+    "agent_m3lstm_compositional": small(critic="compositional", actor_loss="policy_gradient"),
+    "agent_m3lstm_compositional_3layers": small(hidden_sizes=(2, 3, 1), critic="compositional",
+                                                actor_loss="policy_gradient"),
+    "agent_m3lstm_z_penalty": small(z_penalty=0.3, actor_loss="policy_gradient"),
+    "agent_lstm_pg": small(**FLAT, actor_loss="policy_gradient"),
+    "agent_lstm_compositional": small(**FLAT, critic="compositional",
+                                      actor_loss="policy_gradient"),
 }
 
 for _name, _config in CASES.items():
     register_case(_name)(lambda n=_name, c=_config: network_case(n, c))
 
 register_case("agent_predictor_m3lstm")(
-    lambda: predictor_case("agent_predictor_m3lstm", Config(**SMALL)))
+    lambda: predictor_case("agent_predictor_m3lstm", small()))
 register_case("agent_predictor_lstm")(
-    lambda: predictor_case("agent_predictor_lstm",
-                           Config(**{**SMALL, "hidden_sizes": (4,)}, arch="lstm")))
+    lambda: predictor_case("agent_predictor_lstm", small(**FLAT)))

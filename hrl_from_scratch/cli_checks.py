@@ -2,7 +2,10 @@
 
 Every check raises ArgumentError with one line naming the flag, the value received and what is
 expected; cli.main prints it and exits 2. Syntax (an integer that is not one) is argparse's job
-through the `int_flag` type; ranges, schedules, `--set`, `--hidden` and paths are checked here.
+through the `int_flag` type; the ranges of the values that are not config fields (lengths,
+episodes, seeds), schedules, paths and memory sizes are checked here. Values that become config
+fields (`--agents`, `--hidden`, `--arch`, `--gating`, `--set`) are only parsed here: their
+ranges are checked once, by Config (agents/config.py), whose ConfigError names the field.
 """
 
 import argparse
@@ -16,8 +19,7 @@ MIN_LENGTH = 4          # the shortest track (envs/taxi_rules.py)
 MAX_LENGTH = 200        # longest track accepted: an episode runs up to 4 x length steps
 MAX_EPISODES = 10_000_000
 MAX_EVAL_EPISODES = 100_000
-MAX_AGENTS = 1024
-MAX_HIDDEN = 512
+MIN_MEMORY = 2**20
 CHECKPOINT_NAME = "checkpoint.npz"
 
 
@@ -87,19 +89,34 @@ def parse_schedule(text):
     return Schedule(phases)
 
 
-def parse_hidden(text, arch):
-    """--hidden '8,8' -> (8, 8): positive integers up to MAX_HIDDEN, one size for arch lstm."""
-    want = f"comma-separated layer widths from 1 to {MAX_HIDDEN}, such as '8,8'"
+def parse_hidden(text):
+    """--hidden '8,8' -> (8, 8) (integers; their range and count are Config's checks)."""
     try:
-        sizes = tuple(int(h) for h in str(text).split(","))
+        return tuple(int(h) for h in str(text).split(","))
     except ValueError:
-        raise ArgumentError(f"--hidden: expected {want}, got {text!r}") from None
-    if not all(1 <= h <= MAX_HIDDEN for h in sizes):
-        raise ArgumentError(f"--hidden: expected {want}, got {text!r}")
-    if arch == "lstm" and len(sizes) != 1:
-        raise ArgumentError(f"--hidden: expected one width for --arch lstm (one layer), "
-                            f"got {text!r}")
-    return sizes
+        raise ArgumentError(f"--hidden: expected comma-separated layer widths such as '8,8', "
+                            f"got {text!r}") from None
+
+
+UNITS = {"": 1, "b": 1, "k": 2**10, "kb": 2**10, "kib": 2**10, "m": 2**20, "mb": 2**20,
+         "mib": 2**20, "g": 2**30, "gb": 2**30, "gib": 2**30, "t": 2**40, "tb": 2**40,
+         "tib": 2**40}
+
+
+def parse_memory(text):
+    """--max-memory '4G' -> bytes: a number with an optional unit K, M, G or T (powers of
+    1024), at least 1 MiB."""
+    want = "a size such as 4G, 512M or 2.5GiB (at least 1M)"
+    t = str(text).strip().lower().replace(" ", "")
+    number = t.rstrip("kmgtib")
+    unit = t[len(number):]
+    try:
+        value = float(number) * UNITS[unit]
+    except (ValueError, KeyError):
+        raise ArgumentError(f"--max-memory: expected {want}, got {text!r}") from None
+    if not math.isfinite(value) or value < MIN_MEMORY:
+        raise ArgumentError(f"--max-memory: expected {want}, got {text!r}")
+    return int(value)
 
 
 def _field_kind(field):
@@ -153,8 +170,7 @@ def _set_value(key, text, kind, item):
         raise ArgumentError(f"--set {item}: {key} expects {names[kind]}, got {text!r}") from None
     ok = {"bool": isinstance(value, bool),
           "int": isinstance(value, int) and not isinstance(value, bool),
-          "float": isinstance(value, (int, float)) and not isinstance(value, bool)
-          and math.isfinite(value),
+          "float": isinstance(value, (int, float)) and not isinstance(value, bool),
           "tuple": isinstance(value, list) and all(isinstance(v, int)
                                                    and not isinstance(v, bool) for v in value),
           "json": True}[kind]
@@ -163,9 +179,11 @@ def _set_value(key, text, kind, item):
     return tuple(value) if kind == "tuple" else value
 
 
-def check_out_folder(flag, out, resume=False):
-    """--out DIR for a run: not an existing file, its parent an existing writable folder, and
-    (unless resuming) no checkpoint of an earlier run inside it that training would overwrite."""
+def check_out_folder(flag, out):
+    """--out DIR for a run: a name, not an existing file, its parent an existing writable
+    folder. Returns the checkpoint's path inside it."""
+    if not str(out).strip():
+        raise ArgumentError(f"{flag}: expected a folder name, got {out!r}")
     path = os.path.abspath(os.fspath(out))
     if os.path.exists(path) and not os.path.isdir(path):
         raise ArgumentError(f"{flag}: expected a folder, got {out!r}, which is a file")
@@ -175,27 +193,51 @@ def check_out_folder(flag, out, resume=False):
     if not (os.path.isdir(parent) and os.access(parent, os.W_OK)):
         raise ArgumentError(f"{flag}: expected a folder that can be created, got {out!r} "
                             f"({parent!r} is not a writable folder)")
-    ck = os.path.join(path, CHECKPOINT_NAME)
+    return os.path.join(path, CHECKPOINT_NAME)
+
+
+def check_run_state(flag, out, ck, resume):
+    """Once the folder is locked: a fresh run must not overwrite an earlier run's checkpoint,
+    and --resume needs one."""
     if not resume and os.path.exists(ck):
         raise ArgumentError(f"{flag}: {out!r} already holds {CHECKPOINT_NAME} from an earlier "
                             f"run; expected --resume to continue it, or another folder")
     if resume and not os.path.isfile(ck):
         raise ArgumentError(f"--resume: expected {ck!r} to resume from, but there is no such "
                             f"file")
-    return ck
 
 
-def check_checkpoint_file(flag, path):
-    """A checkpoint path: an existing file; for a folder, the file expected inside it."""
-    if os.path.isdir(path):
+def check_checkpoint_file(flag, path, names=()):
+    """A checkpoint path: an existing regular file; for a folder, the file expected inside it.
+    names: the shipped models, suggested when the file is not there."""
+    from hrl_from_scratch.core.io import file_problem
+
+    problem = file_problem(path)
+    if problem == "is a directory":
         inside = os.path.join(path, CHECKPOINT_NAME)
         there = "it exists" if os.path.isfile(inside) else "it is not there either"
         raise ArgumentError(f"{flag}: {path!r} is a directory; expected a checkpoint file such "
                             f"as {inside!r} ({there})")
-    if not os.path.isfile(path):
+    if problem == "no such file":
+        shipped = f", or a shipped model's name ({', '.join(names)})" if names else ""
         raise ArgumentError(f"{flag}: no such file {path!r}; expected a {CHECKPOINT_NAME} "
-                            f"written by `hrl-from-scratch train`")
+                            f"written by `hrl-from-scratch train`{shipped}")
+    if problem is not None:
+        raise ArgumentError(f"{flag}: {path!r} {problem}; expected a checkpoint file")
     return path
+
+
+def check_memory(what, need, limit, flag="--max-memory"):
+    """ArgumentError if the estimated peak `need` bytes exceeds `limit` (None: no limit)."""
+    from hrl_from_scratch.agents.memory import LIMIT_SHARE, format_bytes
+
+    if limit is not None and need > limit:
+        source = (f"{flag} {format_bytes(limit)}" if flag else
+                  f"{LIMIT_SHARE:.0%} of the available memory, {format_bytes(limit)}")
+        raise ArgumentError(f"memory: {what} needs about {format_bytes(need)} at its peak, more "
+                            f"than the limit ({source}); expected a smaller run (fewer agents, "
+                            f"narrower layers, shorter tracks or fewer episodes) or a larger "
+                            f"{flag or '--max-memory'}")
 
 
 def whole_batches(target, done, agents):

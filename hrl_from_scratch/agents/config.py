@@ -19,6 +19,7 @@ Config into the memory a run needs.
 """
 
 import dataclasses
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int
@@ -29,6 +30,7 @@ CRITIC_TARGETS = ("lambda_return", "max_q")
 CRITICS = ("dueling", "compositional")
 ACTION_CHOICES = ("noisy_argmax_q", "actor")
 
+FLAT_HIDDEN_SIZES = (16,)  # the flat LSTM baseline's one layer, when no width is given
 MAX_AGENTS = 1024          # parallel tracks
 MAX_HIDDEN = 512           # units per layer
 MAX_LAYERS = 8
@@ -36,6 +38,36 @@ MAX_STEPS_FACTOR = 100     # an episode ends after at most 100 x length steps
 MAX_EPISODES = 10_000_000  # any count of episodes (decays, starts)
 MAX_UPDATES = 10_000_000   # any count of updates (checkpoint and target intervals)
 MAX_REPLAY = 10_000_000    # trajectories kept by the replay store
+
+class ConfigError(ValueError):
+    """A config value that is refused; `field` names the field (the message says why)."""
+
+    def __init__(self, field, message):
+        super().__init__(message)
+        self.field = field
+
+
+@contextmanager
+def _field(name):
+    """Turn a check's ValueError into a ConfigError of field `name`."""
+    try:
+        yield
+    except ConfigError:
+        raise
+    except ValueError as e:
+        raise ConfigError(name, str(e)) from None
+
+
+def _check_sizes(sizes, arch):
+    if isinstance(sizes, (str, bytes)) or not hasattr(sizes, "__len__"):
+        raise ValueError(f"hidden_sizes: expected a list of layer widths such as [8, 8], got "
+                         f"{sizes!r}")
+    layers = 1 if arch == "lstm" else MAX_LAYERS
+    if not 1 <= len(sizes) <= layers:
+        want = "one width (one layer)" if arch == "lstm" else f"1 to {MAX_LAYERS} widths"
+        raise ValueError(f"hidden_sizes: expected {want} for arch {arch!r}, got {list(sizes)}")
+    return tuple(check_int("hidden_sizes", h, low=1, high=MAX_HIDDEN) for h in sizes)
+
 
 # Fields that existed up to an earlier version, with the value the code now always uses; an older
 # checkpoint that stored one of them loads if it holds that value (docs/experiments/
@@ -116,28 +148,25 @@ class Config:
         self.check()
 
     def check(self):
-        """Every field's type and range; ValueError naming the first wrong field."""
-        sizes = self.hidden_sizes
-        if isinstance(sizes, (str, bytes)) or not hasattr(sizes, "__len__"):
-            raise ValueError(f"hidden_sizes: expected a sequence of layer widths such as "
-                             f"(8, 8), got {sizes!r}")
-        self.hidden_sizes = tuple(check_int("hidden_sizes", h, low=1, high=MAX_HIDDEN)
-                                  for h in sizes)
-        for name in ("arch", "gating", "critic", "critic_target", "actor_loss",
-                     "action_choice"):
-            check_choice(name, getattr(self, name), CHOICES[name])
-        if not 1 <= len(self.hidden_sizes) <= (1 if self.arch == "lstm" else MAX_LAYERS):
-            want = "one size" if self.arch == "lstm" else f"1 to {MAX_LAYERS} sizes"
-            raise ValueError(f"hidden_sizes: expected {want} for arch {self.arch!r}, got "
-                             f"{self.hidden_sizes}")
+        """Every field's type and range; ConfigError naming the first wrong field."""
+        with _field("arch"):
+            check_choice("arch", self.arch, ARCHS)
+        with _field("hidden_sizes"):
+            self.hidden_sizes = _check_sizes(self.hidden_sizes, self.arch)
+        for name, choices in CHOICES.items():
+            with _field(name):
+                check_choice(name, getattr(self, name), choices)
         for name in ("peepholes", "prev_action_input", "prev_reward_input"):
             if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name}: expected True or False, got {getattr(self, name)!r}")
+                raise ConfigError(name, f"{name}: expected true or false, got "
+                                        f"{getattr(self, name)!r}")
         for name, (low, high) in INT_RANGES.items():
-            check_int(name, getattr(self, name), low=low, high=high)
+            with _field(name):
+                check_int(name, getattr(self, name), low=low, high=high)
         for name, (low, high, low_open) in FLOAT_RANGES.items():
-            setattr(self, name, check_float(name, getattr(self, name), low=low, high=high,
-                                            low_open=low_open))
+            with _field(name):
+                setattr(self, name, check_float(name, getattr(self, name), low=low, high=high,
+                                                low_open=low_open))
         return self
 
     @property
@@ -161,13 +190,13 @@ class Config:
             if name in d:
                 value = d.pop(name)
                 if value != now:
-                    raise ValueError(f"config: field {name!r} = {value!r} is no longer "
+                    raise ConfigError(name, f"config: field {name!r} = {value!r} is no longer "
                                      f"supported (it was removed; the code always uses "
                                      f"{now!r}; docs/experiments/removed_config_fields.md)")
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(d) - names)
         if unknown:
-            raise ValueError(f"config: unknown keys {unknown}")
+            raise ConfigError(unknown[0], f"config: unknown keys {unknown}")
         return cls(**d)
 
     def replace(self, **changes):
@@ -175,9 +204,14 @@ class Config:
 
     @classmethod
     def preset(cls, name, **overrides):
-        """'default' (Config() itself) or 'dissertation' (the literal reading); overrides win."""
-        check_choice("preset", name, tuple(PRESETS))
-        return cls.from_dict({**PRESETS[name], **overrides})   # unknown keys: ValueError
+        """'default' (Config() itself) or 'dissertation' (the literal reading); overrides win.
+        arch 'lstm' without hidden_sizes takes FLAT_HIDDEN_SIZES (one layer)."""
+        with _field("preset"):
+            check_choice("preset", name, tuple(PRESETS))
+        d = {**PRESETS[name], **overrides}
+        if d.get("arch") == "lstm" and "hidden_sizes" not in overrides:
+            d["hidden_sizes"] = FLAT_HIDDEN_SIZES
+        return cls.from_dict(d)   # unknown keys: ConfigError
 
 
 CHOICES = {"arch": ARCHS, "gating": ("soft", "discrete"), "critic": CRITICS,

@@ -206,11 +206,14 @@ class Trainer:
         r = np.array(self.history["steps"][-n:]) / np.array(self.history["oracle_steps"][-n:])
         return float(np.mean(s)), float(np.mean(np.minimum(r, 2.0)))
 
-    def train(self, episodes, out=None, progress=True, until_success=None, window=400):
+    def train(self, episodes, out=None, progress=True, until_success=None, window=400,
+              should_stop=None):
         """Run updates until at least `episodes` episodes in total (all agents; every update
         runs one episode per agent, so the count is rounded up to whole batches). out: folder for
         checkpoint.npz, written every config.checkpoint_every updates and at the end.
-        until_success: stop early once the recent success rate (last `window`) reaches it."""
+        until_success: stop early once the recent success rate (last `window`) reaches it.
+        should_stop: a function asked after every update (the CLI's Ctrl-C flag); True ends the
+        run there, with the checkpoint written as at the end."""
         episodes = check_int("episodes", episodes, low=0)
         bar = tqdm(total=episodes, initial=min(self.episodes, episodes), disable=not progress,
                    desc="train", unit="ep", mininterval=1.0)
@@ -226,6 +229,8 @@ class Trainer:
                     self.save(checkpoint_path(out))
                 if until_success is not None and len(self.history["success"]) >= window \
                         and self.recent(window)[0] >= until_success:
+                    break
+                if should_stop is not None and should_stop():
                     break
         finally:
             bar.close()
@@ -253,10 +258,16 @@ class Trainer:
     def load(cls, path, schedule=None):
         """The trainer saved at `path`; CheckpointError (naming the reason) for any other file."""
         ck = load_checkpoint(path)
-        if ck.config.get("kind") != "taxi_actor_critic":
-            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a checkpoint of this "
-                                  f"library but not of a taxi actor-critic trainer (kind "
-                                  f"{ck.config.get('kind')!r})")
+        kind = ck.config.get("kind")
+        if kind == "taxi_trainer":
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a shipped model (the "
+                                  f"trained weights without the optimiser state and generator "
+                                  f"of its run): it can be evaluated but not resumed; "
+                                  f"hrl_from_scratch.pretrained loads it")
+        if kind != "taxi_actor_critic":
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a file of this library "
+                                  f"but not a training checkpoint of the taxi agent (kind "
+                                  f"{kind!r})")
         try:
             return cls._from_checkpoint(ck, schedule)
         except KeyError as e:

@@ -8,15 +8,22 @@ Layout inside the archive (plain arrays only, no pickle):
     __rng__            JSON text of the generator's bit_generator.state
     __format__         the format version
 
-Writes are atomic: the archive goes to a temporary file in the same folder, is flushed to disk,
-and only then replaces the target with os.replace, so an interrupted write leaves the old
-checkpoint intact. Reads use allow_pickle=False, so a file that carries pickled objects is refused
+Writes are atomic: the archive goes to a temporary file `.tmp-*` in the same folder, is flushed
+to disk, and only then replaces the target with os.replace, so an interrupted write leaves the
+old checkpoint intact; a write that fails (disk full, no permission) raises SaveError naming the
+file and the reason, and removes its temporary file. A process killed during a write leaves its
+`.tmp-*` file behind; remove_stale_temporaries clears them (the trainer's CLI does at start).
+New files get the mode the umask gives (0o666 & ~umask), like any file the user creates.
+Reads use allow_pickle=False, so a file that carries pickled objects is refused
 (unpickling can run arbitrary code); any file that is not a checkpoint is reported as "not a
-checkpoint of this library" with the reason.
+checkpoint of this library" with the reason, and so is one whose weights are not finite.
 """
 
+import errno
+import glob
 import json
 import os
+import stat
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
@@ -29,6 +36,16 @@ FORMAT = 1
 class CheckpointError(ValueError):
     """A checkpoint file that cannot be read: missing, a directory, truncated, pickled, or of
     another format or architecture."""
+
+
+class SaveError(OSError):
+    """A file that could not be written; the message names it and the operating system's
+    reason. The file it would have replaced is unchanged."""
+
+    def __init__(self, path, error):
+        reason = error.strerror or str(error)
+        super().__init__(error.errno, f"cannot write {path!r}: {reason}")
+        self.path = path
 
 
 @dataclass
@@ -74,19 +91,24 @@ def save_checkpoint(path, params, config=None, rng=None, optim=None, extra=None)
     arrays["__config__"] = np.array(json.dumps(config or {}, sort_keys=True))
     arrays["__rng__"] = np.array(json.dumps(None if rng is None else rng.bit_generator.state))
     arrays["__format__"] = np.array(FORMAT)
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    atomic_write(path, lambda f: np.savez(f, **arrays))
+    try:
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        atomic_write(path, lambda f: np.savez(f, **arrays))
+    except SaveError:
+        raise
+    except OSError as e:
+        raise SaveError(path, e) from None
     return path
 
 
 def atomic_write(path, write_to, mode="wb", permissions=None):
     """Call write_to(f) on a temporary file beside `path`, then move it over `path` in one step,
     so a reader never sees a half-written file; on any error the temporary file is removed.
-    permissions: an octal mode for the new file (mkstemp's default, 0o600, if None)."""
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=os.path.dirname(os.path.abspath(path)))
+    permissions: an octal mode for the new file (default: 0o666 less the umask, the mode of a
+    file opened for writing)."""
+    fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX, dir=os.path.dirname(os.path.abspath(path)))
     try:
-        if permissions is not None:
-            os.chmod(tmp, permissions)
+        os.chmod(tmp, 0o666 & ~_umask() if permissions is None else permissions)
         with os.fdopen(fd, mode) as f:
             write_to(f)
             f.flush()
@@ -96,6 +118,57 @@ def atomic_write(path, write_to, mode="wb", permissions=None):
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
+
+
+TMP_PREFIX = ".tmp-"
+
+
+def _umask():
+    """The process's umask, read without changing it where Linux reports it."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def remove_stale_temporaries(folder):
+    """Remove the `.tmp-*` files an interrupted write left in `folder`; return their names.
+    Only call it while no other process writes there (the run folder's lock)."""
+    gone = []
+    for tmp in sorted(glob.glob(os.path.join(glob.escape(os.fspath(folder)), TMP_PREFIX + "*"))):
+        try:
+            os.remove(tmp)
+            gone.append(os.path.basename(tmp))
+        except FileNotFoundError:
+            pass
+    return gone
+
+
+def file_problem(path):
+    """None if `path` is a regular file (after symlinks); else a short reason: 'no such file',
+    'is a directory', 'is a symbolic link loop', 'is a FIFO (named pipe)', ..."""
+    try:
+        st = os.stat(path)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            return "is a symbolic link loop"
+        if e.errno in (errno.ENOENT, errno.ENOTDIR):
+            return "no such file" if not os.path.islink(path) else "is a broken symbolic link"
+        return f"cannot be read ({e.strerror})"
+    if stat.S_ISREG(st.st_mode):
+        return None
+    for test, what in ((stat.S_ISDIR, "is a directory"), (stat.S_ISFIFO, "is a FIFO (named pipe)"),
+                       (stat.S_ISSOCK, "is a socket"), (stat.S_ISCHR, "is a character device"),
+                       (stat.S_ISBLK, "is a block device")):
+        if test(st.st_mode):
+            return what
+    return "is not a regular file"
 
 
 NOT_OURS = "is not a checkpoint of this library"
@@ -113,8 +186,11 @@ def _check_is_archive(path):
         raise CheckpointError(f"checkpoint: {path!r} is a directory; expected the checkpoint "
                               f"file inside it, such as {os.path.join(path, 'checkpoint.npz')!r}"
                               f"{inside}")
-    if not os.path.isfile(path):
+    problem = file_problem(path)
+    if problem == "no such file":
         raise CheckpointError(f"checkpoint: no such file {path!r}")
+    if problem is not None:
+        raise CheckpointError(f"checkpoint: {path!r} {problem}; expected a checkpoint file")
     with open(path, "rb") as f:
         head = f.read(8)
     if head.startswith(b"\x93NUMPY"):
@@ -161,6 +237,12 @@ def load_checkpoint(path):
     def section(prefix):
         n = len(prefix)
         return {k[n:]: v for k, v in arrays.items() if k.startswith(prefix)}
+
+    for key, a in arrays.items():
+        if key.startswith(("params/", "optim/")) and a.dtype.kind in "fc" \
+                and not np.isfinite(a).all():
+            raise _refuse(path, f"entry {key!r} holds {int(np.size(a) - np.isfinite(a).sum())} "
+                                f"non-finite values (NaN or inf); a trained model never does")
 
     return Checkpoint(
         params=section("params/"),

@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 
 from hrl_from_scratch.pretrained import kinds, store
 
-__all__ = ["Pretrained", "load", "names"]
+__all__ = ["Pretrained", "load", "load_file", "names", "info"]
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,25 @@ def load(name):
     available = names()
     if not isinstance(name, str) or name not in available:
         raise ValueError(f"name: expected one of {available}, got {name!r}")
-    parts, config, history, info = store.read(name)
+    return _unpack(name, *store.read(name))
+
+
+def load_file(path):
+    """A shipped model's .npz at `path` (a copy anywhere), with its .json sidecar if one lies
+    beside it ({} otherwise); ValueError (core.io.CheckpointError) for any other file."""
+    parts, config, history, info = store.read_file(path)
+    return _unpack(os.path.basename(os.fspath(path)).removesuffix(".npz"), parts, config,
+                   history, info)
+
+
+def info(name):
+    """The JSON sidecar of shipped model `name` (how it was made, its stated numbers)."""
+    if name not in names():
+        raise ValueError(f"name: expected one of {names()}, got {name!r}")
+    return store.read_info(store.paths(name)[1])
+
+
+def _unpack(name, parts, config, history, info):
     kind = config.get("kind")
     if kind not in kinds.UNPACK:
         raise ValueError(f"{name}: the file's kind {kind!r} is not one of {sorted(kinds.UNPACK)}")

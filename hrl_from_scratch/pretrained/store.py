@@ -61,6 +61,18 @@ def write(name, parts, config, history, info, folder=None):
 def read(name, folder=None):
     """(parts {part: {key: array}}, config, history {key: array}, info) of checkpoint `name`."""
     npz, side = paths(name, folder)
+    parts, config, history, _ = read_file(npz, sidecar=False)
+    return parts, config, history, read_info(side)
+
+
+def read_info(side):
+    with open(side) as f:
+        return json.load(f)
+
+
+def read_file(npz, sidecar=True):
+    """read() of a shipped model's file at any path; info from the .json beside it, or {}."""
+    npz = os.fspath(npz)
     ck = load_checkpoint(npz)
     parts = {}
     for key, v in ck.params.items():
@@ -68,6 +80,6 @@ def read(name, folder=None):
         parts.setdefault(part, {})[k] = v
     prefix = "history/"
     history = {k[len(prefix):]: v for k, v in ck.extra.items() if k.startswith(prefix)}
-    with open(side) as f:
-        info = json.load(f)
+    side = npz.removesuffix(".npz") + ".json"
+    info = read_info(side) if sidecar and os.path.isfile(side) else {}
     return parts, ck.config, history, info

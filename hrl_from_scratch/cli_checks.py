@@ -133,7 +133,7 @@ def parse_set(items):
 
     A bare word is taken as a string for a string field (--set critic=dueling); other fields
     take JSON (numbers, true/false, [8, 8]). Unknown keys name the closest fields."""
-    from hrl_from_scratch.agents.config import Config
+    from hrl_from_scratch.agents.config import REMOVED, Config
 
     fields = {f.name: f for f in dataclasses.fields(Config)}
     out = {}
@@ -143,6 +143,10 @@ def parse_set(items):
         if not eq or not key:
             raise ArgumentError(f"--set: expected KEY=VALUE (e.g. entropy_coef=0.02), got "
                                 f"{item!r}")
+        if key in REMOVED:
+            raise ArgumentError(f"--set {item}: the field {key!r} was removed (the code always "
+                                f"uses {REMOVED[key]!r}; docs/experiments/"
+                                f"removed_config_fields.md)")
         if key not in fields:
             close = difflib.get_close_matches(key, fields, n=3, cutoff=0.6)
             hint = (f"did you mean {', '.join(close)}?" if close

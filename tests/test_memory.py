@@ -43,7 +43,9 @@ def test_estimate_is_within_a_small_factor_of_the_traced_peak(changes, length):
     ["--hidden", "512,512", "--agents", "1024", "--length", "200"],
     ["--set", "num_agents=1000", "--set", "hidden_sizes=[512,512]", "--length", "200"],
     ["--hidden", "2,2", "--agents", "4", "--max-memory", "1M"]])
-def test_train_above_the_limit_exits_2_at_once_with_the_estimate(argv, tmp_path, capsys):
+def test_train_above_the_limit_exits_2_at_once_with_the_estimate(argv, tmp_path, capsys,
+                                                                 monkeypatch):
+    monkeypatch.setattr(Trainer, "train", lambda *a, **k: pytest.fail("training started"))
     t0 = time.perf_counter()
     assert main(["train", "--out", str(tmp_path / "run"), *argv]) == 2
     assert time.perf_counter() - t0 < 1.0
@@ -52,14 +54,17 @@ def test_train_above_the_limit_exits_2_at_once_with_the_estimate(argv, tmp_path,
     assert not (tmp_path / "run").exists()
 
 
-def test_evaluate_above_the_limit_exits_2(capsys):
+def test_evaluate_above_the_limit_exits_2(capsys, monkeypatch):
+    monkeypatch.setattr("hrl_from_scratch.agents.evaluate.evaluate_agent",
+                        lambda *a, **k: pytest.fail("evaluation started"))
     assert main(["evaluate", "taxi_agent", "--episodes", "100000", "--length", "200",
                  "--max-memory", "1G"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "evaluating 100000 episodes" in err[0], err
 
 
-def test_max_memory_is_checked(tmp_path, capsys):
+def test_max_memory_is_checked(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(Trainer, "train", lambda *a, **k: pytest.fail("training started"))
     for bad in ("lots", "0", "-5G", "nan", "10Q"):
         assert main(["train", "--out", str(tmp_path), f"--max-memory={bad}"]) == 2
         err = capsys.readouterr().err.strip().splitlines()

@@ -120,7 +120,9 @@ def cmd_equations(args):
 
 
 def _fail(message):
-    print(f"error: {message}", file=sys.stderr)
+    """Print the one-line message (a value holding a line break stays on the line) and return
+    exit code 2."""
+    print("error: " + " ".join(str(message).splitlines()), file=sys.stderr)
     return 2
 
 

@@ -144,7 +144,7 @@ def parse_set(items):
             raise ArgumentError(f"--set: expected KEY=VALUE (e.g. entropy_coef=0.02), got "
                                 f"{item!r}")
         if key in REMOVED:
-            raise ArgumentError(f"--set {item}: the field {key!r} was removed (the code always "
+            raise ArgumentError(f"--set {item!r}: the field {key!r} was removed (the code always "
                                 f"uses {REMOVED[key]!r}; docs/experiments/"
                                 f"removed_config_fields.md)")
         if key not in fields:
@@ -152,7 +152,7 @@ def parse_set(items):
             hint = (f"did you mean {', '.join(close)}?" if close
                     else "run `python -c 'from hrl_from_scratch.agents.config import Config; "
                          "help(Config)'` for the list")
-            raise ArgumentError(f"--set {item}: unknown key {key!r}; {hint}")
+            raise ArgumentError(f"--set {item!r}: unknown key {key!r}; {hint}")
         out[key] = _set_value(key, text, _field_kind(fields[key]), item)
     return out
 
@@ -164,14 +164,14 @@ def _set_value(key, text, kind, item):
         except json.JSONDecodeError:
             value = text             # a bare word
         if not isinstance(value, str):
-            raise ArgumentError(f"--set {item}: {key} expects a string, got {text!r}")
+            raise ArgumentError(f"--set {item!r}: {key} expects a string, got {text!r}")
         return value
     names = {"bool": "true or false", "int": "an integer", "float": "a number",
              "tuple": "a JSON list of integers such as [8, 8]", "json": "a JSON value"}
     try:
         value = json.loads(text)
     except json.JSONDecodeError:
-        raise ArgumentError(f"--set {item}: {key} expects {names[kind]}, got {text!r}") from None
+        raise ArgumentError(f"--set {item!r}: {key} expects {names[kind]}, got {text!r}") from None
     ok = {"bool": isinstance(value, bool),
           "int": isinstance(value, int) and not isinstance(value, bool),
           "float": isinstance(value, (int, float)) and not isinstance(value, bool),
@@ -179,7 +179,7 @@ def _set_value(key, text, kind, item):
                                                    and not isinstance(v, bool) for v in value),
           "json": True}[kind]
     if not ok:
-        raise ArgumentError(f"--set {item}: {key} expects {names[kind]}, got {text!r}")
+        raise ArgumentError(f"--set {item!r}: {key} expects {names[kind]}, got {text!r}")
     return tuple(value) if kind == "tuple" else value
 
 

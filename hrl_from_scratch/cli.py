@@ -415,11 +415,11 @@ def cmd_pretrained(args):
         info = pretrained.info(name)
         stated = ", ".join(f"{k} {c[0]} {c[1]}" + (f" +- {c[2]}" if c[0] == "~" else "")
                            for k, c in sorted(info.get("stated", {}).items()))
-        rows.append((name, info.get("kind", "?"), stated or "-",
-                     info.get("training_command", "-")))
-    print(format_table(("name", "kind", "stated numbers", "made like"), rows))
+        rows.append((name, info.get("kind", "?"), stated or "-"))
+    print(format_table(("name", "kind", "stated numbers (tests/test_pretrained.py checks them)"),
+                       rows))
     print("\nEvaluate a taxi agent with `hrl-from-scratch evaluate NAME`; load any with "
-          "`hrl_from_scratch.pretrained.load(NAME)`.")
+          "`hrl_from_scratch.pretrained.load(NAME)`, whose .info says how it was made.")
     return 0
 
 

@@ -282,9 +282,19 @@ def test_evaluate_a_shipped_model_by_name_and_by_file(capsys):
     assert by_name["success_rate"] == 1.0
     line = _one_line(capsys, main(["evaluate", "crbm_stack"]))
     assert "not a taxi agent" in line and "taxi_agent" in line
-    line = _one_line(capsys, main(["train", "--resume", "--out", os.path.dirname(path),
-                                   "--episodes", "100"]))
-    assert "--resume" in line
+
+
+def test_a_shipped_model_copied_into_a_run_folder_is_named_as_one_on_resume(tmp_path, capsys):
+    import shutil
+
+    from hrl_from_scratch.pretrained import store
+
+    (tmp_path / "run").mkdir()
+    shutil.copy(store.paths("taxi_agent")[0], tmp_path / "run" / "checkpoint.npz")
+    line = _one_line(capsys, main(["train", "--resume", "--out", str(tmp_path / "run"),
+                                   "--episodes", "10000000"]))
+    assert "shipped model" in line and "evaluated but not resumed" in line
+    assert "not of a taxi" not in line
 
 
 def test_pretrained_lists_the_shipped_models_with_their_stated_numbers(capsys):

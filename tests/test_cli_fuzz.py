@@ -101,23 +101,24 @@ def train_argv():
 
 
 def _run(argv, capsys):
-    """(outcome, stderr lines, seconds): outcome 'work' or the exit code."""
+    """(outcome, stderr lines, CPU seconds): outcome 'work' or the exit code. CPU time, not
+    wall time: the machine the tests run on may be shared."""
     capsys.readouterr()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         outcome = main(argv)
     except Reached:
         outcome = "work"
     except SystemExit as e:          # argparse: a flag's syntax
         outcome = e.code
-    return outcome, capsys.readouterr().err.strip().splitlines(), time.perf_counter() - t0
+    return outcome, capsys.readouterr().err.strip().splitlines(), time.process_time() - t0
 
 
 def _check(argv, outcome, err, seconds):
     assert outcome in ("work", 2), (argv, outcome, err)
     if outcome == 2:
         assert len(err) == 1 and "Traceback" not in err[0], (argv, err)
-        assert seconds < 1.0, (argv, seconds)
+        assert seconds < 1.0, (" ".join(argv), seconds)
 
 
 @settings(max_examples=250, deadline=None,

@@ -92,6 +92,18 @@ def test_a_second_writer_exits_2_at_once_naming_the_folder_and_the_holder(tmp_pa
         first.wait()
 
 
+def test_a_locked_folder_is_refused_within_a_second(tmp_path, capsys):
+    from hrl_from_scratch.core.lock import RunLock
+
+    with RunLock(tmp_path / "run"):
+        t0 = time.perf_counter()
+        line = _one_line(capsys, main(["train", *TINY, "--episodes", "8", "--out",
+                                       str(tmp_path / "run")]))
+        assert time.perf_counter() - t0 < 1.0
+    assert f"process {os.getpid()}" in line and str(tmp_path / "run") in line
+    assert not (tmp_path / "run" / ".lock").exists()
+
+
 def test_a_lock_left_by_a_dead_process_is_taken_over(tmp_path, capsys):
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()

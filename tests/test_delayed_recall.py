@@ -29,3 +29,17 @@ def test_lstm_recalls_across_a_short_delay():
 def test_bad_arguments_name_the_argument(kwargs, arg):
     with pytest.raises(ValueError, match=arg):
         train_recall(progress=False, **kwargs)
+
+
+def test_forget_bias_reaches_the_lstm_and_is_validated():
+    from hrl_from_scratch.rnn.lstm import gate_slice
+
+    for bias in (0.0, 2.5):
+        model, _, _ = train_recall("lstm", delay=2, hidden_size=3, steps=1, eval_every=1,
+                                   n_val=2, progress=False, forget_bias=bias, lr=1e-12)
+        b = model.params["rnn.b"]
+        np.testing.assert_allclose(b[gate_slice("f", 3)], bias, atol=1e-9)
+    with pytest.raises(ValueError, match="forget_bias"):
+        train_recall("rnn", forget_bias=0.0, progress=False)
+    with pytest.raises(ValueError, match="forget_bias"):
+        train_recall("lstm", forget_bias="one", progress=False)

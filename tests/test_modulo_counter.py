@@ -101,3 +101,13 @@ def test_target_settings_are_train_counter_arguments(variant):
     assert len(hist["step"]) == 2
     if variant == "memory":
         assert cfg["lengths"] == (3, 6, 12, 12, 12)
+
+
+def test_train_counter_takes_the_sublayers_to_use():
+    model, hist, _ = train_counter("literal", K=3, steps=2, eval_every=1, n_val=4,
+                                   directions=("tl",), progress=False)
+    assert model.layers["rnn"].layer.directions == ("tl",)
+    assert model.params["rnn.W"].shape[0] == 1 and len(hist["step"]) <= 2
+    for bad in ((), ("tl", "tl"), ("top",), "middle"):
+        with pytest.raises(ValueError, match="directions"):
+            train_counter(progress=False, directions=bad)

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from hrl_from_scratch.core.validate import check_choice, check_int, check_rng
+from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rnn.lstm import LSTM
 from hrl_from_scratch.rnn.rnn_cell import RNN
 from hrl_from_scratch.rnn.train import SequenceClassifier, accuracy, fit
@@ -56,15 +56,27 @@ def _recall_scorer(val):
 
 
 def train_recall(cell="lstm", delay=50, hidden_size=32, seed=0, steps=1500, batch_size=32,
-                 lr=3e-3, n_symbols=4, eval_every=25, n_val=200, progress=True):
+                 lr=3e-3, n_symbols=4, eval_every=25, n_val=200, progress=True,
+                 forget_bias=None):
     """Train a SequenceClassifier over an LSTM or a tanh RNN (`cell` "lstm" or "rnn") on delayed
     recall with Adam and global-norm clipping at 1, until n_val held-out validation sequences are
-    all recalled or `steps` updates. Returns (model, history, timing) as train_counter does."""
+    all recalled or `steps` updates. forget_bias: the LSTM's initial forget-gate bias (None: the
+    LSTM's default, 1; the RNN has no forget gate, so it takes only None). Returns (model,
+    history, timing) as train_counter does."""
     check_choice("cell", cell, {"lstm", "rnn"})
     delay = check_int("delay", delay, low=0)
+    if forget_bias is not None:
+        if cell != "lstm":
+            raise ValueError(f"forget_bias: only the LSTM has a forget gate; expected None for "
+                             f"cell={cell!r}, got {forget_bias!r}")
+        forget_bias = check_float("forget_bias", forget_bias)
     rng = np.random.default_rng(seed)
     val = delayed_recall_batch(np.random.default_rng(seed + 10_000), n_val, delay, n_symbols)
-    layer = (LSTM if cell == "lstm" else RNN)(val[0].shape[2], hidden_size, rng)
+    if cell == "lstm":
+        extra = {} if forget_bias is None else {"forget_bias": forget_bias}
+        layer = LSTM(val[0].shape[2], hidden_size, rng, **extra)
+    else:
+        layer = RNN(val[0].shape[2], hidden_size, rng)
     model = SequenceClassifier(layer, n_symbols, rng)
     wall, cpu = time.perf_counter(), time.process_time()
     history = fit(model, _recall_sampler(batch_size, delay, n_symbols), steps, rng, lr=lr,

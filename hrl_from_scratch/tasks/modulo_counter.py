@@ -28,7 +28,7 @@ import numpy as np
 
 from hrl_from_scratch.core.optim import Adam
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
-from hrl_from_scratch.rnn.mdlstm import MDLSTMSequence
+from hrl_from_scratch.rnn.mdlstm import DIRECTIONS, MDLSTMSequence
 from hrl_from_scratch.rnn.train import SequenceClassifier, fit
 
 VARIANTS = ("literal", "memory")
@@ -59,16 +59,19 @@ def counter_batch(rng, batch_size, K=8, length=None, variant="literal", p_tick=0
     return x, targets, np.ones((T, B), dtype=bool), rollover
 
 
-def counter_model(K=8, variant="literal", rng=None, hidden_size=1, grid=(4, 4)):
+def counter_model(K=8, variant="literal", rng=None, hidden_size=1, grid=(4, 4),
+                  directions=tuple(DIRECTIONS)):
     """SequenceClassifier(MDLSTMSequence on a 4 x 4 grid, four sublayers) -> K logits per step;
-    hidden_size units per cell (1: the text's 4 x 4 nodes per sublayer).
+    hidden_size units per cell (1: the text's 4 x 4 nodes per sublayer); directions: the
+    sublayers' starting corners, a subset of "tl", "tr", "bl", "br" (default all four).
 
     The readout is linear in the flattened summed grid (R * C * hidden_size features).
     """
     check_rng("rng", rng)
     check_choice("variant", variant, set(VARIANTS))
     D = check_int("K", K, low=2) if variant == "literal" else 1
-    return SequenceClassifier(MDLSTMSequence(D, hidden_size, grid, rng), K, rng)
+    return SequenceClassifier(MDLSTMSequence(D, hidden_size, grid, rng, tuple(directions)), K,
+                              rng)
 
 
 def evaluate(model, x, targets, rollover, chunk=250):
@@ -104,6 +107,15 @@ def target_settings(variant, K=8):
             "n_val": 1000}
 
 
+def check_directions(directions):
+    """directions as a tuple of distinct names from DIRECTIONS; ValueError naming the argument."""
+    names = (directions,) if isinstance(directions, str) else tuple(directions)
+    if not names or len(set(names)) != len(names) or any(d not in DIRECTIONS for d in names):
+        raise ValueError(f"directions: expected distinct names from {list(DIRECTIONS)} (e.g. "
+                         f"('tl',)), got {directions!r}")
+    return names
+
+
 def _sampler(batch_size, K, length, variant):
     def sample(rng):
         return counter_batch(rng, batch_size, K, length, variant)[:3]
@@ -127,7 +139,7 @@ def _per_stage(name, value, n):
 
 def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=1e-2,
                   hidden_size=1, lengths=None, stage_steps=None, eval_every=25, n_val=200,
-                  progress=True):
+                  progress=True, directions=tuple(DIRECTIONS)):
     """Adam with global-norm clipping at 1 on batches of fresh sequences, until a held-out
     validation set of n_val sequences is counted perfectly, or `steps` updates in all.
 
@@ -138,9 +150,11 @@ def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=
     stage (each repeat again runs until its validation set is perfect). Returns (model,
     history, timing): history has per-update "step", "loss", the validation curve "eval_step",
     "eval", "stage_start", the update at which each stage began, and "lengths"; timing has
-    "wall" and "cpu" seconds of the training.
+    "wall" and "cpu" seconds of the training. directions: the sublayers, as counter_model takes
+    them (e.g. ("tl",) for one sublayer swept from the top-left corner).
     """
     check_choice("variant", variant, set(VARIANTS))
+    directions = check_directions(directions)
     K = check_int("K", K, low=2)
     steps = check_int("steps", steps, low=1)
     lengths = (4 * K,) if lengths is None else tuple(check_int("lengths", L, low=1)
@@ -151,7 +165,7 @@ def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=
                 for r in _per_stage("lr", lr, len(lengths)))
     cap = steps if stage_steps is None else check_int("stage_steps", stage_steps, low=1)
     rng = np.random.default_rng(seed)
-    model = counter_model(K, variant, rng, hidden_size)
+    model = counter_model(K, variant, rng, hidden_size, directions=directions)
     opt = Adam(model.params, lr=lrs[0])
     history = {"step": [], "loss": [], "eval_step": [], "eval": [], "stage_start": [],
                "lengths": lengths}

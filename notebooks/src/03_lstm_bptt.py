@@ -189,8 +189,9 @@ plot_recall_curves(results, DELAY, chance=0.25)
 
 # %% [markdown]
 # ## Exercises
-# 1. Set the forget bias to 0 (`LSTM(..., forget_bias=0.0)`) and redo the gradient plot and the
-#    training. How much longer does the LSTM take at delay 50?
+# 1. Set the forget bias to 0 and redo the gradient plot (`LSTM(8, 32, rng, forget_bias=0.0)`)
+#    and the training (`train_recall("lstm", DELAY, forget_bias=0.0)`). How much longer does the
+#    LSTM take at delay 50?
 # 2. Train the RNN at delays 2, 5, 10, 20. Where does it stop learning?
 # 3. Use truncated BPTT, `layer.forward(x, truncate=k)`, with k = 10 and k = 60. Explain the
 #    result from the definition of truncation in `rnn/sequence.py`.

@@ -201,7 +201,8 @@ plot_counter_learning({variant: run["hist"] for variant, run in runs.items()})
 # ## Exercises
 # 1. Replace the averaged forget sum by Graves' plain sum (drop `inv_n` in `mdlstm_cell.py`) and
 #    look at `state.m` after one sweep of an 8 x 8 grid with forget biases of 1.
-# 2. Train the literal counter with only one sublayer (`directions=("tl",)`). Does it still
+# 2. Train the literal counter with only one sublayer (`train_counter("literal",
+#    **target_settings("literal"), directions=("tl",))`). Does it still
 #    learn? Why might it, for this task, and why would an image task need all four?
 # 3. Make the memory variant harder with `p_tick=0.9` or K = 12. What breaks first?
 

@@ -17,7 +17,9 @@ the library (and `hrl-from-scratch gradcheck`) is built on.
 Typical mistakes:
 - a one-sided difference (f(x + eps) - f(x)) / eps: its error is O(eps), not O(eps^2);
 - dividing by eps instead of 2 eps (the gradient comes out twice too large);
+- (fp - fm) / 2 * eps: by operator precedence that multiplies by eps instead of dividing;
 - f(x - eps) - f(x + eps): the wrong sign;
+- a fixed step inside the function instead of the eps it is given (the checker passes two);
 - x not put back (left at x - eps), or put back by adding eps again, which rounding leaves a
   little off: later entries are then differenced at a shifted point;
 - x[k] on a matrix is a whole row: iterate over every entry (x.reshape(-1) is a view of x).
@@ -28,9 +30,11 @@ import functools
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import numerical_grad
-from hrl_from_scratch.exercises.report import Case, join_hints, run
+from hrl_from_scratch.exercises.report import Case, run
 
 EPS = 1e-4   # the checker's step: big enough that a one-sided difference is clearly worse
+BIG_EPS = 3e-2   # a second step, at which a central difference differs visibly from the exact
+#                  derivative: a function that ignores its eps argument fails there
 
 EXERCISE = "numerical_grad"
 
@@ -56,58 +60,92 @@ _M = np.array([[0.7, -1.2], [0.4, 0.9], [-1.5, 0.3]])
 _w = np.array([[1.3], [-0.6], [2.1]])
 
 
-def _case(n, label, shape, fun, exact):
+def _case(n, label, shape, fun, exact, eps=EPS):
     def make():
         x = np.random.default_rng(100 + n).normal(size=shape)
-        return (lambda: fun(x)), x, EPS
+        return (lambda: fun(x)), x, eps
 
-    f, x, eps = make()
-    hint = ("x[k] on a matrix is a whole row: visit every entry, e.g. through flat = "
-            "x.reshape(-1), a view that writes into x." if len(shape) == 2 and shape[1] > 1 else "")
+    f, x, _ = make()
+    if eps != EPS:
+        label += f", eps = {eps:g}"
+    # at the big step a central difference is itself 1e-4 off the exact derivative: compared
+    # with the library's only
     return Case(label, make, ("f", "x", "eps"), {"grad": numerical_grad(f, x, eps)},
-                {"grad": exact(x)}, hint, numeric_label="the exact derivative")
+                {"grad": exact(x)} if eps == EPS else {}, numeric_label="the exact derivative",
+                info={"eps": eps, "exact": exact(x)})
 
 
 @functools.cache   # the same cases every call: built once
 def cases():
-    return [_case(n, *spec) for n, spec in enumerate(FUNCTIONS)]
+    out = [_case(n, *spec) for n, spec in enumerate(FUNCTIONS)]
+    return out + [_case(n, *FUNCTIONS[n], eps=BIG_EPS) for n in (1, 3)]
 
 
-def _one_sided(case):
-    """The forward difference (f(x + eps) - f(x)) / eps, to recognise it."""
+def _mistake(case, *, one_sided=False, rows=False):
+    """The typical mistakes that move more than one entry at a time or skip a point, recomputed on
+    this case to recognise them: the forward difference (f(x + eps) - f(x)) / eps, or the central
+    difference of a whole row x[k] of a matrix at a time."""
     f, x, eps = case.make()
-    base, flat, out = f(), x.reshape(-1), np.zeros(x.size)
-    for k in range(x.size):
-        old = flat[k]
+    base = f()
+    flat = x if rows else x.reshape(-1)
+    out = np.zeros_like(x)
+    out_flat = out if rows else out.reshape(-1)
+    for k in range(len(flat)):
+        old = flat[k].copy() if rows else flat[k]
         flat[k] = old + eps
-        out[k] = (f() - base) / eps
+        up = f()
+        flat[k] = old - eps
+        down = f()
         flat[k] = old
-    return out.reshape(x.shape)
+        out_flat[k] = (up - base) / eps if one_sided else (up - down) / (2 * eps)
+    return out
 
 
-def diagnose(case, mismatch, got):
+def _same(a, b):
+    return np.allclose(a, b, rtol=1e-9, atol=0)
+
+
+def diagnose(case, mismatch, got, args):
     if mismatch.got is None or mismatch.got.shape != mismatch.want.shape:
-        return join_hints("Return an array of x's shape (np.zeros_like(x) to start).", case.hint)
+        return "Return an array of x's shape (np.zeros_like(x) to start)."
+    eps = case.info["eps"]
+
     def times(c):
-        return np.allclose(mismatch.got, c * mismatch.want, rtol=1e-6, atol=0)
+        return _same(mismatch.got, c * mismatch.want)
 
     if times(2.0):
         return "Divide by 2 eps: the two points x + eps and x - eps are 2 eps apart."
     if times(-1.0):
         return "The sign: it is f(x + eps) - f(x - eps), the upper point first."
-    if np.allclose(mismatch.got, _one_sided(case), rtol=1e-9, atol=0):
+    if times(eps * eps):
+        return ("Operator precedence: (fp - fm) / 2 * eps is ((fp - fm) / 2) * eps, which "
+                "multiplies by eps; write (fp - fm) / (2 * eps).")
+    if _same(mismatch.got, _mistake(case, one_sided=True)):
         return ("That is the one-sided difference (f(x + eps) - f(x)) / eps, whose error is "
                 "O(eps); the central difference evaluates f at x + eps and x - eps and has error "
                 "O(eps^2).")
-    return join_hints(case.hint, "Check that each entry is perturbed on its own and put back "
-                                 "before the next one is perturbed.")
+    if x_is_matrix(case) and _same(mismatch.got, _mistake(case, rows=True)):
+        return ("x[k] on a matrix is a whole row, so each of your differences moved a whole row: "
+                "visit every entry, e.g. through flat = x.reshape(-1), a view that writes into x.")
+    exact = case.info["exact"]
+    if eps != EPS and (np.max(np.abs(mismatch.got - exact))
+                       < 0.01 * np.max(np.abs(mismatch.want - exact))):
+        return (f"Yours is much closer to the exact derivative than a central difference with the "
+                f"eps = {eps:g} this case passes: your function does not use its eps argument "
+                "(a fixed step inside it?).")
+    return ""
+
+
+def x_is_matrix(case):
+    shape = case.make()[1].shape
+    return len(shape) == 2 and shape[1] > 1
 
 
 def check_numerical_gradient(fn):
     """Check numerical_grad(f, x, eps) against the library's and the exact derivative."""
     return run(EXERCISE, fn, cases(), lambda g, case: {"grad": g}, diagnose,
                "core.gradcheck.numerical_grad", coverage="a vector, a matrix, shapes (1,) and "
-               "(3, 1)",
+               f"(3, 1), eps {EPS:g} and {BIG_EPS:g}",
                writes_problem="x must come back exactly as it was.",
                writes_hint="Save old = x[k], set x[k] = old + eps, evaluate, set x[k] = old - eps, "
                            "evaluate, then write x[k] = old back exactly.")

@@ -5,12 +5,16 @@ included) and compares every output with the library's own answer by the relativ
 core/gradcheck.py,
     |a - n| / max(1e-8, |a| + |n|),
 and, where the output is a gradient, also with central differences. It stops at the first case
-that goes wrong and says which output is wrong, where (the worst entry's index), by how much,
-and what the usual mistake behind that symptom is. A function that raises NotImplementedError
-(the stub) is "not attempted yet"; any other exception is reported in one sentence, never as a
-traceback.
+that goes wrong and says which output is wrong, where (the worst entry's index) and by how
+much; a hint follows only when the checker recognises the mistake (it recomputes the typical
+ones and compares), because a wrong cause is worse than none. A function that raises
+NotImplementedError (the stub) is "not attempted yet"; any other exception is reported in one
+sentence, at the line of the student's own code where it happened, never as a traceback.
 """
 
+import inspect
+import os
+import sysconfig
 import traceback
 from dataclasses import dataclass, field
 from typing import Callable
@@ -52,6 +56,7 @@ class Mismatch:
     index: tuple | None = None
     got: np.ndarray | None = None
     want: np.ndarray | None = None
+    kind: str = "value"          # "missing", "type" (not an array), "shape", "nonfinite", "value"
 
 
 @dataclass
@@ -127,21 +132,26 @@ def compare(name, got, want, tol=TOL, numeric=None, numeric_label="central diffe
     """None if `got` matches `want` within tol, else a Mismatch naming the worst entry."""
     want = np.asarray(want, dtype=np.float64)
     if got is None:
-        return Mismatch(name, "it is missing from what your function returned.")
+        return Mismatch(name, "it is missing from what your function returned.", kind="missing")
+    container = type(got).__name__ if isinstance(got, (list, tuple)) else None
     try:
         got = np.asarray(got, dtype=np.float64)
     except (TypeError, ValueError):
         return Mismatch(name, f"expected an array of shape {want.shape}, got "
-                              f"{type(got).__name__}.")
+                              f"{type(got).__name__}.", kind="type")
     if got.shape != want.shape:
+        if container is not None:
+            return Mismatch(name, f"it is a {container}, which makes an array of shape "
+                                  f"{got.shape}; expected an array of shape {want.shape}.",
+                            got=got, want=want, kind="type")
         problem = f"it has shape {got.shape}, expected {want.shape}."
         if got.ndim >= 2 and got.shape == want.shape[::-1]:
             problem += " That is the transposed shape: a transpose is missing or extra."
-        return Mismatch(name, problem, got=got, want=want)
+        return Mismatch(name, problem, got=got, want=want, kind="shape")
     if not np.all(np.isfinite(got)):
         index = np.unravel_index(np.argmax(~np.isfinite(got)), got.shape)
         return Mismatch(name, f"it holds NaN or inf, first at index {fmt_index(index)}.",
-                        np.inf, index, got, want)
+                        np.inf, index, got, want, kind="nonfinite")
     err = rel_error(got, want)
     k = np.unravel_index(np.argmax(err), err.shape) if err.size else ()
     if err.size == 0 or err[k] <= tol:
@@ -201,21 +211,83 @@ def written_into(args, pristine, names):
     return None
 
 
+PYTHON_ERRORS = (NameError, AttributeError, TypeError, KeyError, IndexError, SyntaxError,
+                 ZeroDivisionError, RecursionError)   # UnboundLocalError is a NameError
+SHAPE_WORDS = ("matmul", "not aligned", "broadcast")
+_NOT_YOURS = tuple(os.path.normcase(os.path.abspath(d)) + os.sep for d in (
+    os.path.dirname(os.path.dirname(os.path.abspath(__file__))),      # this package
+    os.path.dirname(os.path.abspath(np.__file__)),                     # numpy
+    sysconfig.get_paths()["stdlib"], sysconfig.get_paths()["purelib"],
+    sysconfig.get_paths()["platlib"]))
+
+
+def _is_yours(frame):
+    name = frame.filename
+    if name.startswith("<"):                 # <string>, <ipython-input-..>: code run by exec
+        return not name.startswith("<frozen")
+    return not os.path.normcase(os.path.abspath(name)).startswith(_NOT_YOURS)
+
+
+def _frame_name(frame):
+    module = inspect.getmodulename(frame.filename) or ""
+    path = os.path.normcase(os.path.abspath(frame.filename))
+    if path.startswith(_NOT_YOURS[0]):      # name the library's function as a reader imports it
+        rel = os.path.relpath(path, os.path.dirname(_NOT_YOURS[0]))
+        module = os.path.splitext(rel)[0].replace(os.sep, ".")
+    return f"{module}.{frame.name}" if module else frame.name
+
+
 def describe_exception(e):
-    """'TypeError: message (line 12 of your_function)'."""
-    frames = traceback.extract_tb(e.__traceback__)
-    where = f" (line {frames[-1].lineno} of {frames[-1].name})" if frames else ""
-    return f"{type(e).__name__}: {e}{where}"
+    """'TypeError: message (line 12 of your_function: `code`)', at the last frame of the
+    student's own code; when the error came from inside a call into the library or numpy, that
+    function is named too."""
+    frames = traceback.extract_tb(e.__traceback__)[1:]      # [0] is run's own call of fn
+    message = f"{type(e).__name__}: {e}".rstrip(": ")
+    yours = [n for n, frame in enumerate(frames) if _is_yours(frame)]
+    if not frames:
+        return message
+    n = yours[-1] if yours else len(frames) - 1
+    frame = frames[n]
+    where = f"line {frame.lineno} of {frame.name}"
+    if frame.line:
+        where += f": `{frame.line.strip()}`"
+    if n < len(frames) - 1:
+        where += f", inside the call of {_frame_name(frames[n + 1])}"
+        if n + 1 < len(frames) - 1:
+            where += f" (raised in {_frame_name(frames[-1])})"
+    return f"{message} ({where})"
+
+
+def exception_report(exercise, case, e):
+    """The report of an exception: where it happened and, for two shapes that do not fit, the
+    usual reason; a plain Python error (a name, an attribute, a type) is named as one."""
+    text = f"In the case {case.label}, your function raised {describe_exception(e)}."
+    hint = ""
+    if isinstance(e, PYTHON_ERRORS) and not any(w in str(e) for w in SHAPE_WORDS):
+        text += " That is an error of Python in your code, before any result could be checked."
+    elif any(w in str(e) for w in SHAPE_WORDS):
+        hint = ("Two shapes do not fit: a transpose is missing or extra, or a sum over the batch "
+                "is missing.")
+    return Report(exercise, "failed", text + (f" Hint: {hint}" if hint else ""), case.label,
+                  "the call", hint=hint)
+
+
+RETURN_TYPE_HINT = "Return each output as a NumPy array, in the structure the signature gives."
+WRITES_PROBLEM = ("a function's inputs belong to its caller, which may read them again after "
+                  "the call.")
+WRITES_HINT = "compute into new arrays (a = b * c, not b *= c) and leave the inputs as they were."
+BACKWARD_WRITES_PROBLEM = "a backward pass reads its inputs and never writes into them."
+BACKWARD_WRITES_HINT = "allocate new arrays instead of writing into the inputs."
 
 
 def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
-        coverage="batch 1 and width 1 included",
-        writes_problem="a backward pass reads its inputs and never writes into them.",
-        writes_hint="allocate new arrays instead of writing into the inputs."):
+        coverage="batch 1 and width 1 included", writes_problem=WRITES_PROBLEM,
+        writes_hint=WRITES_HINT):
     """Call fn on every case; the first failure becomes the report.
 
     unpack(result, case) -> {name: array}, raising ValueError with a sentence if the result has the
-    wrong structure. diagnose(case, mismatch, got) -> the hint for that mismatch.
+    wrong structure. diagnose(case, mismatch, got, args) -> the hint for that mismatch ("" when
+    no mistake is recognised); args are the arguments fn was called with.
     """
     worst, worst_num = 0.0, None
     for case in cases:
@@ -225,13 +297,7 @@ def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
         except NotImplementedError:
             return not_attempted(exercise)
         except Exception as e:   # a student's bug: report it in one sentence, no traceback
-            hint = case.hint
-            if "matmul" in str(e) or "not aligned" in str(e) or "broadcast" in str(e):
-                hint = join_hints("Two shapes do not fit: a transpose is missing or extra, or a "
-                                  "sum over the batch is missing.", hint)
-            text = f"In the case {case.label}, your function raised {describe_exception(e)}."
-            return Report(exercise, "failed", text + (f" Hint: {hint}" if hint else ""),
-                          case.label, "the call", hint=hint)
+            return exception_report(exercise, case, e)
         path = written_into(args, pristine, case.arg_names)
         if path is not None:
             return Report(exercise, "failed", f"In the case {case.label}, your function changed "
@@ -247,7 +313,9 @@ def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
                                 case.numeric_label)) is not None]
         if bad:
             first = bad[0]
-            return failed(exercise, case, first.name, first.problem, diagnose(case, first, got),
+            hint = (RETURN_TYPE_HINT if first.kind == "type" else ""
+                    if first.kind == "missing" else diagnose(case, first, got, args))
+            return failed(exercise, case, first.name, first.problem, hint,
                           [m.name for m in bad[1:]], first.max_rel_error, first.index)
         for name, want in case.expected.items():
             worst = max(worst, float(rel_error(got[name], want).max()))
@@ -256,6 +324,25 @@ def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
                 worst_num = e if worst_num is None else max(worst_num, e)
     return passed(exercise, len(cases), reference, worst, worst_num, cases[-1].numeric_label,
                   coverage)
+
+
+def permuted_blocks(got, want, names, width, tol=TOL):
+    """The order of `names` in which got's column blocks (each `width` wide, last axis) hold
+    want's, when got is want with its blocks permuted (and not the identity); else None."""
+    n = len(names)
+    if got.shape != want.shape or got.shape[-1] != n * width:
+        return None
+    blocks = [want[..., k * width:(k + 1) * width] for k in range(n)]
+    order = []
+    for j in range(n):
+        mine = got[..., j * width:(j + 1) * width]
+        match = [k for k in range(n) if k not in order and rel_error(mine, blocks[k]).max() <= tol]
+        if not match:
+            return None
+        order.append(match[0] if j not in match else j)   # keep a block in place when it fits
+    if order == list(range(n)):
+        return None
+    return [names[k] for k in order]
 
 
 def join_hints(*hints):

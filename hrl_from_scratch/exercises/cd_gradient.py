@@ -27,21 +27,30 @@ Typical mistakes:
 - summing over the batch instead of averaging;
 - k - 1 or k + 1 steps of the chain;
 - the chain never moving (v not updated in the loop), so both phases are the data;
-- statistics from the binary samples h instead of the probabilities p(h | v), or drawing in
-  another order than the one above (then the chain differs from the library's).
+- the outer product of the batch means, <v> <p(h|v)>^T, instead of the mean of the outer
+  products v^T p(h|v) / B;
+- the negative phase from the probabilities p(v | h) instead of the sampled v_k;
+- the negative phase's hidden statistics p(h | v_{k-1}) (from the step that drew v_k) instead of
+  p(h | v_k);
+- statistics from the binary samples h instead of the probabilities p(h | v);
+- Bernoulli draws of one's own (rng.binomial, ...) or in another order than the one above: then
+  the chain differs from the library's.
 """
 
 import functools
+import os
+import sys
 
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import randomize_params
-from hrl_from_scratch.exercises.report import Case, join_hints, near, run, scale_of
-from hrl_from_scratch.rbm.cd import cd_gradient
+from hrl_from_scratch.exercises.report import Case, near, run, scale_of
+from hrl_from_scratch.rbm.cd import cd_gradient, statistics
 from hrl_from_scratch.rbm.rbm import RBM
 
 EXERCISE = "cd_gradient"
 NAMES = ("grads['W']", "grads['a']", "grads['b']")
+_PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep
 
 
 def stub(rbm, v0, k, rng):
@@ -49,11 +58,30 @@ def stub(rbm, v0, k, rng):
     raise NotImplementedError("write cd_gradient")
 
 
+class RecordingGenerator(np.random.Generator):
+    """A Generator that notes which of its methods code outside this package calls: draws the
+    student makes with rng directly (rng.binomial, rng.random, ...) rather than through
+    rbm.sample_h / rbm.sample_v."""
+
+    def __init__(self, seed):
+        super().__init__(np.random.PCG64(seed))
+        self.own_draws = []
+
+    def __getattribute__(self, name):
+        attr = super().__getattribute__(name)
+        if name.startswith("_") or name == "own_draws" or not callable(attr):
+            return attr
+        caller = sys._getframe(1).f_code.co_filename
+        if not os.path.abspath(caller).startswith(_PACKAGE):
+            super().__getattribute__("own_draws").append(name)
+        return attr
+
+
 def _setup(seed, B, D, H, k):
     rng = np.random.default_rng(seed)
     rbm = randomize_params(RBM(D, H, rng), rng)
     v0 = (rng.random((B, D)) < 0.5).astype(float)
-    return rbm, v0, k, np.random.default_rng(seed + 1)
+    return rbm, v0, k, RecordingGenerator(seed + 1)
 
 
 def named(grads):
@@ -80,7 +108,59 @@ def unpack(result, case):
     return named(grads)
 
 
-def diagnose(case, mismatch, got):
+def _difference(pos, neg):
+    return named({name: pos[name] - neg[name] for name in pos})
+
+
+def mistakes(rbm, v0, k, make_rng):
+    """(hint, grads) of the typical mistakes, each on the chain it draws from a generator seeded
+    like the library's (make_rng() gives a fresh one)."""
+    rng = make_rng()
+    v, hs, ps, vs = v0, [], [], [v0]
+    for _ in range(k):
+        h, p = rbm.sample_h(v, rng)
+        v = rbm.sample_v(h, rng)
+        hs.append(h), ps.append(p), vs.append(v)
+    p0, pk = rbm.p_h_given_v(v0), rbm.p_h_given_v(v)
+    right_pos, right_neg = statistics(rbm, v0, p0), statistics(rbm, v, pk)
+    h_extra, _ = rbm.sample_h(v, rng)          # one more draw: the sampled h_k
+    mean_v = rbm.p_v_given_h(hs[-1])           # p(v | h_{k-1}) in place of the sampled v_k
+    rng, mean_chain = make_rng(), v0           # p(v | h) in place of every sampled v
+    for _ in range(k):
+        mean_chain = rbm.p_v_given_h(rbm.sample_h(mean_chain, rng)[0])
+    p_v_hint = ("The exercise wants the sampled v_k (v = rbm.sample_v(h, rng)) at the end of the "
+                "chain, not the probabilities p(v | h) (rbm.p_v_given_h): sample v at every "
+                "step, the last one included.")
+
+    def means(v_, p_):
+        return {"W": np.outer(v_.mean(axis=0), p_.mean(axis=0)), "a": v_.mean(axis=0),
+                "b": p_.mean(axis=0)}
+
+    return [
+        ("<v h^T> is the mean over the batch of each row's outer product, v^T p(h|v) / B, not "
+         "the outer product of the means <v> <p(h|v)>^T.", _difference(means(v0, p0),
+                                                                        means(v, pk))),
+        (p_v_hint, _difference(right_pos, statistics(rbm, mean_v, rbm.p_h_given_v(mean_v)))),
+        (p_v_hint, _difference(right_pos, statistics(rbm, mean_chain,
+                                                     rbm.p_h_given_v(mean_chain)))),
+        ("The negative phase pairs v_k with p(h | v_k), rbm.p_h_given_v(v_k) computed after the "
+         "last step; yours uses p(h | v_{k-1}), the probabilities of the step that produced v_k.",
+         _difference(right_pos, statistics(rbm, v, ps[-1]))),
+        ("The statistics use the probabilities p(h | v) (rbm.p_h_given_v), not binary samples "
+         "of h: yours takes a sampled h at the chain's end.",
+         _difference(right_pos, statistics(rbm, v, h_extra))),
+        ("The statistics use the probabilities p(h | v) (rbm.p_h_given_v), not binary samples "
+         "of h: yours takes the sampled h_0 in the data term.",
+         _difference(statistics(rbm, v0, hs[0]), right_neg)),
+    ]
+
+
+def _same(got, want):
+    return all(got.get(name) is not None and np.shape(got[name]) == np.shape(want[name])
+               and np.allclose(got[name], want[name], rtol=1e-9, atol=1e-12) for name in want)
+
+
+def diagnose(case, mismatch, got, args):
     if mismatch.index is None:
         return ("dW = v^T p(h|v) / B has shape (D, H)." if mismatch.name == "grads['W']" else
                 "Average the statistics over the batch rows (axis 0).")
@@ -92,17 +172,23 @@ def diagnose(case, mismatch, got):
     if v0.shape[0] > 1 and np.allclose(mismatch.got, v0.shape[0] * mismatch.want, rtol=1e-9,
                                        atol=1e-12):
         return "Average over the batch: divide the sums by B (or use .mean(axis=0))."
+    own = sorted(set(args[3].own_draws))
+    if own:
+        return (f"Your function draws from rng itself (rng.{', rng.'.join(own)}): draw only "
+                "through h, _ = rbm.sample_h(v, rng) and v = rbm.sample_v(h, rng), so that your "
+                "chain is the library's draw for draw and the two can be compared.")
     if not any(np.any(g) for g in got.values() if g is not None):
         return "Every gradient is zero: the chain never moved (v must be updated in the loop)."
+    for hint, wrong in mistakes(rbm, v0, k, lambda: case.make()[3]):
+        if _same(got, wrong):
+            return hint
     others = {steps: named(cd_gradient(rbm, v0, steps, case.make()[3]).grads)[mismatch.name]
               for steps in (k - 1, k + 1) if steps >= 1}
     same = [steps for steps, other in others.items()
             if np.allclose(mismatch.got, other, rtol=1e-9, atol=1e-12)]
     if len(same) == 1:
         return f"Your chain runs {same[0]} Gibbs steps instead of k = {k}."
-    return join_hints("Check that the chain draws exactly h, _ = rbm.sample_h(v, rng) then "
-                      "v = rbm.sample_v(h, rng), k times and nothing else, and that both phases "
-                      "use the probabilities p(h | v) (rbm.p_h_given_v), at v_0 and at v_k.")
+    return ""
 
 
 def check_cd_gradient(fn):

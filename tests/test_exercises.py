@@ -102,20 +102,52 @@ def test_numerical_grad_mistakes():
     expect_failure(check(lambda f, x, eps=1e-6: -numerical_grad(f, x, eps)), "grad", "sign")
 
 
+def _precedence(f, x, eps=1e-6):
+    g, flat = np.zeros_like(x), x.reshape(-1)
+    for k in range(flat.size):
+        old = flat[k]
+        flat[k] = old + eps
+        fp = f()
+        flat[k] = old - eps
+        fm = f()
+        flat[k] = old
+        g.reshape(-1)[k] = (fp - fm) / 2 * eps
+    return g
+
+
+def test_numerical_grad_that_ignores_eps_or_misplaces_a_bracket():
+    check = numerical_gradient.check_numerical_gradient
+    report = check(lambda f, x, eps=1e-6: numerical_grad(f, x, 1e-6))   # its own fixed step
+    expect_failure(report, "grad", "does not use its eps argument")
+    assert "eps = 0.03" in str(report)
+    report = check(_precedence)
+    expect_failure(report, "grad", "Operator precedence", "(2 * eps)")
+    assert "put back" not in str(report)
+
+
 # ---------------------------------------------------------------- 01: CD-k
 
 def _cd(variant):
     def fn(rbm, v0, k, rng):
-        B, v = v0.shape[0], v0
+        B, v, p_last = v0.shape[0], v0, None
         steps = k + (variant == "k+1")
         for _ in range(steps):
-            h, _ = rbm.sample_h(v, rng)
-            v_new = rbm.sample_v(h, rng)
+            if variant == "own draws":
+                h = rng.binomial(1, rbm.p_h_given_v(v)).astype(float)
+                v_new = rng.binomial(1, rbm.p_v_given_h(h)).astype(float)
+            else:
+                h, p_last = rbm.sample_h(v, rng)
+                v_new = (rbm.p_v_given_h(h) if variant == "p(v|h)"
+                         else rbm.sample_v(h, rng))
             v = v if variant == "chain still" else v_new
         p0 = rbm.p_h_given_v(v0)
-        pk = rbm.sample_h(v, rng)[0] if variant == "samples" else rbm.p_h_given_v(v)
+        pk = {"samples": lambda: rbm.sample_h(v, rng)[0],
+              "p(h|v_k-1)": lambda: p_last}.get(variant, lambda: rbm.p_h_given_v(v))()
         sign = -1.0 if variant == "sign" else 1.0
         n = 1.0 if variant == "sum" else B
+        if variant == "means":
+            return {"W": np.outer(v0.mean(0), p0.mean(0)) - np.outer(v.mean(0), pk.mean(0)),
+                    "a": (v0 - v).mean(0), "b": (p0 - pk).mean(0)}
         return {"W": sign * (v0.T @ p0 - v.T @ pk) / n, "a": sign * (v0 - v).sum(0) / n,
                 "b": sign * (p0 - pk).sum(0) / n}
     return fn
@@ -128,7 +160,20 @@ def test_cd_gradient_mistakes():
     expect_failure(check(_cd("sum")), "grads['W']", "Average over the batch")
     expect_failure(check(_cd("k+1")), "grads['W']", "3 Gibbs steps instead of k = 2")
     expect_failure(check(_cd("chain still")), "grads['W']", "never moved")
-    expect_failure(check(_cd("samples")), "grads['W']", "probabilities")
+    expect_failure(check(_cd("samples")), "grads['W']", "probabilities", "sampled h")
+
+
+def test_each_cd_mistake_gets_its_own_hint():
+    check = cd_gradient.check_cd_gradient
+    hints = {}
+    for variant, words in [("means", ("outer product of the means",)),
+                           ("p(v|h)", ("wants the sampled v_k", "rbm.sample_v")),
+                           ("p(h|v_k-1)", ("p(h | v_{k-1})", "p(h | v_k)")),
+                           ("own draws", ("rng.binomial", "rbm.sample_h"))]:
+        report = check(_cd(variant))
+        expect_failure(report, "grads['W']", *words)
+        hints[variant] = report.hint
+    assert len(set(hints.values())) == 4
 
 
 # ---------------------------------------------------------------- 03: LSTM step
@@ -138,15 +183,24 @@ def _lstm(variant):
         p = cell.params
         x, h_prev, m_prev, f, i, o, g, m, tanh_m = cache
         dh, dm_next = dstate
+        peep = cell.peepholes and variant != "ignores peepholes"
         ds_o = dh * tanh_m * o * (1 - o)
         dm = (0.0 if variant == "dm_next dropped" else dm_next) + dh * o * (1 - tanh_m ** 2)
+        if peep and variant != "no ds_o p_o":
+            dm = dm + ds_o * p["p_o"]
         ds_f = dm * m_prev * (1.0 if variant == "no f'" else f * (1 - f))
         ds_i = dm * g * i * (1 - i)
         ds_g = dm * i * (1.0 if variant == "no g'" else 1 - g * g)
         dm_prev = dm_next * f if variant == "dm_prev from dm_next" else dm * f
-        ds = np.concatenate([ds_f, ds_i, ds_o, ds_g], axis=1)
+        if peep and variant != "no ds_f p_f + ds_i p_i":
+            dm_prev = dm_prev + ds_f * p["p_f"] + ds_i * p["p_i"]
+        slices = (ds_i, ds_f, ds_g, ds_o) if variant == "torch order" else (ds_f, ds_i, ds_o, ds_g)
+        ds = np.concatenate(slices, axis=1)
         dW = ds.T @ x if variant == "transpose" else x.T @ ds
         grads = {"W": dW, "U": h_prev.T @ ds, "b": ds.sum(0)}
+        if peep:
+            grads.update(p_f=(ds_f * m_prev).sum(0), p_i=(ds_i * m_prev).sum(0),
+                         p_o=(ds_o * m).sum(0))
         return ds @ p["W"].T, LSTMState(ds @ p["U"].T, dm_prev), grads
     return fn
 
@@ -164,6 +218,19 @@ def test_lstm_step_backward_mistakes():
                    "previous step")
 
 
+def test_lstm_gate_order_and_peephole_terms():
+    check = lstm_step.check_lstm_step_backward
+    report = check(_lstm("torch order"))
+    expect_failure(report, "grads['b']", "order i, f, g, o (PyTorch's order)", "f, i, o, g")
+    assert "dm itself" not in str(report)
+    expect_failure(check(_lstm("no ds_o p_o")), "grads['b']", "ds_o * p_o")
+    expect_failure(check(_lstm("no ds_f p_f + ds_i p_i")), "dstate_prev.m",
+                   "ds_f * p_f + ds_i * p_i")
+    report = check(_lstm("ignores peepholes"))
+    expect_failure(report, "grads['b']", "cell.peepholes is True")
+    assert "peepholes" in report.case
+
+
 def test_a_backward_that_writes_into_its_cache_is_caught():
     def writes(cell, dstate, cache):
         out = cell.step_backward(dstate, cache)
@@ -171,6 +238,117 @@ def test_a_backward_that_writes_into_its_cache_is_caught():
         return out
 
     expect_failure(lstm_step.check_lstm_step_backward(writes), "cache[3]", "new arrays")
+    assert "a backward pass reads its inputs" in str(lstm_step.check_lstm_step_backward(writes))
+
+
+def test_writing_into_an_input_of_a_forward_function_gets_the_generic_message():
+    def writes(f, i, g, m_prev, zF, zU, zC):
+        out = library_cell_update(f, i, g, m_prev, zF, zU, zC)
+        m_prev *= 0.0
+        return out
+
+    report = cell_update.check_cell_update(writes)
+    expect_failure(report, "m_prev", "new arrays")
+    assert "backward" not in str(report) and "belong to its caller" in str(report)
+
+    def writes_r(r, V, term, end, mask, gamma, lam):
+        out = lambda_returns(r, V, term, end, mask, gamma, lam)
+        r[...] = 0.0
+        return out
+
+    report = gae.check_gae(writes_r)
+    expect_failure(report, "r", "new arrays")
+    assert "backward" not in str(report)
+
+
+def test_a_backward_that_writes_into_its_cache_is_caught():
+    def writes(cell, dstate, cache):
+        out = cell.step_backward(dstate, cache)
+        cache[3][...] = 0.0
+        return out
+
+    expect_failure(lstm_step.check_lstm_step_backward(writes), "cache[3]", "new arrays")
+
+
+def _calls_the_library_badly(cell, dstate, cache):
+    x = cache[0]
+    out = cell.forward(x[None], dstate)       # the student's line: x given an extra axis
+    return out
+
+
+def test_an_exception_inside_a_library_call_is_reported_at_the_students_line():
+    import inspect
+
+    report = lstm_step.check_lstm_step_backward(_calls_the_library_badly)
+    line = inspect.getsourcelines(_calls_the_library_badly)[1] + 2
+    text = str(report)
+    assert report.status == "failed" and report.wrong == "the call", text
+    assert f"line {line} of _calls_the_library_badly" in text, text
+    assert "`out = cell.forward(x[None], dstate)" in text
+    assert "inside the call of hrl_from_scratch.rnn.lstm.forward (raised in " \
+           "hrl_from_scratch.core.validate.check_array)" in text, text
+    assert "check_array" not in text.split("(line")[0]
+
+
+def test_plain_python_errors_are_named_as_such_without_a_domain_hint():
+    def typo(dz, s_z, slope):
+        return dz * slop          # noqa: F821  (the typo under test)
+
+    report = straight_through.check_straight_through_backward(typo)
+    expect_failure(report, "the call")
+    assert "NameError" in str(report) and "error of Python" in str(report)
+    assert report.hint == "" and "Hint" not in str(report)
+
+    def wrong_type(head, dQ, cache):
+        return (None + dQ,), {}
+
+    report = dueling_head.check_dueling_head_backward(wrong_type)
+    assert "TypeError" in str(report) and report.hint == "" and "stream" not in str(report)
+
+
+def test_a_list_where_a_tuple_is_expected_gets_a_return_type_message():
+    def as_list(head, dQ, cache):
+        (dh,), grads = head.backward(dQ, cache)
+        return [dh], grads
+
+    report = dueling_head.check_dueling_head_backward(as_list)
+    expect_failure(report, "the return value")
+    assert "(dh,)" in str(report) and "list" in str(report) and "dV w_V" not in str(report)
+
+    def grad_as_list(f, x, eps=1e-6):
+        return [numerical_grad(f, x, eps)]
+
+    report = numerical_gradient.check_numerical_gradient(grad_as_list)
+    expect_failure(report, "grad", "NumPy array")
+    assert "it is a list" in str(report)
+
+
+def test_an_unrecognised_mistake_gets_where_and_how_much_but_no_cause():
+    def off(cell, dstate, cache):
+        dx, dstate_prev, grads = cell.step_backward(dstate, cache)
+        grads["b"] = grads["b"] + np.linspace(0.01, 0.04, grads["b"].size)
+        return dx, dstate_prev, grads
+
+    report = lstm_step.check_lstm_step_backward(off)
+    expect_failure(report, "grads['b']")
+    assert "worst relative error" in str(report) and "at index" in str(report)
+    assert report.hint.startswith("The slices") and "Hint: The slices" in str(report)
+    assert "dm" not in report.hint
+
+    def noisy_cd(rbm, v0, k, rng):
+        grads = library_cd_gradient(rbm, v0, k, rng).grads
+        return {**grads, "W": grads["W"] + 0.01 * np.cos(np.arange(grads["W"].size)).reshape(
+            grads["W"].shape)}
+
+    report = cd_gradient.check_cd_gradient(noisy_cd)
+    expect_failure(report, "grads['W']")
+    assert report.hint == "" and "Hint" not in str(report)
+
+    def noisy_grad(f, x, eps=1e-6):
+        return numerical_grad(f, x, eps) + 1e-3 * np.cos(np.arange(x.size)).reshape(x.shape)
+
+    report = numerical_gradient.check_numerical_gradient(noisy_grad)
+    assert report.status == "failed" and report.hint == "" and "put back" not in str(report)
 
 
 def test_an_exception_or_a_wrong_structure_is_one_sentence():
@@ -200,7 +378,9 @@ def _mdlstm(variant):
         ds = {f"f_{k}": dm * share * preds[k].m * f[k] * (1 - f[k]) if k in dims else 0 * dm
               for k in cell.dims}
         ds.update(i=dm * g * i * (1 - i), o=dh * tanh_m * o * (1 - o), g=dm * i * (1 - g * g))
-        ds = np.concatenate([ds[k] for k in cell.gates], axis=-1)
+        order = (cell.gates[len(cell.dims):] + cell.gates[:len(cell.dims)]
+                 if variant == "forget gates last" else cell.gates)
+        ds = np.concatenate([ds[k] for k in order], axis=-1)
         grads = {"W": x.T @ ds if variant == ".T" else _T(x) @ ds, "b": ds.sum(axis=1)}
         dpreds = {}
         for k in cell.dims:
@@ -219,6 +399,9 @@ def test_mdlstm_direction_backward_mistakes():
     expect_failure(report, "grads['b']", "f_time", "cell.dims")
     report = check(_mdlstm(".T"))
     expect_failure(report, "the call", "transpose")
+    report = check(_mdlstm("forget gates last"))
+    expect_failure(report, "grads['b']", "order i, o, g, f_up, f_left", "f_up, f_left, i, o, g")
+    assert "dm is wrong" not in str(report)
 
 
 # ---------------------------------------------------------------- 05: straight-through, cell

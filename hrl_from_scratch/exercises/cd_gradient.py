@@ -161,6 +161,8 @@ def _same(got, want):
 
 
 def diagnose(case, mismatch, got, args):
+    if mismatch.got is None:
+        return 'Return the dict {"W": dW, "a": da, "b": db}.'
     if mismatch.index is None:
         return ("dW = v^T p(h|v) / B has shape (D, H)." if mismatch.name == "grads['W']" else
                 "Average the statistics over the batch rows (axis 0).")

@@ -81,7 +81,7 @@ def cases():
     return out
 
 
-def diagnose(case, mismatch, got):
+def diagnose(case, mismatch, got, args):
     if mismatch.got is None or mismatch.index is None:
         return "Return m of shape (B, H): the (B, 1) selectors broadcast over the H cells."
     if case.info["soft"]:

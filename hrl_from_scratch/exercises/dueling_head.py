@@ -33,6 +33,8 @@ import numpy as np
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.core.layers import DuelingHead
 from hrl_from_scratch.exercises.report import (
+    BACKWARD_WRITES_HINT,
+    BACKWARD_WRITES_PROBLEM,
     Case,
     central_differences,
     join_hints,
@@ -91,6 +93,12 @@ def cases():
 def unpack(result, case):
     if not (isinstance(result, tuple) and len(result) == 2 and isinstance(result[1], dict)):
         raise ValueError("expected ((dh,), grads) with grads a dict keyed like head.params.")
+    dinputs = result[0]
+    if isinstance(dinputs, list) or (isinstance(dinputs, tuple) and len(dinputs) != 1):
+        kind = type(dinputs).__name__
+        raise ValueError(f"the gradients of the inputs are a {kind} of length {len(dinputs)}; "
+                         "expected the one-element tuple (dh,), as every Module's backward "
+                         "returns them: write return (dh,), grads.")
     return flatten_result(*result)
 
 
@@ -104,7 +112,7 @@ HINTS = {
 }
 
 
-def diagnose(case, mismatch, got):
+def diagnose(case, mismatch, got, args):
     head, dQ, h = case.make()
     if mismatch.index is None:
         return HINTS[mismatch.name]
@@ -129,4 +137,5 @@ def check_dueling_head_backward(fn):
     """Check dueling_head_backward(head, dQ, cache) against DuelingHead.backward."""
     return run(EXERCISE, fn, cases(), unpack, diagnose,
                "DuelingHead.backward and central differences",
-               coverage="batch 1, width 1, one action and a square W_A included")
+               coverage="batch 1, width 1, one action and a square W_A included",
+               writes_problem=BACKWARD_WRITES_PROBLEM, writes_hint=BACKWARD_WRITES_HINT)

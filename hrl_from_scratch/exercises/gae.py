@@ -136,7 +136,7 @@ def wrong_versions(r, V, term, end, mask, gamma, lam):
     ]
 
 
-def diagnose(case, mismatch, got):
+def diagnose(case, mismatch, got, args):
     if mismatch.index is None:
         return "A and y have the shape (T, B) of r."
     right_A, right_y = case.expected["A"], case.expected["y"]

@@ -36,6 +36,7 @@ Typical mistakes:
 - one forget gate used for every predecessor, or "up" and "left" hard-coded (a grid recurrent
   in time has a third dimension);
 - a missing gate derivative, as in the LSTM;
+- the gate columns in another order than the cell's (forget gates first, then i, o, g);
 - a.T on a stack of matrices: it reverses all three axes;
 - dm_in not added into dm, so the gradient from the cells that read this one is lost.
 """
@@ -46,10 +47,13 @@ import numpy as np
 
 from hrl_from_scratch.core.gradcheck import randomize_params, rel_error
 from hrl_from_scratch.exercises.report import (
+    BACKWARD_WRITES_HINT,
+    BACKWARD_WRITES_PROBLEM,
     TOL,
     Case,
     central_differences,
     join_hints,
+    permuted_blocks,
     run,
     scale_of,
 )
@@ -181,40 +185,55 @@ def _gate_hint(gate):
     return GATE_HINTS[gate]
 
 
-def diagnose(case, mismatch, got):
+def diagnose(case, mismatch, got, args):
     cell, _, cache = case.make()
-    inv_n = cache[1][1]
-    if mismatch.index is None:
+    inv_n, H = cache[1][1], cell.hidden_size
+    if mismatch.got is None or mismatch.index is None:
         return join_hints(output_hint(mismatch.name),
                           "Transpose stacks with np.swapaxes(a, -1, -2); a.T reverses every axis.")
+    if mismatch.name.startswith("grads"):
+        order = permuted_blocks(mismatch.got, mismatch.want, cell.gates, H)
+        if order is not None:
+            return (f"Your columns hold the right gate slices in the order {', '.join(order)}; "
+                    f"this cell's order is {', '.join(cell.gates)} (the forget gates first, one "
+                    "per dimension, then i, o, g): put each slice of ds in the columns "
+                    "cell.gate_slice(name) gives.")
     if mismatch.name.endswith(".m") and np.allclose(mismatch.got * inv_n, mismatch.want,
                                                     rtol=1e-9, atol=1e-12):
         return "dm_k is missing the factor inv_n = 1/N of the averaged forget sum."
-    if mismatch.name.startswith("grads") and mismatch.name != "grads['b']" \
-            and got.get("grads['b']") is not None \
-            and np.allclose(got["grads['b']"], case.expected["grads['b']"], rtol=1e-6):
+    if mismatch.name.startswith("grads") and mismatch.name != "grads['b']":
         return output_hint(mismatch.name) + " (db is right, so ds is right.)"
-    if mismatch.name.startswith("grads"):
-        gate = next(g for g in cell.gates if mismatch.index[-1] in
-                    range(*cell.gate_slice(g).indices(len(cell.gates) * cell.hidden_size)))
-        if mismatch.name == "grads['b']":
-            wrong = [g for g in cell.gates if rel_error(
-                mismatch.got[..., cell.gate_slice(g)],
-                mismatch.want[..., cell.gate_slice(g)]).max() > TOL]
-            if {"i", "g"} <= set(wrong):
-                return join_hints(f"The slices {', '.join(wrong)} of ds are all wrong, so dm is "
-                                  "wrong before any gate: dm = dm_in + dh * o * "
-                                  "(1 - tanh(m)^2).", case.hint)
-        sl = cell.gate_slice(gate)
-        c = scale_of(mismatch.got[..., sl], mismatch.want[..., sl], min_size=1)
-        scaled = f"Your {gate} slice is {c:.4g} times the library's. " if c is not None else ""
-        return join_hints(f"The worst entry is in the {gate} slice. " + scaled + _gate_hint(gate),
-                          case.hint)
-    return join_hints(output_hint(mismatch.name), case.hint)
+    if mismatch.name == "grads['b']":
+        wrong = [g for g in cell.gates if rel_error(
+            mismatch.got[..., cell.gate_slice(g)],
+            mismatch.want[..., cell.gate_slice(g)]).max() > TOL]
+        if {"i", "g"} <= set(wrong) and "o" not in wrong and not (
+                set(cell.gates) - {"o"} - set(wrong)):
+            return join_hints(f"The slices {', '.join(wrong)} of ds are wrong and o is right: "
+                              "they share dm, so dm is wrong before any gate: dm = dm_in + "
+                              "dh * o * (1 - tanh(m)^2).", case.hint)
+        forget = [g for g in wrong if g.startswith("f_")]
+        if len(wrong) == 1 or (wrong and len(forget) == len(wrong)):
+            gate = wrong[0]
+            sl = cell.gate_slice(gate)
+            c = scale_of(mismatch.got[..., sl], mismatch.want[..., sl], min_size=1)
+            scaled = ("" if c is None else f"Your {gate} slice is zero. " if c == 0 else
+                      f"Your {gate} slice is {c:.4g} times the library's. ")
+            which = (f"Only the {gate} slice of ds is wrong. " if len(wrong) == 1 else
+                     f"The forget slices {', '.join(wrong)} of ds are wrong. ")
+            hint = which + scaled + _gate_hint(gate)
+            missing = [g for g in cell.gates if g.startswith("f_") and g in wrong
+                       and not np.any(mismatch.got[..., cell.gate_slice(g)])]
+            if missing:
+                hint = join_hints(hint, case.hint)
+            return hint
+        return f"The slices {', '.join(wrong)} of ds are wrong."
+    return output_hint(mismatch.name)
 
 
 def check_mdlstm_direction_backward(fn):
     """Check mdlstm_step_backward(cell, dstate, cache) against MDLSTMCell.step_backward."""
     return run(EXERCISE, fn, cases(), unpack, diagnose,
                "MDLSTMCell.step_backward (and central differences in the first three)",
-               coverage="one row and width 1 included, a grid recurrent in time too")
+               coverage="one row and width 1 included, a grid recurrent in time too",
+               writes_problem=BACKWARD_WRITES_PROBLEM, writes_hint=BACKWARD_WRITES_HINT)

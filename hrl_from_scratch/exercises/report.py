@@ -232,7 +232,7 @@ def _frame_name(frame):
     module = inspect.getmodulename(frame.filename) or ""
     path = os.path.normcase(os.path.abspath(frame.filename))
     if path.startswith(_NOT_YOURS[0]):      # name the library's function as a reader imports it
-        rel = os.path.relpath(path, os.path.dirname(_NOT_YOURS[0]))
+        rel = os.path.relpath(path, os.path.dirname(_NOT_YOURS[0].rstrip(os.sep)))
         module = os.path.splitext(rel)[0].replace(os.sep, ".")
     return f"{module}.{frame.name}" if module else frame.name
 
@@ -313,8 +313,8 @@ def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
                                 case.numeric_label)) is not None]
         if bad:
             first = bad[0]
-            hint = (RETURN_TYPE_HINT if first.kind == "type" else ""
-                    if first.kind == "missing" else diagnose(case, first, got, args))
+            hint = (RETURN_TYPE_HINT if first.kind == "type"
+                    else diagnose(case, first, got, args))
             return failed(exercise, case, first.name, first.problem, hint,
                           [m.name for m in bad[1:]], first.max_rel_error, first.index)
         for name, want in case.expected.items():

@@ -27,7 +27,12 @@ import functools
 import numpy as np
 
 from hrl_from_scratch.core.functional import hard_sigmoid
-from hrl_from_scratch.exercises.report import Case, central_differences, run
+from hrl_from_scratch.exercises.report import (
+    BACKWARD_WRITES_PROBLEM,
+    Case,
+    central_differences,
+    run,
+)
 from hrl_from_scratch.rnn.slope import straight_through_backward
 
 EXERCISE = "straight_through_backward"
@@ -86,7 +91,7 @@ def wrong_versions(dz, s_z, a):
     ]
 
 
-def diagnose(case, mismatch, got):
+def diagnose(case, mismatch, got, args):
     if mismatch.got is None or mismatch.index is None:
         return "Return an array of the shape of s_z."
     dz, s_z, a = case.make()
@@ -94,8 +99,7 @@ def diagnose(case, mismatch, got):
         if np.allclose(mismatch.got, wrong, rtol=1e-12, atol=0):
             return hint
     inside = abs(s_z[mismatch.index]) < 1.0 / a
-    where = "inside" if inside else "outside"
-    return f"The worst entry is {where} the window |s_z| < 1/a. {case.hint}".strip()
+    return f"The worst entry is {'inside' if inside else 'outside'} the window |s_z| < 1/a."
 
 
 def check_straight_through_backward(fn):
@@ -103,5 +107,6 @@ def check_straight_through_backward(fn):
     return run(EXERCISE, fn, cases(), lambda r, case: {"ds_z": r}, diagnose,
                "rnn.slope.straight_through_backward and the soft indicator's exact derivative",
                coverage="one row, slopes 1, 2, 2.5 and 5, both sides of the window",
+               writes_problem=BACKWARD_WRITES_PROBLEM,
                writes_hint="return a new array (np.where or a product) instead of writing "
                            "into dz.")

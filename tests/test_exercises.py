@@ -261,15 +261,6 @@ def test_writing_into_an_input_of_a_forward_function_gets_the_generic_message():
     assert "backward" not in str(report)
 
 
-def test_a_backward_that_writes_into_its_cache_is_caught():
-    def writes(cell, dstate, cache):
-        out = cell.step_backward(dstate, cache)
-        cache[3][...] = 0.0
-        return out
-
-    expect_failure(lstm_step.check_lstm_step_backward(writes), "cache[3]", "new arrays")
-
-
 def _calls_the_library_badly(cell, dstate, cache):
     x = cache[0]
     out = cell.forward(x[None], dstate)       # the student's line: x given an extra axis

@@ -17,9 +17,20 @@ passed, failed (which output, the worst relative error, where, and a hint) or no
     06  check_dueling_head_backward      dueling_head_backward    DuelingHead.backward
     06  check_gae                        lambda_returns           agents.targets.lambda_returns
 Each function's signature mirrors its solution's (a method's `self` becomes the first argument);
-the module of each exercise gives the signature, the shapes and the equations.
+the module of each exercise gives the signature, the shapes and the equations. A lesson shows the
+solution only after its exercise: `viz.source.show_solution(name)` displays SOLUTIONS[name].
 """
 
+from hrl_from_scratch.exercises import (
+    cd_gradient,
+    cell_update,
+    dueling_head,
+    gae,
+    lstm_step,
+    mdlstm_step,
+    numerical_gradient,
+    straight_through,
+)
 from hrl_from_scratch.exercises.cd_gradient import check_cd_gradient
 from hrl_from_scratch.exercises.cell_update import check_cell_update
 from hrl_from_scratch.exercises.dueling_head import check_dueling_head_backward
@@ -30,6 +41,15 @@ from hrl_from_scratch.exercises.numerical_gradient import check_numerical_gradie
 from hrl_from_scratch.exercises.report import Report
 from hrl_from_scratch.exercises.straight_through import check_straight_through_backward
 
-__all__ = ["Report", "check_cd_gradient", "check_cell_update", "check_dueling_head_backward",
-           "check_gae", "check_lstm_step_backward", "check_mdlstm_direction_backward",
-           "check_numerical_gradient", "check_straight_through_backward"]
+_MODULES = (numerical_gradient, cd_gradient, lstm_step, mdlstm_step, straight_through,
+            cell_update, dueling_head, gae)
+# exercise name -> the library's functions that solve it (viz.source.show_solution shows them)
+SOLUTIONS = {m.EXERCISE: m.SOLUTION for m in _MODULES}
+# exercise name -> the name of its checker
+CHECKERS = {m.EXERCISE: next(name for name in vars(m) if name.startswith("check_"))
+            for m in _MODULES}
+
+__all__ = ["CHECKERS", "SOLUTIONS", "Report", "check_cd_gradient", "check_cell_update",
+           "check_dueling_head_backward", "check_gae", "check_lstm_step_backward",
+           "check_mdlstm_direction_backward", "check_numerical_gradient",
+           "check_straight_through_backward"]

@@ -26,7 +26,7 @@ import functools
 
 import numpy as np
 
-from hrl_from_scratch.core.functional import hard_sigmoid
+from hrl_from_scratch.core.functional import hard_sigmoid, hard_sigmoid_deriv
 from hrl_from_scratch.exercises.report import (
     BACKWARD_WRITES_PROBLEM,
     Case,
@@ -36,6 +36,7 @@ from hrl_from_scratch.exercises.report import (
 from hrl_from_scratch.rnn.slope import straight_through_backward
 
 EXERCISE = "straight_through_backward"
+SOLUTION = (straight_through_backward, hard_sigmoid_deriv)   # the library's code that solves it, shown after the exercise
 
 
 def stub(dz, s_z, slope):

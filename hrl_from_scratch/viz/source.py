@@ -3,9 +3,11 @@
 A lesson states an equation, then shows the function that computes it: not a re-implementation
 in the notebook, but `inspect.getsource` of the code the tests and the training actually run.
 In a notebook the source shows as a highlighted Python block; elsewhere (a script, a terminal)
-it is printed as plain text.
+it is printed as plain text. The code that solves an exercise is shown only after it, by
+show_solution, folded until the reader opens it.
 """
 
+import html
 import inspect
 import textwrap
 
@@ -37,6 +39,50 @@ def show_source(obj, title=None):
     from IPython.display import Markdown, display
     display(Markdown(f"{heading}\n\n```python\n{code}\n```"))
     return None
+
+
+class Solution:
+    """The library's code that solves one exercise: folded HTML in a notebook, text elsewhere."""
+
+    def __init__(self, name, objects):
+        self.name, self.objects = name, tuple(objects)
+        self.sources = [(qualified_name(obj), source_text(obj)) for obj in self.objects]
+
+    def __repr__(self):
+        return "\n\n".join(f"# {where}\n{code}" for where, code in self.sources)
+
+    def _repr_html_(self):
+        names = ", ".join(f"<code>{html.escape(where)}</code>" for where, _ in self.sources)
+        blocks = "".join(f"<p><code>{html.escape(where)}</code></p>{_highlight(code)}"
+                         for where, code in self.sources)
+        return (f"<details><summary><b>Solution of <code>{html.escape(self.name)}</code></b> "
+                f"(click to open): {names}</summary>{blocks}</details>")
+
+
+def show_solution(name):
+    """Display the library's code that solves exercise `name` (exercises.SOLUTIONS), folded in a
+    notebook so that it opens only on a click; printed elsewhere. Returns None."""
+    from hrl_from_scratch.exercises import SOLUTIONS
+
+    if name not in SOLUTIONS:
+        raise ValueError(f"name: expected one of {sorted(SOLUTIONS)}, got {name!r}")
+    solution = Solution(name, SOLUTIONS[name])
+    if _ipython_shell() is None:
+        print(repr(solution))
+        return None
+    from IPython.display import display
+    display(solution)
+    return None
+
+
+def _highlight(code):
+    try:
+        from pygments import highlight
+        from pygments.formatters import HtmlFormatter
+        from pygments.lexers import PythonLexer
+    except ImportError:   # pygments comes with IPython; without it, plain preformatted text
+        return f"<pre>{html.escape(code)}</pre>"
+    return highlight(code, PythonLexer(), HtmlFormatter(noclasses=True))
 
 
 def _ipython_shell():

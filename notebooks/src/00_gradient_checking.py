@@ -38,11 +38,16 @@ show_figures_inline()
 
 # %% [markdown]
 # ## The code that implements them
-# The central difference, exactly as every check of the project computes it: each entry is
-# nudged up and down in place and restored.
-
-# %%
-show_source(numerical_grad)
+# The central difference is the function every check of the project is built on,
+# `core.gradcheck.numerical_grad(f, x, eps)`. For each entry $x_k$ in turn: set it to $x_k +
+# \epsilon$ and evaluate $f$; set it to $x_k - \epsilon$ and evaluate again; put $x_k$ back
+# exactly; divide the difference by $2\epsilon$. Why the error is $O(\epsilon^2)$: by Taylor,
+# $f(x \pm \epsilon) = f \pm \epsilon f' + \frac{\epsilon^2}{2} f'' \pm \frac{\epsilon^3}{6}
+# f^{(3)} + \dots$, so the even terms cancel in the difference and
+# $\frac{f(x+\epsilon) - f(x-\epsilon)}{2\epsilon} = f' + \frac{\epsilon^2}{6} f^{(3)} + \dots$.
+# The one-sided $\frac{f(x+\epsilon) - f(x)}{\epsilon} = f' + \frac{\epsilon}{2} f'' + \dots$
+# keeps a term in $\epsilon$. You write `numerical_grad` yourself in the exercise at the end;
+# its code is shown after the exercise.
 
 # %% [markdown]
 # The relative error. The floor of $10^{-8}$ in the denominator keeps an entry whose true
@@ -68,13 +73,24 @@ show_source(check_module)
 show_source(Linear.backward)
 
 # %% [markdown]
-# Eq. (12), the dueling head, and its backward: the mean subtraction's Jacobian
-# $I - \frac{1}{n}\mathbf{1}\mathbf{1}^\top$ is symmetric, so its transpose subtracts the mean
-# of the upstream gradient.
+# Eq. (12), the dueling head. Its forward pass:
 
 # %%
 show_source(DuelingHead.forward)
-show_source(DuelingHead.backward)
+
+# %% [markdown]
+# Its backward, derived (you write it in lesson 06's exercise). With $n$ actions, $Q_a = V +
+# A_a - \frac{1}{n} \sum_b A_b$, and $\delta u = \partial L / \partial u$:
+#
+# - $V$ is added to every action's $Q$: $\delta V = \sum_a \delta Q_a$.
+# - $\partial Q_a / \partial A_b = [a = b] - \frac{1}{n}$. The mean subtraction's Jacobian $I -
+#   \frac{1}{n}\mathbf{1}\mathbf{1}^\top$ is symmetric, so $\delta A_b = \sum_a \delta Q_a ([a = b] -
+#   \frac{1}{n}) = \delta Q_b - \mathrm{mean}_a\, \delta Q_a$.
+# - The two streams are linear layers, as above: $\partial L/\partial w_V = h^\top \delta V$,
+#   $\partial L/\partial b_V = \sum_{rows} \delta V$, $\partial L/\partial W_A = h^\top \delta A$,
+#   $\partial L/\partial b_A = \sum_{rows} \delta A$.
+# - $h$ feeds both streams, so it gets both terms: $\delta h = \delta V\, w_V^\top + \delta A\,
+#   W_A^\top$.
 
 # %% [markdown]
 # ## Checks
@@ -179,9 +195,10 @@ plot_step_size_error(epsilons, errors)
 # of any shape (a vector, a matrix, shape `(1,)`); `grad` has the shape of `x`.
 #
 # Replace the `raise` with your code and run the cell. `check_numerical_gradient` tries your
-# function on four functions with known derivatives, compares it with the library's
-# central differences and with the exact derivative, and says what is wrong if anything is
-# (a one-sided difference, a missing factor 2, `x` not put back, only the rows of a matrix visited).
+# function on four functions with known derivatives and at two step sizes. It compares it with
+# the library's central differences and with the exact derivative, and says what is wrong if
+# it recognises the mistake (a one-sided difference, a missing factor 2, `eps` ignored, `x` not
+# put back, only the rows of a matrix visited).
 
 # %%
 from hrl_from_scratch.exercises import check_numerical_gradient
@@ -195,6 +212,12 @@ def my_numerical_grad(f, x, eps=1e-6):
 check_numerical_gradient(my_numerical_grad)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.core.gradcheck.numerical_grad`, which every gradient check of
-# the library is built on; `hrl-from-scratch gradcheck` runs it on every cell. Compare after trying:
-# `print(inspect.getsource(numerical_grad))`.
+# ### Solution
+# Try the exercise first. The library's answer is `core.gradcheck.numerical_grad`. Every
+# gradient check of the library is built on it, and `hrl-from-scratch gradcheck` runs it on every
+# cell. Open it below.
+
+# %%
+from hrl_from_scratch.viz.source import show_solution
+
+show_solution("numerical_grad")

@@ -29,7 +29,7 @@ import numpy as np
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.rbm import RBM, exact
 from hrl_from_scratch.rbm.ais import ais_log_z
-from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient, statistics, train_rbm
+from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient, train_rbm
 from hrl_from_scratch.rbm.datasets import bars_and_stripes
 from hrl_from_scratch.viz.rbm_figures import plot_cd_bias, plot_rbm_filters, plot_training_curve
 from hrl_from_scratch.viz.source import show_source
@@ -54,13 +54,28 @@ show_source(RBM.free_energy)
 show_source(exact.log_likelihood_grad)
 
 # %% [markdown]
-# Eq. (2): the statistics $\langle v h^\top\rangle, \langle v\rangle, \langle h\rangle$ of a batch, and CD-k,
-# which takes them once at the data and once at the end of a $k$-step chain. The chain is driven
-# by sampled binary hiddens; the statistics use the probabilities $p(h|v)$, which lowers the noise.
+# One step of the Gibbs chain: $h \sim p(h|v)$, then $v \sim p(v|h)$, each unit an independent
+# Bernoulli draw given the other layer.
 
 # %%
-show_source(statistics)
-show_source(cd_gradient)
+show_source(RBM.sample_h)
+show_source(RBM.gibbs_step)
+
+# %% [markdown]
+# Eq. (2), CD-k, derived from the exact gradient. For one data vector $v$,
+# $\partial \log P(v) / \partial W = -\partial F(v)/\partial W - \langle -\partial F/\partial W
+# \rangle_{model}$, and $-\partial F(v)/\partial W_{ij} = v_i\, p(h_j = 1|v)$ from Eq. (5). So
+# the data term of a batch is $\langle v\, p(h|v)^\top \rangle_0$, averaged over its $B$ rows.
+# The model term needs samples from $P(v)$. CD-k takes instead the chain $v_0 \to h_0 \to v_1
+# \to \dots \to v_k$ started at the data, with $h_j \sim p(h_j|v)$ and $v_i \sim p(v_i|h)$, and
+# uses its last state $v_k$:
+# $\Delta W = \langle v\, p(h|v)^\top \rangle_0 - \langle v\, p(h|v)^\top \rangle_k$.
+# $p(h|v)$ takes the place of a sampled $h$ in both terms: it is the expectation of $h$ given $v$,
+# so the estimate keeps its mean and loses the noise of the draw. The biases in the same way:
+# $-\partial F/\partial a = v$ gives $\Delta a = \langle v \rangle_0 - \langle v \rangle_k$, and
+# $-\partial F/\partial b = p(h|v)$ gives $\Delta b = \langle p(h|v) \rangle_0 - \langle p(h|v)
+# \rangle_k$. The chain itself still runs on the binary samples. You write CD-k in the exercise
+# at the end; the library's code is shown after it.
 
 # %% [markdown]
 # ## Checks
@@ -192,5 +207,11 @@ def my_cd_gradient(rbm, v0, k, rng):
 check_cd_gradient(my_cd_gradient)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.rbm.cd.cd_gradient` (with `rbm.cd.statistics`), the function
-# `train_rbm` calls for every minibatch; `inspect.getsource(cd_gradient)` shows it.
+# ### Solution
+# Try the exercise first. The library's answer is `rbm.cd.cd_gradient`, with `rbm.cd.statistics`
+# for the terms of Eq. (2). `train_rbm` calls it for every minibatch. Open it below.
+
+# %%
+from hrl_from_scratch.viz.source import show_solution
+
+show_solution("cd_gradient")

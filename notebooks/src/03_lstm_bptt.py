@@ -22,14 +22,9 @@
 # $m_t = f m_{t-1} + i g$, $o = \sigma(s_o + p_o m_t)$, $h_t = o \tanh(m_t)$
 # (the peepholes $p$ are optional and diagonal; the forget bias starts at 1).
 #
-# Backward step, given $\partial L/\partial h_t$ (from the output and from step $t+1$) and the
-# carried $\partial L/\partial m_t$ from step $t+1$:
-# $\delta m = \delta m_{next} + \delta h\, o (1 - \tanh^2 m_t)$,
-# $\delta s_o = \delta h \tanh(m_t)\, o (1 - o)$,
-# $\delta s_f = \delta m\, m_{t-1} f (1 - f)$, $\delta s_i = \delta m\, g\, i (1 - i)$,
-# $\delta s_g = \delta m\, i (1 - g^2)$, $\delta m_{t-1} = \delta m\, f$,
-# $\delta h_{t-1} = \delta s\, U^\top$, $\delta x_t = \delta s\, W^\top$, and
-# $\partial L / \partial W = \sum_t x_t^\top \delta s_t$ (likewise $U$ and $b$).
+# The backward step is derived below, term by term, from the step's computational graph; BPTT
+# then sums each parameter's gradient over the steps, $\partial L / \partial W = \sum_t
+# x_t^\top \delta s_t$ (likewise $U$, $b$ and the peepholes).
 
 # %%
 import os
@@ -59,13 +54,48 @@ print("fast mode (HRL_FAST=1): the RNN trains for 100 updates" if FAST else "ful
 show_source(LSTMCell.step_forward)
 
 # %% [markdown]
-# The backward step, in the order of the backward equations: $\delta s_o$ and $\delta m$ first
-# (the cell gradient gets the carried $\delta m_{next}$ plus the path through $h_t$), then the
-# three gates that feed $m_t$, then one product each for $\delta x$, $\delta h_{t-1}$ and the
-# weight gradients.
+# ## The backward step, derived from the graph
+# Draw the forward step as a graph: a box for every value it computes, an arrow for every use
+# of a value. Backward runs the arrows in reverse. Write $\delta u = \partial L / \partial u$.
+# A value's $\delta$ is the sum, over the arrows leaving it, of the $\delta$ at the arrow's end
+# times the arrow's local derivative (the labels). So every arrow gives one term, and a value
+# with three arrows out gets three terms.
 
 # %%
-show_source(LSTMCell.step_backward)
+from hrl_from_scratch.viz.lstm_graph import plot_lstm_step_graph
+
+plot_lstm_step_graph()
+
+# %% [markdown]
+# Products are entry by entry. Two gradients come from outside: $\delta h$ (from the output and
+# step $t+1$) and $\delta m_{next}$ (from step $t+1$'s cell). A gate's pre-activation $\hat s_f
+# = s_f + p_f m_{t-1}$ has derivative 1 with respect to $s_f$, so $\delta \hat s_f = \delta s_f$.
+# Take the values in reverse order:
+#
+# 1. $h_t = o\, \tanh m_t$, two arrows in: $\delta o = \delta h \tanh m_t$ and
+#    $\delta(\tanh m_t) = \delta h\, o$.
+# 2. $o = \sigma(\hat s_o)$: $\delta s_o = \delta o\, o (1 - o) = \delta h \tanh m_t\, o(1-o)$.
+# 3. $m_t$ has three arrows out: to step $t+1$, to $\tanh m_t$, and the peephole into $\hat s_o
+#    = s_o + p_o m_t$. So $\delta m = \delta m_{next} + \delta h\, o (1 - \tanh^2 m_t) +
+#    \delta s_o\, p_o$. This needs $\delta s_o$, so $\delta s_o$ comes first.
+# 4. $m_t = f m_{t-1} + i g$: $\delta f = \delta m\, m_{t-1}$, $\delta i = \delta m\, g$,
+#    $\delta g = \delta m\, i$. Through the nonlinearities:
+#    $\delta s_f = \delta m\, m_{t-1} f (1-f)$, $\delta s_i = \delta m\, g\, i(1-i)$,
+#    $\delta s_g = \delta m\, i (1 - g^2)$.
+# 5. $m_{t-1}$ has three arrows out: into $m_t$ (times $f$) and the peepholes into $\hat s_f$
+#    and $\hat s_i$. So $\delta m_{t-1} = \delta m\, f + \delta s_f\, p_f + \delta s_i\, p_i$.
+# 6. Each peephole weight is used once per batch row: $\partial L/\partial p_f = \sum_{rows}
+#    \delta s_f\, m_{t-1}$, $\partial L/\partial p_i = \sum_{rows} \delta s_i\, m_{t-1}$,
+#    $\partial L/\partial p_o = \sum_{rows} \delta s_o\, m_t$.
+# 7. $s = x_t W + h_{t-1} U + b$ with $\delta s = [\delta s_f \mid \delta s_i \mid \delta s_o
+#    \mid \delta s_g]$ in the columns of `gate_slice`: $\delta x_t = \delta s\, W^\top$,
+#    $\delta h_{t-1} = \delta s\, U^\top$, $\partial L/\partial W = x_t^\top \delta s$,
+#    $\partial L/\partial U = h_{t-1}^\top \delta s$, $\partial L/\partial b = \sum_{rows}
+#    \delta s$.
+#
+# Without peepholes set $p_f = p_i = p_o = 0$: the terms in $p$ drop out and there are no
+# $p$-gradients. The check below runs these equations, as `LSTMCell.step_backward`, on a cell
+# *with* peepholes. The exercise at the end asks you to write them.
 
 # %% [markdown]
 # BPTT is then a reversed loop over the step caches: add the output gradient $\partial L/\partial
@@ -200,25 +230,32 @@ plot_recall_curves(results, DELAY, chance=0.25)
 
 # %% [markdown]
 # ### Write it yourself: one LSTM step backward
-# **Task.** The forward step (`LSTMCell.step_forward`, no peepholes) splits
-# $s = x W + h_{t-1} U + b$ into the slices $f, i, o, g$ and computes
-# $f, i, o = \mathrm{sigm}(s_f), \mathrm{sigm}(s_i), \mathrm{sigm}(s_o)$, $g = \tanh(s_g)$,
-# $m_t = f \odot m_{t-1} + i \odot g$, $h_t = o \odot \tanh(m_t)$. Given $dh = \partial L/\partial h_t$
+# **Task.** Write the backward step derived above, peepholes included. `step_forward` splits
+# $s = x W + h_{t-1} U + b$ into the slices $f, i, o, g$. When `cell.peepholes` is True it adds
+# $p_f m_{t-1}$, $p_i m_{t-1}$ and $p_o m_t$ to $s_f, s_i, s_o$. Given $dh = \partial L/\partial h_t$
 # and $dm_{next} = \partial L/\partial m_t$ (what step $t+1$ sends back into this cell), return
 #
-# - $dm = dm_{next} + dh \odot o \odot (1 - \tanh^2 m_t)$
-# - $ds_o = dh \odot \tanh(m_t) \odot o(1-o)$, $ds_f = dm \odot m_{t-1} \odot f(1-f)$,
-#   $ds_i = dm \odot g \odot i(1-i)$, $ds_g = dm \odot i \odot (1-g^2)$
-# - $dm_{t-1} = dm \odot f$, $dh_{t-1} = ds\, U^\top$, $dx = ds\, W^\top$
-# - $dW = x^\top ds$, $dU = h_{t-1}^\top ds$, $db = \sum_{rows} ds$
+# - $ds_o = dh \odot \tanh(m_t) \odot o(1-o)$
+# - $dm = dm_{next} + dh \odot o \odot (1 - \tanh^2 m_t) + ds_o \odot p_o$
+# - $ds_f = dm \odot m_{t-1} \odot f(1-f)$, $ds_i = dm \odot g \odot i(1-i)$,
+#   $ds_g = dm \odot i \odot (1-g^2)$
+# - $dm_{t-1} = dm \odot f + ds_f \odot p_f + ds_i \odot p_i$, $dh_{t-1} = ds\, U^\top$,
+#   $dx = ds\, W^\top$
+# - $dW = x^\top ds$, $dU = h_{t-1}^\top ds$, $db = \sum_{rows} ds$, and with peepholes
+#   $dp_f = \sum_{rows} ds_f \odot m_{t-1}$, $dp_i = \sum_{rows} ds_i \odot m_{t-1}$,
+#   $dp_o = \sum_{rows} ds_o \odot m_t$
+#
+# Without peepholes the $p$ terms are 0 and there are no $p$-gradients. The checker's first
+# cases have no peepholes; the last ones have.
 #
 # **Signature and shapes.** `my_lstm_step_backward(cell, dstate, cache) -> (dx, dstate_prev, grads)`,
 # the method `LSTMCell.step_backward(self, dstate, cache)` with the cell for `self`.
-# `cell.params`: `W` `(D, 4H)`, `U` `(H, 4H)`, `b` `(4H,)`; `gate_slice("f", H)` gives a gate's
-# columns. `dstate = LSTMState(dh, dm_next)`, each `(B, H)`;
-# `cache = (x, h_prev, m_prev, f, i, o, g, m, tanh_m)` with `x` `(B, D)` and the rest `(B, H)`.
-# Return `dx` `(B, D)`, `LSTMState(dh_prev, dm_prev)` and `{"W", "U", "b"}` of the parameters' shapes.
-# The checker also tells you in which gate's slice the worst error sits.
+# `cell.params`: `W` `(D, 4H)`, `U` `(H, 4H)`, `b` `(4H,)`, and with peepholes `p_f`, `p_i`,
+# `p_o` `(H,)`; `gate_slice("f", H)` gives a gate's columns. `dstate = LSTMState(dh, dm_next)`,
+# each `(B, H)`; `cache = (x, h_prev, m_prev, f, i, o, g, m, tanh_m)` with `x` `(B, D)` and the
+# rest `(B, H)`. Return `dx` `(B, D)`, `LSTMState(dh_prev, dm_prev)` and the gradients of
+# `cell.params`, same keys and shapes. The checker also tells you in which gate's slice the worst
+# error sits.
 
 # %%
 from hrl_from_scratch.exercises import check_lstm_step_backward
@@ -233,6 +270,12 @@ def my_lstm_step_backward(cell, dstate, cache):
 check_lstm_step_backward(my_lstm_step_backward)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.rnn.lstm.LSTMCell.step_backward`
-# (`inspect.getsource(LSTMCell.step_backward)`), which the BPTT loop of `rnn/sequence.py` calls
-# once per step, in reverse.
+# ### Solution
+# Try the exercise first. The library's answer is `LSTMCell.step_backward`. The BPTT loop of
+# `rnn/sequence.py` calls it once per step, in reverse. Open it below, line by line the
+# derivation above.
+
+# %%
+from hrl_from_scratch.viz.source import show_solution
+
+show_solution("lstm_step_backward")

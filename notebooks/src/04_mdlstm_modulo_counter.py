@@ -71,12 +71,25 @@ print("fast mode (HRL_FAST=1): the trained counters are loaded" if FAST else "fu
 show_source(MDLSTMCell.recurrent_step_forward)
 
 # %% [markdown]
-# Its backward step. The $1/N$ appears twice: in the gradient of each forget gate,
-# $\delta s_{f_k} = \delta m \frac{1}{N} m_k f_k (1 - f_k)$, and in the cell gradient passed to
-# each predecessor, $\delta m_k = \delta m \frac{1}{N} f_k$.
-
-# %%
-show_source(MDLSTMCell.recurrent_step_backward)
+# Its backward step, derived as for the LSTM of lesson 03 (products entry by entry,
+# $\delta u = \partial L/\partial u$). Two gradients arrive: $\delta h$, and $\delta m_{in}$ from
+# the cells that read this one.
+#
+# 1. $h = o \tanh m$: $\delta s_o = \delta h \tanh(m)\, o(1-o)$, and $m$ gets
+#    $\delta m = \delta m_{in} + \delta h\, o (1 - \tanh^2 m)$ (this cell has no peepholes).
+# 2. $m = i g + \frac{1}{N} \sum_k f_k m_k$: $\delta s_i = \delta m\, g\, i(1-i)$,
+#    $\delta s_g = \delta m\, i (1 - g^2)$, and for every dimension $k$ (up, left and, here,
+#    time) its own forget gate, $\delta s_{f_k} = \delta m \frac{1}{N} m_k f_k (1 - f_k)$.
+# 3. Predecessor $k$ reaches $m$ through $\frac{1}{N} f_k m_k$ and $s$ through $h_k U_k$:
+#    $\delta m_k = \delta m \frac{1}{N} f_k$ and $\delta h_k = \delta s\, U_k^\top$, with
+#    $\delta s$ the slices $\delta s_{f_k} \mid \delta s_i \mid \delta s_o \mid \delta s_g$ in the
+#    cell's column order.
+# 4. $s = x W + \sum_k h_k U_k + b$: $\delta x = \delta s\, W^\top$,
+#    $\partial L/\partial W = x^\top \delta s$, $\partial L/\partial U_k = h_k^\top \delta s$,
+#    $\partial L/\partial b = \sum_{rows} \delta s$.
+#
+# The $1/N$ appears twice, in $\delta s_{f_k}$ and in $\delta m_k$. A predecessor that does not
+# exist (off the grid) passes nothing back. You write this step in the exercise at the end.
 
 # %% [markdown]
 # The sweep as a reader would write it: for each sublayer, visit the cells row by row from its
@@ -243,6 +256,12 @@ def my_mdlstm_step_backward(cell, dstate, cache):
 check_mdlstm_direction_backward(my_mdlstm_step_backward)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.rnn.mdlstm_cell.MDLSTMCell.step_backward`, which calls
+# ### Solution
+# Try the exercise first. The library's answer is `MDLSTMCell.step_backward`. It calls
 # `recurrent_step_backward` for everything but $W$, $b$ and $dx$. `MDLSTM2D.backward` runs the
-# same step over the anti-diagonals of the sweep in reverse.
+# same step over the anti-diagonals of the sweep in reverse. Open both below.
+
+# %%
+from hrl_from_scratch.viz.source import show_solution
+
+show_solution("mdlstm_step_backward")

@@ -41,7 +41,7 @@ from hrl_from_scratch.pretrained import load
 from hrl_from_scratch.rnn import m3lstm_cases  # noqa: F401  (registers the cases)
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3State
 from hrl_from_scratch.rnn.m3lstm_step import cell_update, selectors
-from hrl_from_scratch.rnn.slope import SlopeSchedule, straight_through_backward
+from hrl_from_scratch.rnn.slope import SlopeSchedule
 from hrl_from_scratch.tasks import boundary_toy
 from hrl_from_scratch.tasks.boundary_switch_off import loss_and_backward, switch_off_view
 from hrl_from_scratch.viz.m3lstm_figures import (
@@ -72,11 +72,18 @@ print(model)
 # %% [markdown]
 # ## The code: Eq. (7) as one product
 # The selectors are the three weights of the product form. With binary $z$ exactly one of them
-# is 1. The cell update is the product form itself:
+# is 1:
 
 # %%
 show_source(selectors)
-show_source(cell_update)
+
+# %% [markdown]
+# The cell update is the product form itself,
+# $m_t = z_F (i g) + z_U (f m_{t-1} + i g) + z_C m_{t-1}$. Check it against Eq. (7) at the
+# corners. FLUSH, $z^l_{t-1} = 1$: $z_F = 1$ and $z_U = z_C = 0$, so $m_t = i g$. UPDATE,
+# $z^l_{t-1} = 0, z^{l-1}_t = 1$: $z_U = 1$, so $m_t = f m_{t-1} + i g$. COPY, both 0: $z_C = 1$,
+# so $m_t = m_{t-1}$. You write `cell_update` in the exercise at the end; its code is shown
+# after it.
 
 # %% [markdown]
 # ## The three operations, drawn as in Figs. 17-19
@@ -148,8 +155,16 @@ for name in names:
 # estimator's bias then shrinks, while the window that passes gradient narrows. The forward
 # decision $\tilde z > 0.5$ is $s_z > 0$ whatever $a$ is: the slope changes only the gradient.
 
+# %% [markdown]
+# The backward, derived. Inside the window $|s_z| < 1/a$ the hard sigmoid is the line $(a s_z +
+# 1)/2$; outside it is flat at 0 or 1. So $\partial \tilde z / \partial s_z = \frac{a}{2}$ inside
+# and 0 outside (the kinks at $\pm 1/a$ excluded). The step $z = 1[\tilde z > 0.5]$ has derivative
+# 0 wherever it has one. Straight-through uses $\partial z / \partial \tilde z = 1$ in its place.
+# The chain rule then gives $\frac{\partial L}{\partial s_z} = \frac{\partial L}{\partial z}
+# \cdot 1 \cdot \frac{a}{2}$ inside the window and 0 outside. In soft gating $z = \tilde z$, and
+# the same line is the exact derivative. You write this backward in the exercise at the end.
+
 # %%
-show_source(straight_through_backward)
 sched = SlopeSchedule(a_max=5.0, rate=0.04)
 assert sched(0) == 1.0 and sched(100) == 5.0 and np.isclose(sched(50), 3.0)
 plot_straight_through(np.linspace(-2, 2, 401), (1.0, 2.5, 5.0))
@@ -363,9 +378,16 @@ def my_straight_through_backward(dz, s_z, slope):
 check_straight_through_backward(my_straight_through_backward)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.rnn.slope.straight_through_backward` (with
-# `core.functional.hard_sigmoid_deriv`).
-#
+# ### Solution
+# Try the exercise first. The library's answer is `rnn.slope.straight_through_backward`, with
+# `core.functional.hard_sigmoid_deriv`. Open it below.
+
+# %%
+from hrl_from_scratch.viz.source import show_solution
+
+show_solution("straight_through_backward")
+
+# %% [markdown]
 # ### Write it yourself: the product-form cell update
 # **Task.** Eq. (7) as one product. With the selectors $z_F = z^l_{t-1}$,
 # $z_U = (1 - z^l_{t-1}) z^{l-1}_t$, $z_C = (1 - z^l_{t-1})(1 - z^{l-1}_t)$ (FLUSH, UPDATE, COPY;
@@ -386,6 +408,10 @@ def my_cell_update(f, i, g, m_prev, zF, zU, zC):
 check_cell_update(my_cell_update)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.rnn.m3lstm_step.cell_update`; `m3lstm_step.selectors` makes
-# $z_F, z_U, z_C$ and `layer_step_forward` composes Eqs. (10), (9), (7) and (8) into the step of
-# Eq. (6).
+# ### Solution
+# Try the exercise first. The library's answer is `rnn.m3lstm_step.cell_update`.
+# `m3lstm_step.selectors` makes $z_F, z_U, z_C$, and `layer_step_forward` composes Eqs. (10),
+# (9), (7) and (8) into the step of Eq. (6). Open it below.
+
+# %%
+show_solution("cell_update")

@@ -115,12 +115,20 @@ fig
 show_source(Trainer.update)
 
 # %% [markdown]
-# Lines 13-14: the targets in reverse. The literal one-step max-Q backup, and the default's
-# $\lambda$-return:
+# Lines 13-14: the targets in reverse. The literal one-step max-Q backup:
 
 # %%
 show_source(targets.max_q_targets)
-show_source(targets.lambda_returns)
+
+# %% [markdown]
+# The default's $\lambda$-return, with GAE (Schulman et al. 2016). The one-step error is
+# $\delta_t = r_t + \gamma (1 - term_t) V_{t+1} - V_t$. The advantage is its discounted sum up to
+# the end of the episode, $A_t = \sum_{l \ge 0} (\gamma \lambda)^l \delta_{t+l}$. Split off the
+# first term: $A_t = \delta_t + \gamma\lambda \sum_{l \ge 0} (\gamma\lambda)^l \delta_{t+1+l} =
+# \delta_t + \gamma \lambda A_{t+1}$. So one loop from the last step down computes all of them,
+# with $A_T = 0$, and $(1 - end_t)$ stops the sum at an episode's end:
+# $A_t = \delta_t + \gamma\lambda (1 - end_t) A_{t+1}$. The critic's target is $y_t = A_t + V_t$.
+# You write it in the exercise at the end; its code is shown after it.
 
 # %% [markdown]
 # Lines 15-17: the three errors as losses, each with its gradient:
@@ -305,7 +313,8 @@ print("scripted steps on Table 2's layout:", scripted_steps([TABLE2_LAYOUT]))
 # %% [markdown]
 # ### Write it yourself: the dueling head's backward
 # **Task.** Eq. (12) with the mean advantage subtracted: $V = h\, w_V + b_V$,
-# $A = h\, W_A + b_A$, $Q = V + (A - \mathrm{mean}_a A)$. Given $dQ$, return
+# $A = h\, W_A + b_A$, $Q = V + (A - \mathrm{mean}_a A)$. Given $dQ$, return (lesson 00 derives
+# each term)
 # $dV = \sum_a dQ$, $dA = dQ - \mathrm{mean}_a\, dQ$, $dw_V = h^\top dV$, $db_V = \sum_{rows} dV$,
 # $dW_A = h^\top dA$, $db_A = \sum_{rows} dA$, and $dh = dV\, w_V^\top + dA\, W_A^\top$.
 #
@@ -326,8 +335,16 @@ def my_dueling_head_backward(head, dQ, cache):
 check_dueling_head_backward(my_dueling_head_backward)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.core.layers.DuelingHead.backward`.
-#
+# ### Solution
+# Try the exercise first. The library's answer is `core.layers.DuelingHead.backward`. Open it
+# below.
+
+# %%
+from hrl_from_scratch.viz.source import show_solution
+
+show_solution("dueling_head_backward")
+
+# %% [markdown]
 # ### Write it yourself: the GAE targets
 # **Task.** In reverse over each track: $\delta_t = r_t + \gamma (1 - term_t) V_{t+1} - V_t$,
 # $A_t = \delta_t + \gamma \lambda (1 - end_t) A_{t+1}$ with $A_T = 0$, and the critic's target
@@ -348,5 +365,9 @@ def my_lambda_returns(r, V, term, end, mask, gamma, lam):
 check_gae(my_lambda_returns)
 
 # %% [markdown]
-# **Solution.** `hrl_from_scratch.agents.targets.lambda_returns`, which the actor-critic update
-# calls for the critic's targets.
+# ### Solution
+# Try the exercise first. The library's answer is `agents.targets.lambda_returns`. The
+# actor-critic update calls it for the critic's targets. Open it below.
+
+# %%
+show_solution("lambda_returns")

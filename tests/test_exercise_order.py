@@ -85,7 +85,8 @@ def displayed(path_name, cell, namespaces):
             try:
                 obj = eval(expr, dict(ns))
             except Exception as e:   # every display must be resolvable, or it goes unchecked
-                raise AssertionError(f"{path_name}: cannot resolve show_source({expr}): {e}")
+                raise AssertionError(f"{path_name}: cannot resolve show_source({expr}): "
+                                     f"{e}") from e
             shown.append((f"{path_name} show_source({expr})", source_text(obj), (obj,), ()))
     return shown + [(f"{path_name} show_solution", "", (), tuple(solutions))]
 

@@ -49,7 +49,7 @@ from hrl_from_scratch.rbm.cd import cd_gradient, statistics
 from hrl_from_scratch.rbm.rbm import RBM
 
 EXERCISE = "cd_gradient"
-SOLUTION = (statistics, cd_gradient)   # the library's code that solves it, shown after the exercise
+SOLUTION = (statistics, cd_gradient)   # shown after the exercise
 NAMES = ("grads['W']", "grads['a']", "grads['b']")
 _PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep
 

@@ -35,7 +35,7 @@ from hrl_from_scratch.exercises.report import Case, run
 from hrl_from_scratch.rnn.m3lstm_step import cell_update, selectors
 
 EXERCISE = "cell_update"
-SOLUTION = (cell_update,)   # the library's code that solves it, shown after the exercise
+SOLUTION = (cell_update,)   # shown after the exercise
 OPS = {"FLUSH": "zF", "UPDATE": "zU", "COPY": "zC"}
 OP_HINTS = {
     "FLUSH": "FLUSH (zF = 1) starts a new segment: m_t = i * g, nothing of m_{t-1} is kept.",

@@ -42,7 +42,7 @@ from hrl_from_scratch.exercises.report import (
 )
 
 EXERCISE = "dueling_head_backward"
-SOLUTION = (DuelingHead.backward,)   # the library's code that solves it, shown after the exercise
+SOLUTION = (DuelingHead.backward,)   # shown after the exercise
 NAMES = ("grads['b_V']", "grads['w_V']", "grads['b_A']", "grads['W_A']", "dh")
 
 

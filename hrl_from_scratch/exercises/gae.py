@@ -32,7 +32,7 @@ from hrl_from_scratch.agents.targets import lambda_returns
 from hrl_from_scratch.exercises.report import Case, join_hints, run
 
 EXERCISE = "lambda_returns"
-SOLUTION = (lambda_returns,)   # the library's code that solves it, shown after the exercise
+SOLUTION = (lambda_returns,)   # shown after the exercise
 
 
 def stub(r, V, term, end, mask, gamma, lam):

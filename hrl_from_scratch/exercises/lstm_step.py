@@ -57,7 +57,7 @@ from hrl_from_scratch.exercises.report import (
 from hrl_from_scratch.rnn.lstm import GATES, LSTMCell, LSTMState, gate_slice
 
 EXERCISE = "lstm_step_backward"
-SOLUTION = (LSTMCell.step_backward,)   # the library's code that solves it, shown after the exercise
+SOLUTION = (LSTMCell.step_backward,)   # shown after the exercise
 NAMES = ("grads['b']", "grads['W']", "grads['U']", "dx", "dstate_prev.h", "dstate_prev.m")
 
 

@@ -61,7 +61,7 @@ from hrl_from_scratch.rnn.lstm import LSTMState
 from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
 
 EXERCISE = "mdlstm_step_backward"
-SOLUTION = (MDLSTMCell.step_backward, MDLSTMCell.recurrent_step_backward)   # the library's code that solves it, shown after the exercise
+SOLUTION = (MDLSTMCell.step_backward, MDLSTMCell.recurrent_step_backward)
 
 
 def stub(cell, dstate, cache):

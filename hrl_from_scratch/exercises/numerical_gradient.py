@@ -37,7 +37,7 @@ BIG_EPS = 3e-2   # a second step, at which a central difference differs visibly 
 #                  derivative: a function that ignores its eps argument fails there
 
 EXERCISE = "numerical_grad"
-SOLUTION = (numerical_grad,)   # the library's code that solves it, shown after the exercise
+SOLUTION = (numerical_grad,)   # shown after the exercise
 
 
 def stub(f, x, eps=1e-6):

@@ -36,7 +36,7 @@ from hrl_from_scratch.exercises.report import (
 from hrl_from_scratch.rnn.slope import straight_through_backward
 
 EXERCISE = "straight_through_backward"
-SOLUTION = (straight_through_backward, hard_sigmoid_deriv)   # the library's code that solves it, shown after the exercise
+SOLUTION = (straight_through_backward, hard_sigmoid_deriv)
 
 
 def stub(dz, s_z, slope):

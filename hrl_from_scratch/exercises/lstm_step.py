@@ -62,7 +62,8 @@ NAMES = ("grads['b']", "grads['W']", "grads['U']", "dx", "dstate_prev.h", "dstat
 
 
 def stub(cell, dstate, cache):
-    """(LSTMState(dh, dm_next), cache) -> (dx, LSTMState(dh_prev, dm_prev), {"W", "U", "b"})."""
+    """(LSTMState(dh, dm_next), cache) -> (dx, LSTMState(dh_prev, dm_prev), grads): grads
+    {"W", "U", "b"}, and "p_f", "p_i", "p_o" when cell.peepholes."""
     raise NotImplementedError("write lstm_step_backward")
 
 

@@ -263,7 +263,8 @@ from hrl_from_scratch.rnn.lstm import LSTMState, gate_slice
 
 
 def my_lstm_step_backward(cell, dstate, cache):
-    """(LSTMState(dh, dm_next), cache) -> (dx, LSTMState(dh_prev, dm_prev), {"W", "U", "b"})."""
+    """(LSTMState(dh, dm_next), cache) -> (dx, LSTMState(dh_prev, dm_prev), grads): grads
+    {"W", "U", "b"}, and "p_f", "p_i", "p_o" when cell.peepholes."""
     raise NotImplementedError("write my_lstm_step_backward")
 
 

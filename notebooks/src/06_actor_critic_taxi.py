@@ -127,8 +127,9 @@ show_source(targets.max_q_targets)
 # first term: $A_t = \delta_t + \gamma\lambda \sum_{l \ge 0} (\gamma\lambda)^l \delta_{t+1+l} =
 # \delta_t + \gamma \lambda A_{t+1}$. So one loop from the last step down computes all of them,
 # with $A_T = 0$, and $(1 - end_t)$ stops the sum at an episode's end:
-# $A_t = \delta_t + \gamma\lambda (1 - end_t) A_{t+1}$. The critic's target is $y_t = A_t + V_t$.
-# You write it in the exercise at the end; its code is shown after it.
+# $A_t = \delta_t + \gamma\lambda (1 - end_t) A_{t+1}$. The critic's target is $y_t = A_t + V_t$;
+# both are 0 where a track has already finished (`mask` False). You write it in the exercise at
+# the end; its code is shown after it.
 
 # %% [markdown]
 # Lines 15-17: the three errors as losses, each with its gradient:

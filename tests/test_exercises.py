@@ -176,6 +176,23 @@ def test_each_cd_mistake_gets_its_own_hint():
     assert len(set(hints.values())) == 4
 
 
+def test_draws_of_ones_own_that_are_the_librarys_are_not_blamed():
+    """rng.random(p.shape) < p is exactly rbm.sample_h's draw: with the means mistake on top,
+    the hint names the means, not the draws."""
+    def fn(rbm, v0, k, rng):
+        v = v0
+        for _ in range(k):
+            h = (rng.random((v.shape[0], rbm.n_hidden)) < rbm.p_h_given_v(v)).astype(float)
+            v = rbm.sample_v(h, rng)
+        p0, pk = rbm.p_h_given_v(v0), rbm.p_h_given_v(v)
+        return {"W": np.outer(v0.mean(0), p0.mean(0)) - np.outer(v.mean(0), pk.mean(0)),
+                "a": (v0 - v).mean(0), "b": (p0 - pk).mean(0)}
+
+    report = cd_gradient.check_cd_gradient(fn)
+    expect_failure(report, "grads['W']", "outer product of the means")
+    assert "rng.random" not in report.hint
+
+
 # ---------------------------------------------------------------- 03: LSTM step
 
 def _lstm(variant):

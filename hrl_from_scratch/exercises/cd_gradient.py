@@ -175,11 +175,6 @@ def diagnose(case, mismatch, got, args):
     if v0.shape[0] > 1 and np.allclose(mismatch.got, v0.shape[0] * mismatch.want, rtol=1e-9,
                                        atol=1e-12):
         return "Average over the batch: divide the sums by B (or use .mean(axis=0))."
-    own = sorted(set(args[3].own_draws))
-    if own:
-        return (f"Your function draws from rng itself (rng.{', rng.'.join(own)}): draw only "
-                "through h, _ = rbm.sample_h(v, rng) and v = rbm.sample_v(h, rng), so that your "
-                "chain is the library's draw for draw and the two can be compared.")
     if not any(np.any(g) for g in got.values() if g is not None):
         return "Every gradient is zero: the chain never moved (v must be updated in the loop)."
     for hint, wrong in mistakes(rbm, v0, k, lambda: case.make()[3]):
@@ -191,6 +186,11 @@ def diagnose(case, mismatch, got, args):
             if np.allclose(mismatch.got, other, rtol=1e-9, atol=1e-12)]
     if len(same) == 1:
         return f"Your chain runs {same[0]} Gibbs steps instead of k = {k}."
+    own = sorted(set(args[3].own_draws))   # last: draws of one's own can also be the library's
+    if own:
+        return (f"Your function draws from rng itself (rng.{', rng.'.join(own)}): draw only "
+                "through h, _ = rbm.sample_h(v, rng) and v = rbm.sample_v(h, rng), so that your "
+                "chain is the library's draw for draw and the two can be compared.")
     return ""
 
 

@@ -172,6 +172,35 @@ def test_a_checkpoint_with_a_bad_config_is_refused_on_resume(tmp_path, capsys):
     assert "--resume" in line and "checkpoint_every" in line and str(ck) in line
 
 
+# ------------------------------------------------------------------ memory
+@pytest.mark.parametrize("argv", [
+    ["--hidden", "512,512", "--agents", "1024", "--length", "200"],
+    ["--set", "num_agents=1000", "--set", "hidden_sizes=[512,512]", "--length", "200"],
+    ["--hidden", "2,2", "--agents", "4", "--max-memory", "1M"]])
+def test_train_above_the_limit_exits_2_at_once_with_the_estimate(argv, tmp_path, capsys,
+                                                                 no_work):
+    t0 = time.perf_counter()
+    assert main(["train", "--out", str(tmp_path / "run"), *argv]) == 2
+    assert time.perf_counter() - t0 < 1.0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "memory" in err[0] and "iB" in err[0], err
+    assert not (tmp_path / "run").exists()
+
+
+def test_evaluate_above_the_limit_exits_2(capsys, no_work):
+    assert main(["evaluate", "taxi_agent", "--episodes", "100000", "--length", "200",
+                 "--max-memory", "1G"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "evaluating 100000 episodes" in err[0], err
+
+
+def test_max_memory_is_checked(tmp_path, capsys, no_work):
+    for bad in ("lots", "0", "-5G", "nan", "10Q"):
+        assert main(["train", "--out", str(tmp_path), f"--max-memory={bad}"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--max-memory" in err[0] and repr(bad) in err[0]
+
+
 # ------------------------------------------------------------------ non-finite weights
 def test_a_checkpoint_with_a_nan_weight_is_refused_naming_the_file(tmp_path, capsys):
     out = _trained(tmp_path)

@@ -1,7 +1,6 @@
-"""The memory estimate is close to what a run allocates (tracemalloc's traced peak), and the CLI
-refuses a run above the limit at once, naming the estimate."""
+"""The memory estimate is close to what a run allocates (tracemalloc's traced peak); the CLI's
+refusals are in test_cli_reliability.py."""
 
-import time
 import tracemalloc
 
 import pytest
@@ -11,7 +10,6 @@ from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent
 from hrl_from_scratch.agents.trainer import Trainer
-from hrl_from_scratch.cli import main
 
 
 def _traced(fn):
@@ -37,35 +35,3 @@ def test_estimate_is_within_a_small_factor_of_the_traced_peak(changes, length):
     peak = _traced(lambda: evaluate_agent(tr.agent, tr.predictor, config, length, 260, 1))
     est = memory.evaluate_bytes(config, length, 260) - memory.BASE_BYTES
     assert 0.9 <= est / peak <= 2.5, (est, peak)
-
-
-@pytest.mark.parametrize("argv", [
-    ["--hidden", "512,512", "--agents", "1024", "--length", "200"],
-    ["--set", "num_agents=1000", "--set", "hidden_sizes=[512,512]", "--length", "200"],
-    ["--hidden", "2,2", "--agents", "4", "--max-memory", "1M"]])
-def test_train_above_the_limit_exits_2_at_once_with_the_estimate(argv, tmp_path, capsys,
-                                                                 monkeypatch):
-    monkeypatch.setattr(Trainer, "train", lambda *a, **k: pytest.fail("training started"))
-    t0 = time.perf_counter()
-    assert main(["train", "--out", str(tmp_path / "run"), *argv]) == 2
-    assert time.perf_counter() - t0 < 1.0
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "memory" in err[0] and "iB" in err[0], err
-    assert not (tmp_path / "run").exists()
-
-
-def test_evaluate_above_the_limit_exits_2(capsys, monkeypatch):
-    monkeypatch.setattr("hrl_from_scratch.agents.evaluate.evaluate_agent",
-                        lambda *a, **k: pytest.fail("evaluation started"))
-    assert main(["evaluate", "taxi_agent", "--episodes", "100000", "--length", "200",
-                 "--max-memory", "1G"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "evaluating 100000 episodes" in err[0], err
-
-
-def test_max_memory_is_checked(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(Trainer, "train", lambda *a, **k: pytest.fail("training started"))
-    for bad in ("lots", "0", "-5G", "nan", "10Q"):
-        assert main(["train", "--out", str(tmp_path), f"--max-memory={bad}"]) == 2
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "--max-memory" in err[0] and repr(bad) in err[0]

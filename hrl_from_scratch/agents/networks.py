@@ -124,13 +124,13 @@ class LSTMBase:
 
 def make_base(config, input_size, rng, reference=False):
     """The config's recurrent base: the fast twins by default, the references with
-    reference=True (`hrl-from-scratch train --reference`); the two agree within 1e-12."""
+    reference=True (`hrl-from-scratch train --reference`); the two agree within 1e-12. Each
+    base is given only the arguments it takes."""
     if config.arch == "lstm":
         return LSTMBase(input_size, config.hidden_sizes, rng, peepholes=config.peepholes,
                         reference=reference)
     return M3Base(input_size, config.hidden_sizes, rng, gating=config.gating, slope=config.slope,
-                  peepholes=config.peepholes, z_bias=config.z_bias,
-                  top_indicator=config.top_indicator, reference=reference)
+                  peepholes=config.peepholes, z_bias=config.z_bias, reference=reference)
 
 
 class CompositionalCritic:

@@ -245,13 +245,32 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+BENCH_ELSEWHERE = ("the benchmarks are not part of the installed package; they live in "
+                   "the repository's benchmarks/ folder: run this command from a git checkout "
+                   "(pip install -e \".[bench]\")")
+
+
+def _benchmarks_folder():
+    """The repository's benchmarks/ folder (beside the package in a checkout, or in the current
+    folder), put on sys.path so that `import benchmarks` finds it; None if there is none."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    for root in (here, os.getcwd()):
+        if os.path.isfile(os.path.join(root, "benchmarks", "run.py")):
+            if root not in sys.path:
+                sys.path.insert(0, root)
+            return os.path.join(root, "benchmarks")
+    return None
+
+
 def cmd_bench(args):
     if not 1 <= args.threads <= 256:
         return _fail(f"--threads: expected an integer from 1 to 256, got {args.threads}")
     folder = os.path.dirname(os.path.abspath(args.out)) if args.out is not None else None
     if folder is not None and not (os.path.isdir(folder) and os.access(folder, os.W_OK)):
         return _fail(f"--out: expected a file in an existing, writable folder, got {args.out!r}")
-    from hrl_from_scratch.bench.run import run_bench
+    if _benchmarks_folder() is None:
+        return _fail(BENCH_ELSEWHERE)
+    from benchmarks.run import run_bench
 
     text = run_bench(quick=args.quick, threads=args.threads,
                      log=lambda msg: print(f"bench: {msg}", file=sys.stderr, flush=True))
@@ -329,7 +348,9 @@ def build_parser():
 def _pin_bench_threads(argv):
     """`bench --threads N`: set the BLAS thread count now, because building the parser imports
     NumPy (through the presets) and BLAS reads the count once, at NumPy's first import."""
-    from hrl_from_scratch.bench.timing import pin_numpy_threads
+    if _benchmarks_folder() is None:
+        return
+    from benchmarks.timing import pin_numpy_threads
 
     peek = argparse.ArgumentParser(add_help=False)
     peek.add_argument("--threads", default="1")

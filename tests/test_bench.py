@@ -8,8 +8,8 @@ same function as our networks.
 import numpy as np
 import pytest
 
-from hrl_from_scratch.bench import against, recurrent, run, throughput, timing
-from hrl_from_scratch.bench.recurrent import Size
+from benchmarks import against, recurrent, run, throughput, timing
+from benchmarks.recurrent import Size
 from hrl_from_scratch.cli import main
 
 TINY = {"lstm": (Size("tiny", 3, 2, 4),), "m3lstm": (Size("tiny", 3, 2, 4),),
@@ -110,3 +110,22 @@ def test_cli_bench_threads_reach_blas_before_numpy_is_imported():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "3"
+
+
+def test_cli_bench_outside_a_checkout_says_where_the_benchmarks_are(monkeypatch, capsys):
+    """Installed without the repository (no benchmarks/ beside the package or in the current
+    folder), `bench` prints one line naming the folder and exits 2."""
+    from hrl_from_scratch import cli
+
+    monkeypatch.setattr(cli, "_benchmarks_folder", lambda: None)
+    assert main(["bench", "--quick"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "benchmarks/" in err
+
+
+def test_the_benchmarks_folder_is_found_beside_the_package():
+    from pathlib import Path
+
+    from hrl_from_scratch import cli
+
+    assert Path(cli._benchmarks_folder()) == Path(run.__file__).parent

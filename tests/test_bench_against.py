@@ -10,15 +10,19 @@ from hrl_from_scratch.agents.actor_critic import gradients, predictor_step
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.rollout import collect
-from hrl_from_scratch.bench.against import pseudo_likelihood
+from benchmarks.against import pseudo_likelihood
 from hrl_from_scratch.envs.taxi_rules import sample_layout
 
 
-def test_torch_twin_has_the_libraries_gradients():
+@pytest.mark.parametrize("z_penalty", [0.0, 0.5])
+def test_torch_twin_has_the_libraries_gradients(z_penalty):
+    """The default recipe (peepholes, the telescoping segment critic, the indicators' cost),
+    with the intrinsic reward on and the cost large enough to matter."""
     torch = pytest.importorskip("torch")
-    from hrl_from_scratch.bench.torch_agent import TorchAgent
+    from benchmarks.torch_agent import TorchAgent
 
-    config = Config.preset("default", num_agents=6, hidden_sizes=(4, 3), intrinsic_c=0.05)
+    config = Config.preset("default", num_agents=6, hidden_sizes=(4, 3), intrinsic_c=0.05,
+                           z_penalty=z_penalty)
     twin = TorchAgent(config, Schedule.fixed(7), seed=3)
     agent, predictor = twin.trainer.agent, twin.trainer.predictor
     rng = np.random.default_rng(5)
@@ -36,6 +40,21 @@ def test_torch_twin_has_the_libraries_gradients():
         for k in grads:
             np.testing.assert_allclose(params[k].grad.numpy(), grads[k], rtol=0, atol=1e-12)
     assert torch.get_num_threads() >= 1
+
+
+def test_torch_twin_runs_updates_of_the_default_recipe():
+    """TorchAgent.update on Config.preset("default") as the bench times it, the indicators'
+    cost switched on from the second update."""
+    pytest.importorskip("torch")
+    from benchmarks.torch_agent import TorchAgent
+
+    config = Config.preset("default", num_agents=4, hidden_sizes=(3, 2), z_penalty_start=4)
+    twin = TorchAgent(config, Schedule.fixed(6), seed=0)
+    for _ in range(2):
+        ro = twin.update()
+    assert twin.trainer.episodes == 8 and np.isfinite(ro["x"]).all()
+    with pytest.raises(ValueError, match="config"):
+        TorchAgent(Config.preset("dissertation"), Schedule.fixed(6))
 
 
 def test_pseudo_likelihood_is_the_exact_conditional():

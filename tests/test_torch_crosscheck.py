@@ -2,7 +2,7 @@
 
 The LSTM against torch.nn.LSTM with copied weights lives in tests/test_lstm_torch.py (forward and
 every gradient: W, U, b, x, h0, m0). Here: the soft M3LSTM and the MDLSTM sweep against their
-autograd twins in hrl_from_scratch/bench/torch_twins.py, the same weights in both, comparing the
+autograd twins in benchmarks/torch_twins.py, the same weights in both, comparing the
 forward outputs and the gradient of sum(out * R) with respect to every parameter, the input and
 the initial state. The discrete M3LSTM is compared too: torch's straight-through idiom
 z~ + (step(z~) - z~).detach() must give the same gradients as rnn/slope.py's rule.
@@ -11,7 +11,7 @@ z~ + (step(z~) - z~).detach() must give the same gradients as rnn/slope.py's rul
 import numpy as np
 import pytest
 
-from hrl_from_scratch.bench import torch_twins
+from benchmarks import torch_twins
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.rnn.lstm import LSTMState
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3Output, M3State

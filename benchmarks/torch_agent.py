@@ -21,9 +21,9 @@ import numpy as np
 from hrl_from_scratch.agents.actor_critic import predictor_inputs
 from hrl_from_scratch.agents.replay import decayed
 from hrl_from_scratch.agents.rollout import choose, make_input
-from hrl_from_scratch.agents.targets import lambda_returns, segment_returns
+from hrl_from_scratch.agents.targets import lambda_returns, telescoping_targets
 from hrl_from_scratch.agents.trainer import Trainer
-from hrl_from_scratch.bench.torch_twins import m3lstm_forward, to_torch
+from benchmarks.torch_twins import m3lstm_forward, to_torch
 from hrl_from_scratch.envs.taxi_rules import sample_layout
 from hrl_from_scratch.envs.vector import VectorTaxi
 
@@ -43,12 +43,13 @@ class TorchAgent:
 
     def __init__(self, config, schedule, seed=0):
         torch = _torch()
-        if (config.critic, config.critic_target, config.actor_loss, config.target_every,
-                config.z_penalty, config.arch) != ("compositional", "lambda_return",
-                                                   "policy_gradient", 1, 0.0, "m3lstm"):
-            raise ValueError("config: the twin implements the default recipe (compositional "
-                             "critic, lambda returns, policy gradient, no target network, "
-                             f"no z penalty, m3lstm), got {config!r}")
+        recipe = ("compositional", "lambda_return", "policy_gradient", 1, "m3lstm", "actor")
+        got = (config.critic, config.critic_target, config.actor_loss, config.target_every,
+               config.arch, config.action_choice)
+        if got != recipe:
+            raise ValueError(f"config: the twin implements the default recipe (critic, "
+                             f"critic_target, actor_loss, target_every, arch, action_choice) = "
+                             f"{recipe}, got {got}")
         self.trainer = Trainer(config, schedule, seed)     # layouts, rng, replay store, eps
         self.config, self.hidden = config, config.hidden_sizes
         self.p = to_torch(self.trainer.params)
@@ -102,9 +103,10 @@ class TorchAgent:
         ro["steps"], ro["delivered"] = info["elapsed"].copy(), ro["term"].any(axis=0)
         return ro
 
-    def losses(self, ro, eps_intrinsic=None):
+    def losses(self, ro, z_penalty=None):
         """The agent's and the predictor's losses over one rollout (dict of NumPy arrays), as
-        torch scalars with their graphs: (agent loss, predictor loss)."""
+        torch scalars with their graphs: (agent loss, predictor loss). z_penalty: the indicators'
+        L1 cost (config.z_penalty if None; Trainer.update passes 0 before z_penalty_start)."""
         torch, c = _torch(), self.config
         T, B = ro["actions"].shape
         mask = torch.from_numpy(ro["mask"].astype(float))
@@ -138,14 +140,16 @@ class TorchAgent:
         H = -(pi[:T] * logp[:T]).sum(-1)
         w = mask * torch.from_numpy(adv) / n
         l_a = -(w * logp[:T].gather(-1, a)[..., 0]).sum() - c.entropy_coef * (mask * H).sum() / n
-        # Eq. (13): each layer's V_l on the discounted reward inside its own segments
-        l_seg = 0.0
+        # Eq. (13): each layer's V_l on its telescoping part of y (targets.telescoping_targets)
         zs = z.detach().numpy()
-        for k in range(len(self.hidden)):
-            G = segment_returns(r_prime, (zs[..., k] > 0.5).astype(float), ro["end"],
-                                ro["mask"], c.gamma)
-            e = mask * (V_l[:-1, :, k] - torch.from_numpy(G))
-            l_seg = l_seg + c.value_coef * 0.5 * (e ** 2).sum() / n
+        parts = torch.from_numpy(telescoping_targets(r_prime, zs[:T] > 0.5, y_t, ro["end"],
+                                                     ro["mask"], c.gamma))
+        e = mask[..., None] * (V_l[:T] - parts)
+        l_seg = c.value_coef * 0.5 * (e ** 2).sum() / n
+        # the indicators' L1 cost: z_penalty * sum of every z over the valid steps / n
+        lam = c.z_penalty if z_penalty is None else z_penalty
+        if lam > 0:
+            l_seg = l_seg + lam * (mask[..., None] * z[:T]).sum() / n
         return l_c + l_a + l_seg, l_pred
 
     def update(self):
@@ -158,7 +162,7 @@ class TorchAgent:
         follow = tr.store.choose(layouts, decayed(c.replay_start, tr.episodes,
                                                   c.replay_decay_episodes), rng)
         ro = self.collect(layouts, eps, follow)
-        loss, l_pred = self.losses(ro)
+        loss, l_pred = self.losses(ro, c.z_penalty if tr.episodes >= c.z_penalty_start else 0.0)
         self.opt.zero_grad()
         self.opt_pred.zero_grad()
         (loss + l_pred).backward()

@@ -8,7 +8,7 @@ None before each call so that it does no accumulation work we skip. Sizes:
     large:        128 units, batch 32, T = 50; MDLSTM: 8 x 8 grid, 4 sublayers, T = MDLSTM_LARGE_T
 The M3LSTM has two layers of that many units (Fig. 23's stack) and the top layer's indicator.
 torch counterparts: torch.nn.LSTM (its fused CPU kernel) for the LSTM; for the M3LSTM and the
-MDLSTM the autograd twins of bench/torch_twins.py.
+MDLSTM the autograd twins of benchmarks/torch_twins.py.
 Work ours skips that the twins do: with the same input vector at every cell (the MDLSTM rows),
 x W is computed once per sublayer, not per cell; without a previous state (the first step, and
 so the whole large MDLSTM row, which has T = 1) the zero time predecessor's products are skipped.
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hrl_from_scratch.bench import torch_twins
+from benchmarks import torch_twins
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.rnn.lstm import LSTM
 from hrl_from_scratch.rnn.m3lstm import M3LSTM

@@ -1,6 +1,6 @@
 """Bench rows against what a user would pick instead, timed in turns in one run:
 
-    actor-critic update: Trainer.update against bench/torch_agent.TorchAgent.update (the same
+    actor-critic update: Trainer.update against benchmarks/torch_agent.TorchAgent.update (the same
         agent in torch with autograd), default preset, tracks of length 10, episodes per second;
     RBM fit: train_rbm against sklearn.neural_network.BernoulliRBM.fit on scikit-learn's digits
         (8 x 8 images binarised at half intensity, 1500 rows to train, 297 held out), the same
@@ -25,7 +25,7 @@ def actor_critic_pair(torch, preset=AC_PRESET, length=AC_LENGTH, seed=0):
     from hrl_from_scratch.agents.config import Config
     from hrl_from_scratch.agents.curriculum import Schedule
     from hrl_from_scratch.agents.trainer import Trainer
-    from hrl_from_scratch.bench.torch_agent import TorchAgent
+    from benchmarks.torch_agent import TorchAgent
 
     config = Config.preset(preset)
     ours = Trainer(config, Schedule.fixed(length), seed)

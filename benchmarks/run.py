@@ -5,8 +5,8 @@
 Table 1: forward + backward time per call (one batch of B sequences), median of repeats, ours and
 torch, in float64 and float32, and the ratio ours / torch (below 1: ours is faster).
 Table 2: throughput of the RBM, the environment and the actor-critic update.
-Table 3: against what a user would pick instead (bench/against.py): the actor-critic update beside
-its PyTorch twin (bench/torch_agent.py), episodes per second, and the RBM fit beside
+Table 3: against what a user would pick instead (benchmarks/against.py): the actor-critic update beside
+its PyTorch twin (benchmarks/torch_agent.py), episodes per second, and the RBM fit beside
 scikit-learn's BernoulliRBM, time and held-out pseudo-likelihood.
 The header states the machine, the library versions and both thread counts, because timings
 mean little without them.
@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from hrl_from_scratch.bench import against, recurrent, throughput
-from hrl_from_scratch.bench.timing import (
+from benchmarks import against, recurrent, throughput
+from benchmarks.timing import (
     import_torch,
     median_time,
     median_times_interleaved,
@@ -132,7 +132,7 @@ def against_rows(torch, quick, log):
                                                       warmup, budget)
         rows.append((what, f"{B / t:,.1f} episodes/s", f"{B / t_torch:,.1f} episodes/s",
                      f"{(B / t) / (B / t_torch):.2f}x the episodes/s", runs, "-",
-                     "bench/torch_agent.py (torch autograd)"))
+                     "benchmarks/torch_agent.py (torch autograd)"))
     log("RBM fit vs sklearn BernoulliRBM")
     ours, theirs, score = against.rbm_fit_pair()
     s = against.RBM_SETTINGS

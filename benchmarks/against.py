@@ -22,10 +22,10 @@ RBM_TRAIN_ROWS = 1500
 
 def actor_critic_pair(torch, preset=AC_PRESET, length=AC_LENGTH, seed=0):
     """(ours, theirs, episodes per call): two zero-argument callables, one update each."""
+    from benchmarks.torch_agent import TorchAgent
     from hrl_from_scratch.agents.config import Config
     from hrl_from_scratch.agents.curriculum import Schedule
     from hrl_from_scratch.agents.trainer import Trainer
-    from benchmarks.torch_agent import TorchAgent
 
     config = Config.preset(preset)
     ours = Trainer(config, Schedule.fixed(length), seed)

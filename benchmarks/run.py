@@ -5,9 +5,9 @@
 Table 1: forward + backward time per call (one batch of B sequences), median of repeats, ours and
 torch, in float64 and float32, and the ratio ours / torch (below 1: ours is faster).
 Table 2: throughput of the RBM, the environment and the actor-critic update.
-Table 3: against what a user would pick instead (benchmarks/against.py): the actor-critic update beside
-its PyTorch twin (benchmarks/torch_agent.py), episodes per second, and the RBM fit beside
-scikit-learn's BernoulliRBM, time and held-out pseudo-likelihood.
+Table 3: against what a user would pick instead (benchmarks/against.py): the actor-critic
+update beside its PyTorch twin (benchmarks/torch_agent.py), episodes per second, and the RBM fit
+beside scikit-learn's BernoulliRBM, time and held-out pseudo-likelihood.
 The header states the machine, the library versions and both thread counts, because timings
 mean little without them.
 """

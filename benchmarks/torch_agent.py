@@ -18,12 +18,12 @@ torch is imported lazily; nothing in the library imports this module.
 
 import numpy as np
 
+from benchmarks.torch_twins import m3lstm_forward, to_torch
 from hrl_from_scratch.agents.actor_critic import predictor_inputs
 from hrl_from_scratch.agents.replay import decayed
 from hrl_from_scratch.agents.rollout import choose, make_input
 from hrl_from_scratch.agents.targets import lambda_returns, telescoping_targets
 from hrl_from_scratch.agents.trainer import Trainer
-from benchmarks.torch_twins import m3lstm_forward, to_torch
 from hrl_from_scratch.envs.taxi_rules import sample_layout
 from hrl_from_scratch.envs.vector import VectorTaxi
 

@@ -6,11 +6,11 @@ import itertools
 import numpy as np
 import pytest
 
+from benchmarks.against import pseudo_likelihood
 from hrl_from_scratch.agents.actor_critic import gradients, predictor_step
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.rollout import collect
-from benchmarks.against import pseudo_likelihood
 from hrl_from_scratch.envs.taxi_rules import sample_layout
 
 

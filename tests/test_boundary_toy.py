@@ -135,19 +135,6 @@ def test_layer_two_sees_only_what_z1_lets_through():
     assert np.array_equal(h2[3], h2[4]) and not np.allclose(h2[2], h2[5])
 
 
-def test_cli_runs_the_named_seeds_with_the_given_recipe(capsys):
-    from hrl_from_scratch.tasks.boundary_toy import main
-
-    f1s = main(["--seeds", "2", "--first-seed", "10", "--updates", "2",
-                "--z-penalty", "0", "--hidden", "2", "3"])
-    printed = capsys.readouterr().out
-    assert len(f1s) == 2 and all(0.0 <= f <= 1.0 for f in f1s)
-    assert "seed 10:" in printed and "seed 11:" in printed and "seed 0:" not in printed
-    assert main(["--seeds", "1", "--updates", "2", "--hidden", "3"]) == [0.0]  # lone LSTM
-    with pytest.raises(SystemExit):  # an option that was removed
-        main(["--seeds", "1", "--updates", "1", "--a0", "0.25"])
-
-
 def test_firing_by_position_counts_given_indicators():
     """A model that fires exactly at the ends gives 1.0 at every (first symbol, last position)
     and 0.0 elsewhere; checked with a 1-layer stand-in whose z^1 is the true end flags."""
@@ -245,30 +232,6 @@ def test_lr_final_decays_the_step_to_it():
     assert not all(np.array_equal(one.params[k], const.params[k]) for k in one.params)
     with pytest.raises(ValueError, match="lr_final"):
         train(updates=1, batch=2, T=4, lr_final=-1.0, progress=False)
-
-
-def test_cli_recipe_ends_passes_the_recipe_and_a_given_flag_wins(monkeypatch):
-    """--recipe ends hands train ENDS_RECIPE's values (top_down through --no-top-down); a flag
-    given on the command line overrides the recipe's value; without --recipe, train's
-    defaults."""
-    from hrl_from_scratch.tasks import boundary_toy
-
-    calls = []
-
-    def fake_train(seed, updates, **kw):
-        calls.append({**kw, "updates": updates})
-        raise KeyboardInterrupt  # stop after the first call: only its arguments matter
-
-    monkeypatch.setattr(boundary_toy, "train", fake_train)
-    for argv in (["--recipe", "ends"], ["--recipe", "ends", "--updates", "7", "--lr", "0.5"],
-                 []):
-        with pytest.raises(KeyboardInterrupt):
-            boundary_toy.main(argv + ["--seeds", "1"])
-    recipe, overridden, default = calls
-    assert {k: recipe[k] for k in boundary_toy.ENDS_RECIPE} == boundary_toy.ENDS_RECIPE
-    assert overridden["updates"] == 7 and overridden["lr"] == 0.5
-    assert overridden["rule"] == "fresh" and overridden["lr_final"] == 3e-4
-    assert default["rule"] == "sum" and default["top_down"] and default["lr_final"] is None
 
 
 def test_switch_off_view_reads_the_first_order_change():

@@ -10,6 +10,10 @@
     hrl-from-scratch evaluate CHECKPOINT --length N --episodes M --seed S [--no-packet] [--json]
     hrl-from-scratch bench [--quick] [--out FILE.md] [--threads N]
                                                timings beside PyTorch, as markdown tables
+                                               (from a checkout: the repository's benchmarks/)
+
+demo, train and evaluate run with N BLAS threads: --threads N, else $HRL_THREADS, else 1
+(core/threads.py).
 
 Every argument is checked before any work starts (cli_checks.py): a bad one prints one line
 naming the flag, the value and what is expected, and exits 2 (argparse's convention); a failed
@@ -38,6 +42,7 @@ from hrl_from_scratch.cli_checks import (
     whole_batches,
 )
 from hrl_from_scratch.cli_tables import case_rows, case_summary, evaluation_text, format_table
+from hrl_from_scratch.core.threads import DEFAULT_THREADS, ENV_VAR, blas_threads, thread_count
 
 SEED_MAX = 2**63 - 1
 
@@ -281,6 +286,21 @@ def cmd_bench(args):
     return 0
 
 
+def _threads_flag(p):
+    p.add_argument("--threads", type=int_flag, default=None,
+                   help=f"BLAS threads (default: ${ENV_VAR}, else {DEFAULT_THREADS})")
+
+
+def _threads(args):
+    """--threads, else $HRL_THREADS, else 1 (core/threads.py); ArgumentError for a bad one."""
+    if args.threads is not None:
+        check_range("--threads", args.threads, 1, 256)
+    try:
+        return thread_count(args.threads)
+    except ValueError as e:
+        raise ArgumentError(str(e)) from None
+
+
 def build_parser():
     from hrl_from_scratch.agents.config import PRESETS
 
@@ -301,6 +321,7 @@ def build_parser():
     p.add_argument("--out", default=None, help="output folder (default runs/demo)")
     p.add_argument("--seed", type=int_flag, default=0)
     p.add_argument("--no-progress", action="store_true")
+    _threads_flag(p)
     p.set_defaults(func=cmd_demo)
     p = sub.add_parser("train", help="train a taxi actor-critic (Algorithm 1)")
     p.add_argument("--length", type=int_flag, default=6)
@@ -328,6 +349,7 @@ def build_parser():
                    help="override any Config field: JSON for numbers, true/false and "
                         "lists, a bare word for strings (--set critic=dueling)")
     p.add_argument("--no-progress", action="store_true")
+    _threads_flag(p)
     p.set_defaults(func=cmd_train)
     p = sub.add_parser("evaluate", help="greedy evaluation of a checkpoint on fresh episodes")
     p.add_argument("checkpoint")
@@ -336,6 +358,7 @@ def build_parser():
     p.add_argument("--seed", type=int_flag, default=1)
     p.add_argument("--no-packet", action="store_true", help="episodes without a packet")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _threads_flag(p)
     p.set_defaults(func=cmd_evaluate)
     p = sub.add_parser("bench", help="time forward+backward passes beside PyTorch (markdown)")
     p.add_argument("--quick", action="store_true", help="fewer repeats (under two minutes)")
@@ -364,6 +387,13 @@ def main(argv=None):
     if argv[:1] == ["bench"]:
         _pin_bench_threads(argv)
     args = build_parser().parse_args(argv)
+    if args.command in ("demo", "train", "evaluate"):
+        try:
+            threads = _threads(args)
+        except ArgumentError as e:
+            return _fail(str(e))
+        with blas_threads(threads):
+            return args.func(args)
     return args.func(args)
 
 

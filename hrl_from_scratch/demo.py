@@ -16,6 +16,7 @@ from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent, greedy_traces
 from hrl_from_scratch.agents.trainer import Trainer, checkpoint_path
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.envs.taxi_rules import TABLE2_LAYOUT, TABLE4_LAYOUT
 from hrl_from_scratch.viz.agent_figures import (
     plot_discrete_indicators,
@@ -80,6 +81,7 @@ def write_figures(trainer, out, first_episodes, traces=None):
     return paths
 
 
+@limit_threads
 def run_demo(out, fast=False, seed=0, progress=True, eval_episodes=None):
     """Train, print Tables 3 and 5, write figures + checkpoint + summary.json into `out`."""
     t0 = time.time()

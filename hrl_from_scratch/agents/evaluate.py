@@ -16,6 +16,7 @@ from hrl_from_scratch.agents.baselines import oracle_steps, scripted_steps
 from hrl_from_scratch.agents.metrics import best_unit_alignment, summarize_evaluation
 from hrl_from_scratch.agents.rollout import collect
 from hrl_from_scratch.agents.trace import Trace
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_int
 from hrl_from_scratch.envs.taxi_rules import MIN_LENGTH, sample_layout
 
@@ -52,6 +53,7 @@ def evaluation_layouts(length, episodes, seed, start="default", no_packet=False)
             for _ in range(check_int("episodes", episodes, low=1))]
 
 
+@limit_threads
 def evaluate_agent(agent, predictor, config, length, episodes=1000, seed=1, no_packet=False):
     """Greedy success, steps against the oracle and the scripted policy on the same episodes,
     boundary alignment per layer (metrics.summarize_evaluation) and, for every architecture, the

@@ -32,6 +32,7 @@ from hrl_from_scratch.core.io import (
     save_checkpoint,
 )
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_int
 from hrl_from_scratch.envs.taxi_rules import sample_layout
 from hrl_from_scratch.rnn.slope import SlopeSchedule
@@ -202,6 +203,7 @@ class Trainer:
         r = np.array(self.history["steps"][-n:]) / np.array(self.history["oracle_steps"][-n:])
         return float(np.mean(s)), float(np.mean(np.minimum(r, 2.0)))
 
+    @limit_threads
     def train(self, episodes, out=None, progress=True, until_success=None, window=400):
         """Run updates until at least `episodes` episodes in total (all agents; every update
         runs one episode per agent, so the count is rounded up to whole batches). out: folder for

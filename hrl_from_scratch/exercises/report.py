@@ -18,6 +18,7 @@ from typing import Callable
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import numerical_grad, rel_error
+from hrl_from_scratch.core.threads import limit_threads
 
 TOL = 1e-6   # against the library: the same formulas in another order agree to about 1e-14
 
@@ -208,6 +209,7 @@ def describe_exception(e):
     return f"{type(e).__name__}: {e}{where}"
 
 
+@limit_threads
 def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
         coverage="batch 1 and width 1 included",
         writes_problem="a backward pass reads its inputs and never writes into them.",

@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.envs import cart_bayes
 from hrl_from_scratch.envs.cart_delivery import CartDelivery, start_cell
 from hrl_from_scratch.rbm.stack import LABEL_SIZES, N_ACTIONS, decide, one_hot
@@ -78,6 +79,7 @@ class Replay(NamedTuple):
     reward_pred: np.ndarray  # (T, B) predicted p(reward_t) given obs_t and action_t
 
 
+@limit_threads
 def replay(stack, traces, top_down=1.0):
     """Walk held-out traces of one length: before each step predict obs_t; given obs_t and
     action_t predict reward_t; given the whole step (obs, action, reward) infer the labels."""

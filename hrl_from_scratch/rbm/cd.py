@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from tqdm.auto import tqdm
 
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_array, check_float, check_int, check_rng
 
 
@@ -125,6 +126,7 @@ def _bernoulli_cd(W, a, b, v0, k, rng, chain):
                        "b": (sums(p0, 0) - sums(pk, 0)) / n}, v)
 
 
+@limit_threads
 def train_rbm(rbm, data, rng, config=None, progress=True):
     """Minibatch CD-k / PCD training with momentum and weight decay; returns per-epoch records.
 

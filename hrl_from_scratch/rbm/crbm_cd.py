@@ -9,6 +9,7 @@ Frames (v_t, u_t) from all sequences are shuffled into minibatches, as in Taylor
 import numpy as np
 from tqdm.auto import tqdm
 
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_array, check_int, check_rng
 from hrl_from_scratch.rbm.cd import CDConfig, apply_update
 
@@ -40,6 +41,7 @@ def crbm_cd_gradient(crbm, v0, u, k, rng):
     return {name: positive[name] - negative[name] for name in positive}
 
 
+@limit_threads
 def train_crbm(crbm, v, u, rng, config, progress=True, gradient=None):
     """Minibatch CD-k on frames v (N, D) with histories u (N, n D); returns per-epoch records.
 

@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rbm.cd import CDConfig
 from hrl_from_scratch.rbm.clamped import exact_clamped
@@ -117,6 +118,7 @@ class CRBMStack:
                                                   sides)]
 
     # ---------------------------------------------------------------- training
+    @limit_threads
     def fit(self, traces, rng, progress=True):
         """Train level 1 on the traces, then each level on the hidden probabilities below."""
         frames = [level1_frames(t) for t in traces]

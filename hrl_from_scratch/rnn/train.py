@@ -14,6 +14,7 @@ from tqdm.auto import tqdm
 from hrl_from_scratch.core.functional import log_softmax, softmax
 from hrl_from_scratch.core.layers import Linear
 from hrl_from_scratch.core.optim import SGD, Adam, RMSprop, clip_by_global_norm
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import (
     check_array,
     check_choice,
@@ -83,6 +84,7 @@ def accuracy(model, x, targets, mask):
     return float(hit[mask.astype(bool)].mean())
 
 
+@limit_threads
 def fit(model, sample_batch, steps, rng, optimizer="adam", lr=1e-2, max_norm=1.0,
         eval_every=0, evaluate=None, stop_at=None, progress=True, opt=None):
     """Train `model` for up to `steps` updates; return a history dict of lists.

@@ -64,6 +64,7 @@ from tqdm.auto import tqdm
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import log_softmax
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rnn.m3lstm import M3LSTM
 from hrl_from_scratch.rnn.slope import SlopeSchedule
@@ -208,6 +209,7 @@ def default_schedule():
     return SlopeSchedule(a_max=5.0, rate=0.04, a_0=0.2)
 
 
+@limit_threads
 def train(seed=0, updates=1500, batch=32, T=40, hidden_sizes=(3, 16), gating="discrete",
           lr=1e-2, schedule=None, updates_per_epoch=300, clip=1.0, z_penalty=0.05, rule="sum",
           p_rule=0.8, readout_hidden=32, top_indicator=False, top_down=True, penalty_start=0,

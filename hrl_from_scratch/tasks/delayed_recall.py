@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_choice, check_int, check_rng
 from hrl_from_scratch.rnn.lstm import LSTM
 from hrl_from_scratch.rnn.rnn_cell import RNN
@@ -55,6 +56,7 @@ def _recall_scorer(val):
     return score
 
 
+@limit_threads
 def train_recall(cell="lstm", delay=50, hidden_size=32, seed=0, steps=1500, batch_size=32,
                  lr=3e-3, n_symbols=4, eval_every=25, n_val=200, progress=True):
     """Train a SequenceClassifier over an LSTM or a tanh RNN (`cell` "lstm" or "rnn") on delayed

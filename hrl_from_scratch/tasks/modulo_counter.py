@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from hrl_from_scratch.core.optim import Adam
+from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rnn.mdlstm import MDLSTMSequence
 from hrl_from_scratch.rnn.train import SequenceClassifier, fit
@@ -125,6 +126,7 @@ def _per_stage(name, value, n):
     return values
 
 
+@limit_threads
 def train_counter(variant="literal", K=8, seed=0, steps=3000, batch_size=32, lr=1e-2,
                   hidden_size=1, lengths=None, stage_steps=None, eval_every=25, n_val=200,
                   progress=True):

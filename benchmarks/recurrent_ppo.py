@@ -240,7 +240,8 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--schedule", action="append", default=None,
                         help="our agent's schedule(s), default 6-15 (repeat for several)")
-    parser.add_argument("--skip-ppo", action="store_true")
+    parser.add_argument("--skip-ppo", action="store_true", help="only our agent")
+    parser.add_argument("--skip-ours", action="store_true", help="only RecurrentPPO")
     parser.add_argument("--json", default=None, help="also write every evaluation here")
     args = parser.parse_args(argv)
     budget = QUICK if args.quick else FULL
@@ -254,26 +255,28 @@ def main(argv=None):
         print(msg, flush=True)
 
     rows, curves = [], {}
+
+    def done(name, result):
+        progress, total, steps, final = result
+        rows.append(row(name, progress, total, steps, final))
+        curves[name] = dict(curve=progress.curve, final={str(L): s for L, s in final.items()},
+                            total_wall=total[0], total_cpu=total[1], steps=steps)
+        log(markdown(rows[-1:]))
+        if args.json:   # after every agent, so that a long run keeps what it has
+            with open(args.json, "w") as f:
+                json.dump(curves, f, indent=1)
+
     with blas_threads(1):
         if torch is not None:
             torch.set_num_threads(1)
-        for schedule in args.schedule or ["6-15"]:
-            name = f"default agent, schedule {schedule}"
-            progress, total, steps, final = run_ours(budget, schedule, args.seed, log)
-            rows.append(row(name, progress, total, steps, final))
-            curves[name] = dict(curve=progress.curve, final=final)
+        for schedule in [] if args.skip_ours else args.schedule or ["6-15"]:
+            done(f"default agent, schedule {schedule}",
+                 run_ours(budget, schedule, args.seed, log))
         if not args.skip_ppo:
-            progress, total, steps, final = run_ppo(budget, args.seed, log)
-            rows.append(row("RecurrentPPO (sb3-contrib)", progress, total, steps, final))
-            curves["RecurrentPPO"] = dict(curve=progress.curve, final=final)
-    text = markdown(rows)
+            done("RecurrentPPO (sb3-contrib)", run_ppo(budget, args.seed, log))
     print(f"\nevaluated every {budget['eval_every']:,} steps on {budget['eval_episodes']:,} "
           f"held-out episodes; criterion: success >= {SUCCESS_MIN} and ratio <= {RATIO_MAX} "
-          f"on length {EVAL_LENGTH}; one thread each\n\n{text}")
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump({k: {**v, "final": {str(L): s for L, s in v["final"].items()}}
-                       for k, v in curves.items()}, f, indent=1)
+          f"on length {EVAL_LENGTH}; one thread each\n\n{markdown(rows)}")
     return rows
 
 

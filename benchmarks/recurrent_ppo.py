@@ -27,6 +27,7 @@ for both (sb3's num_timesteps; ours: the steps of every episode of an update).
 
 import argparse
 import json
+import signal
 import time
 
 import numpy as np
@@ -45,6 +46,8 @@ SUCCESS_MIN, RATIO_MAX = 0.99, 1.01
 PPO_SETTINGS = dict(learning_rate=3e-4, n_steps=128, batch_size=320, gamma=0.95, ent_coef=0.01)
 PPO_POLICY = dict(lstm_hidden_size=32, n_lstm_layers=1, net_arch=dict(pi=[], vf=[]))
 FULL = dict(ppo_steps=600_000, ours_episodes=72_000, eval_every=20_000, eval_episodes=1000)
+# `kill -USR1 PID` ends the training in progress early; its final evaluation then runs as usual
+STOP = {"now": False}
 QUICK = dict(ppo_steps=2_560, ours_episodes=256, eval_every=1_280, eval_episodes=100)
 
 
@@ -188,9 +191,10 @@ def run_ppo(budget, seed=0, log=print):
                 s, r = clock.pause(lambda: ppo_evaluation(model, config, EVAL_LENGTH,
                                                           episodes))
                 progress.record(self.num_timesteps, wall, cpu, s, r)
-            return True
+            return not STOP["now"]
 
     model.learn(total_timesteps=budget["ppo_steps"], callback=Evaluate())
+    STOP["now"] = False
     final = {L: ppo_evaluation(model, config, L, episodes) for L in FINAL_LENGTHS}
     return progress, clock.read(), int(model.num_timesteps), final
 
@@ -201,7 +205,7 @@ def run_ours(budget, schedule="6-15", seed=0, log=print):
     trainer = Trainer(recipe(), Schedule.parse(schedule), seed)
     progress, clock = Progress(f"ours ({schedule})", log), Clock()
     steps, next_eval = 0, budget["eval_every"]
-    while trainer.episodes < budget["ours_episodes"]:
+    while trainer.episodes < budget["ours_episodes"] and not STOP["now"]:
         ro = trainer.update()
         steps += int(ro.steps.sum())
         if steps >= next_eval:
@@ -210,6 +214,7 @@ def run_ours(budget, schedule="6-15", seed=0, log=print):
             s, r = clock.pause(lambda: ours_evaluation(trainer, EVAL_LENGTH,
                                                        budget["eval_episodes"]))
             progress.record(steps, wall, cpu, s, r)
+    STOP["now"] = False
     final = {L: ours_evaluation(trainer, L, budget["eval_episodes"]) for L in FINAL_LENGTHS}
     return progress, clock.read(), steps, final
 
@@ -254,6 +259,7 @@ def main(argv=None):
     def log(msg):
         print(msg, flush=True)
 
+    signal.signal(signal.SIGUSR1, lambda *_: STOP.update(now=True))
     rows, curves = [], {}
 
     def done(name, result):

@@ -12,8 +12,10 @@ The header states the machine, the library versions and both thread counts, beca
 mean little without them.
 """
 
+import argparse
 import os
 import platform
+import sys
 import time
 
 import numpy as np
@@ -154,24 +156,43 @@ def markdown_table(head, rows):
     return "\n".join(lines)
 
 
-def run_bench(quick=False, threads=1, log=None):
-    """Run every row; return the markdown text (header, two tables)."""
+TABLES = ("recurrent", "throughput", "against")
+
+
+def run_bench(quick=False, threads=1, log=None, tables=TABLES):
+    """Run the rows of `tables` (all three by default); return the markdown text."""
     log = log or (lambda msg: None)
     torch = import_torch()
     if torch is not None:
         pin_torch_threads(torch, threads)
-    head = header(torch, threads, quick)
-    rec = recurrent_rows(torch, quick, log)
-    thr = throughput_rows(quick, log)
-    vs = against_rows(torch, quick, log)
-    parts = ["## hrl-from-scratch bench", "", *head, "",
-             "### Forward + backward per call (one batch of B sequences)", "",
-             markdown_table(("network", "size", "dtype", "ours (ms)", "torch (ms)",
-                             "ours / torch", "runs", "torch side"), rec), "",
-             "### Throughput", "",
-             markdown_table(("what", "size", "dtype", "rate", "per call (ms)"), thr), "",
-             "### Against what a user would pick instead", "",
-             markdown_table(("what", "ours", "theirs", "ours / theirs", "runs",
-                             "held-out pseudo-likelihood (ours vs theirs, nats)", "theirs"), vs),
-             ""]
+    parts = ["## hrl-from-scratch bench", "", *header(torch, threads, quick), ""]
+    if "recurrent" in tables:
+        parts += ["### Forward + backward per call (one batch of B sequences)", "",
+                  markdown_table(("network", "size", "dtype", "ours (ms)", "torch (ms)",
+                                  "ours / torch", "runs", "torch side"),
+                                 recurrent_rows(torch, quick, log)), ""]
+    if "throughput" in tables:
+        parts += ["### Throughput", "",
+                  markdown_table(("what", "size", "dtype", "rate", "per call (ms)"),
+                                 throughput_rows(quick, log)), ""]
+    if "against" in tables:
+        parts += ["### Against what a user would pick instead", "",
+                  markdown_table(("what", "ours", "theirs", "ours / theirs", "runs",
+                                  "held-out pseudo-likelihood (ours vs theirs, nats)", "theirs"),
+                                 against_rows(torch, quick, log)), ""]
     return "\n".join(parts)
+
+
+def main(argv=None):
+    """python -m benchmarks.run [--quick] [--only TABLE ...]: some of the tables of
+    `hrl-from-scratch bench` (set OMP_NUM_THREADS before: NumPy is imported already)."""
+    parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--only", nargs="+", choices=TABLES, default=TABLES)
+    args = parser.parse_args(argv)
+    print(run_bench(args.quick, 1, lambda msg: print(f"bench: {msg}", file=sys.stderr,
+                                                     flush=True), args.only))
+
+
+if __name__ == "__main__":
+    main()

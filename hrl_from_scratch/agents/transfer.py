@@ -8,8 +8,10 @@ exploration of that moment); the transferred run's count starts when its 6-15 ph
 
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.trainer import Trainer
+from hrl_from_scratch.core.threads import limit_threads
 
 
+@limit_threads   # once around the loop: the Trainer.train calls inside keep the count
 def episodes_to_success(trainer, budget, target=0.95, window=400, progress=False):
     """Train `trainer` for at most `budget` more episodes; return the number of those episodes
     after which the last `window` reached `target` success, or None if the budget ran out."""

@@ -1,5 +1,6 @@
 """The taxi actor-critic written again with torch tensors and autograd: the bench's PyTorch twin of
-Trainer.update for the default recipe (compositional critic, lambda returns, policy gradient).
+Trainer.update for the default recipe (the compositional critic with Eq. 13's telescoping
+targets, lambda returns, the policy gradient, the indicators' L1 cost from z_penalty_start on).
 
 Same networks (the M3LSTM of torch_twins.m3lstm_forward for the base and the predictor, the
 compositional critic of Eq. 13, the actor), same weights (copied from a Trainer built with the

@@ -13,7 +13,7 @@ episode ends after 4 x length steps.
         0.01, lr 3e-4, n_steps 128, batch 320, the other settings sb3-contrib's defaults (10
         epochs, GAE lambda 0.95, clip 0.2); ten Gymnasium environments, one per length 6..15
         (envs/gym_taxi.py, packets always present). These settings were not tuned.
-    ours: Trainer with the default recipe (Config.preset("default")), on the schedule given
+    ours: Trainer with the default recipe (Config()), on the schedule given
         (default "6-15": every length from the first episode; "6:16000,6-15" is the demo's).
 
 Every `eval_every` environment steps each is evaluated greedily (argmax action) on the same
@@ -53,7 +53,7 @@ QUICK = dict(ppo_steps=2_560, ours_episodes=256, eval_every=1_280, eval_episodes
 
 def recipe():
     """The default recipe's config: its input flags decide what both agents read."""
-    return Config.preset("default")
+    return Config()
 
 
 # ------------------------------------------------------------------------ greedy evaluation

@@ -11,7 +11,7 @@ the same clipping by global norm and Adam (torch.optim.Adam). What differs is on
 gradients are made: torch records the forward over the episode and differentiates it, where the
 library runs its hand-written BPTT (rnn/m3lstm_sequence.py).
 
-    twin = TorchAgent(Config.preset("default"), Schedule.fixed(10), seed=0)
+    twin = TorchAgent(Config(), Schedule.fixed(10), seed=0)
     twin.update()                      # one update over config.num_agents episodes
 
 torch is imported lazily; nothing in the library imports this module.
@@ -158,7 +158,7 @@ class TorchAgent:
         torch, tr, c = _torch(), self.trainer, self.config
         B, rng = c.num_agents, tr.rng
         lengths = tr.schedule.lengths(tr.episodes, B, rng)
-        layouts = [sample_layout(rng, int(L), c.start, c.p_no_packet) for L in lengths]
+        layouts = [sample_layout(rng, int(L), p_no_packet=c.p_no_packet) for L in lengths]
         eps = tr.exploration()
         follow = tr.store.choose(layouts, decayed(c.replay_start, tr.episodes,
                                                   c.replay_decay_episodes), rng)

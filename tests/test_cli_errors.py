@@ -78,7 +78,7 @@ MISTAKES = {
     "hidden zero": (lambda p: ["train", "--hidden", "8,0", "--out", str(p)],
                     ["--hidden", "'8,0'"]),
     "hidden two for lstm": (lambda p: ["train", "--arch", "lstm", "--hidden", "8,8", "--out",
-                                       str(p)], ["--hidden", "--arch lstm"]),
+                                       str(p)], ["--hidden", "'8,8'", "arch 'lstm'", "one width"]),
     "length above the maximum": (lambda p: ["train", "--length", "5000", "--out", str(p)],
                                  ["--length", "5000", "200"]),
     "max length above the maximum": (lambda p: ["train", "--max-length", "900", "--out",
@@ -86,7 +86,7 @@ MISTAKES = {
     "episodes zero": (lambda p: ["train", "--episodes", "0", "--out", str(p)],
                       ["--episodes", "0"]),
     "agents too many": (lambda p: ["train", "--agents", "100000", "--out", str(p)],
-                        ["--agents", "100000", "1,024"]),
+                        ["--agents", "100000", "1024"]),
     "seed negative": (lambda p: ["train", "--seed", "-3", "--out", str(p)], ["--seed", "-3"]),
     "first episodes without max length": (lambda p: ["train", "--first-episodes", "100",
                                                      "--out", str(p)],
@@ -141,9 +141,9 @@ def test_set_bare_word_is_a_string_and_values_are_typed():
     from hrl_from_scratch.cli_checks import parse_set
 
     assert parse_set(["critic=dueling", "gamma=0.9", "num_agents=4", "peepholes=true",
-                      "hidden_sizes=[3, 2]", 'start="random"']) == {
+                      "hidden_sizes=[3, 2]", 'gating="discrete"']) == {
         "critic": "dueling", "gamma": 0.9, "num_agents": 4, "peepholes": True,
-        "hidden_sizes": (3, 2), "start": "random"}
+        "hidden_sizes": (3, 2), "gating": "discrete"}
 
 
 # ------------------------------------------------------------------------- checkpoints

@@ -81,7 +81,12 @@ class Trainer:
         """Algorithm 1 line 2's constant lr, or, when lr_end > 0, a linear decay from lr at
         lr_decay_start episodes to lr_end lr_decay_episodes later.
         Departure: the text keeps lr fixed; annealing it lets the policy settle late in training
-        without undoing the subgoal segmentation learnt earlier."""
+        without undoing the subgoal segmentation learnt earlier.
+        Only the agent's lr follows this schedule; the predictor's Adam keeps config.lr for the
+        whole run. The anneal was chosen to settle the policy; the predictor instead has to keep
+        tracking the observations of a policy that still changes (its error is line 11's
+        intrinsic reward and Fig. 28's prediction), and every shipped model was trained so.
+        Decaying it too is untested."""
         c = self.config
         if c.lr_end <= 0.0:
             return c.lr
@@ -111,7 +116,7 @@ class Trainer:
         c, rng, k = self.config, self.rng, self.updates
         B = c.num_agents
         lengths = self.schedule.lengths(self.episodes, B, rng)
-        layouts = [sample_layout(rng, int(L), c.start, c.p_no_packet) for L in lengths]  # line 4
+        layouts = [sample_layout(rng, int(L), p_no_packet=c.p_no_packet) for L in lengths]  # line 4
         eps = self.exploration()
         ratio = decayed(c.replay_start, self.episodes, c.replay_decay_episodes)
         follow = self.store.choose(layouts, ratio, rng)                                 # line 8
@@ -183,16 +188,15 @@ class Trainer:
             h["oracle_steps"].append(oracle_steps(lay))
             h["success"].append(bool(ro.delivered[b]))
             h["length"].append(lay.length)
-        if self.updates % self.config.history_every == 0:
-            h["update_episodes"].append(self.episodes)
-            h["q_error_targets"].append(diag["q_error_targets"])
-            h["q_error_qstar"].append(self.q_star_error(ro, diag["Q"]))
-            h["eps"].append(eps)
-            h["loss_critic"].append(losses["critic"])
-            h["loss_actor"].append(losses["actor"])
-            h["loss_predictor"].append(l_p)
-            h["entropy"].append(diag["entropy"])
-            h["grad_norm"].append(norm)
+        h["update_episodes"].append(self.episodes)
+        h["q_error_targets"].append(diag["q_error_targets"])
+        h["q_error_qstar"].append(self.q_star_error(ro, diag["Q"]))
+        h["eps"].append(eps)
+        h["loss_critic"].append(losses["critic"])
+        h["loss_actor"].append(losses["actor"])
+        h["loss_predictor"].append(l_p)
+        h["entropy"].append(diag["entropy"])
+        h["grad_norm"].append(norm)
 
     # ------------------------------------------------------------------ the loop
     def recent(self, n=200):
@@ -204,11 +208,14 @@ class Trainer:
         return float(np.mean(s)), float(np.mean(np.minimum(r, 2.0)))
 
     @limit_threads
-    def train(self, episodes, out=None, progress=True, until_success=None, window=400):
+    def train(self, episodes, out=None, progress=True, until_success=None, window=400,
+              should_stop=None):
         """Run updates until at least `episodes` episodes in total (all agents; every update
         runs one episode per agent, so the count is rounded up to whole batches). out: folder for
         checkpoint.npz, written every config.checkpoint_every updates and at the end.
-        until_success: stop early once the recent success rate (last `window`) reaches it."""
+        until_success: stop early once the recent success rate (last `window`) reaches it.
+        should_stop: a function asked after every update (the CLI's Ctrl-C flag); True ends the
+        run there, with the checkpoint written as at the end."""
         episodes = check_int("episodes", episodes, low=0)
         bar = tqdm(total=episodes, initial=min(self.episodes, episodes), disable=not progress,
                    desc="train", unit="ep", mininterval=1.0)
@@ -224,6 +231,8 @@ class Trainer:
                     self.save(checkpoint_path(out))
                 if until_success is not None and len(self.history["success"]) >= window \
                         and self.recent(window)[0] >= until_success:
+                    break
+                if should_stop is not None and should_stop():
                     break
         finally:
             bar.close()
@@ -251,10 +260,16 @@ class Trainer:
     def load(cls, path, schedule=None):
         """The trainer saved at `path`; CheckpointError (naming the reason) for any other file."""
         ck = load_checkpoint(path)
-        if ck.config.get("kind") != "taxi_actor_critic":
-            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a checkpoint of this "
-                                  f"library but not of a taxi actor-critic trainer (kind "
-                                  f"{ck.config.get('kind')!r})")
+        kind = ck.config.get("kind")
+        if kind == "taxi_trainer":
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a shipped model (the "
+                                  f"trained weights without the optimiser state and generator "
+                                  f"of its run): it can be evaluated but not resumed; "
+                                  f"hrl_from_scratch.pretrained loads it")
+        if kind != "taxi_actor_critic":
+            raise CheckpointError(f"checkpoint: {os.fspath(path)!r} is a file of this library "
+                                  f"but not a training checkpoint of the taxi agent (kind "
+                                  f"{kind!r})")
         try:
             return cls._from_checkpoint(ck, schedule)
         except KeyError as e:

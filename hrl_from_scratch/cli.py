@@ -13,6 +13,10 @@
     hrl-from-scratch pretrained                    the shipped models and their stated numbers
     hrl-from-scratch bench [--quick] [--out FILE.md] [--threads N]
                                                timings beside PyTorch, as markdown tables
+                                               (from a checkout: the repository's benchmarks/)
+
+demo, train and evaluate run with N BLAS threads: --threads N, else $HRL_THREADS, else 1
+(core/threads.py).
 
 Every argument is checked before any work starts (cli_checks.py, and agents/config.py for the
 values that become config fields): a bad one prints one line naming the flag, the value and
@@ -49,6 +53,7 @@ from hrl_from_scratch.cli_checks import (
     whole_batches,
 )
 from hrl_from_scratch.cli_tables import case_rows, case_summary, evaluation_text, format_table
+from hrl_from_scratch.core.threads import DEFAULT_THREADS, ENV_VAR, blas_threads, thread_count
 
 SEED_MAX = 2**63 - 1
 DEFAULT_LENGTH = 6
@@ -430,13 +435,32 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+BENCH_ELSEWHERE = ("the benchmarks are not part of the installed package; they live in "
+                   "the repository's benchmarks/ folder: run this command from a git checkout "
+                   "(pip install -e \".[bench]\")")
+
+
+def _benchmarks_folder():
+    """The repository's benchmarks/ folder (beside the package in a checkout, or in the current
+    folder), put on sys.path so that `import benchmarks` finds it; None if there is none."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    for root in (here, os.getcwd()):
+        if os.path.isfile(os.path.join(root, "benchmarks", "run.py")):
+            if root not in sys.path:
+                sys.path.insert(0, root)
+            return os.path.join(root, "benchmarks")
+    return None
+
+
 def cmd_bench(args):
     if not 1 <= args.threads <= 256:
         return _fail(f"--threads: expected an integer from 1 to 256, got {args.threads}")
     folder = os.path.dirname(os.path.abspath(args.out)) if args.out is not None else None
     if folder is not None and not (os.path.isdir(folder) and os.access(folder, os.W_OK)):
         return _fail(f"--out: expected a file in an existing, writable folder, got {args.out!r}")
-    from hrl_from_scratch.bench.run import run_bench
+    if _benchmarks_folder() is None:
+        return _fail(BENCH_ELSEWHERE)
+    from benchmarks.run import run_bench
 
     text = run_bench(quick=args.quick, threads=args.threads,
                      log=lambda msg: print(f"bench: {msg}", file=sys.stderr, flush=True))
@@ -445,6 +469,21 @@ def cmd_bench(args):
         with open(args.out, "w") as f:
             f.write(text + "\n")
     return 0
+
+
+def _threads_flag(p):
+    p.add_argument("--threads", type=int_flag, default=None,
+                   help=f"BLAS threads (default: ${ENV_VAR}, else {DEFAULT_THREADS})")
+
+
+def _threads(args):
+    """--threads, else $HRL_THREADS, else 1 (core/threads.py); ArgumentError for a bad one."""
+    if args.threads is not None:
+        check_range("--threads", args.threads, 1, 256)
+    try:
+        return thread_count(args.threads)
+    except ValueError as e:
+        raise ArgumentError(str(e)) from None
 
 
 def build_parser():
@@ -467,6 +506,7 @@ def build_parser():
     p.add_argument("--out", default=None, help="output folder (default runs/demo)")
     p.add_argument("--seed", type=int_flag, default=0)
     p.add_argument("--no-progress", action="store_true")
+    _threads_flag(p)
     p.set_defaults(func=cmd_demo)
     p = sub.add_parser("train", help="train a taxi actor-critic (Algorithm 1)")
     p.add_argument("--length", type=int_flag, default=None, help="track length (default 6)")
@@ -504,6 +544,7 @@ def build_parser():
                    help="refuse a run whose estimated peak memory exceeds SIZE (e.g. 4G; "
                         "default 80%% of the available memory)")
     p.add_argument("--no-progress", action="store_true")
+    _threads_flag(p)
     p.set_defaults(func=cmd_train)
     p = sub.add_parser("evaluate", help="greedy evaluation of a checkpoint on fresh episodes")
     p.add_argument("checkpoint", metavar="CHECKPOINT",
@@ -517,6 +558,7 @@ def build_parser():
     p.add_argument("--max-memory", default=None, metavar="SIZE",
                    help="refuse an evaluation whose estimated peak memory exceeds SIZE (e.g. "
                         "4G; default 80%% of the available memory)")
+    _threads_flag(p)
     p.set_defaults(func=cmd_evaluate)
     p = sub.add_parser("pretrained", help="list the shipped models and their stated numbers")
     p.set_defaults(func=cmd_pretrained)
@@ -531,7 +573,9 @@ def build_parser():
 def _pin_bench_threads(argv):
     """`bench --threads N`: set the BLAS thread count now, because building the parser imports
     NumPy (through the presets) and BLAS reads the count once, at NumPy's first import."""
-    from hrl_from_scratch.bench.timing import pin_numpy_threads
+    if _benchmarks_folder() is None:
+        return
+    from benchmarks.timing import pin_numpy_threads
 
     peek = argparse.ArgumentParser(add_help=False)
     peek.add_argument("--threads", default="1")
@@ -545,8 +589,16 @@ def main(argv=None):
     if argv[:1] == ["bench"]:
         _pin_bench_threads(argv)
     args = build_parser().parse_args(argv)
+    if args.command in ("demo", "train", "evaluate"):
+        try:
+            threads = _threads(args)
+        except ArgumentError as e:
+            return _fail(str(e))
+    else:
+        threads = None
     try:
-        code = args.func(args)
+        with blas_threads(threads) if threads is not None else contextlib.nullcontext():
+            code = args.func(args)
         sys.stdout.flush()
         return code
     except BrokenPipeError:

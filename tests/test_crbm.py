@@ -4,7 +4,12 @@ import pytest
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.rbm import Group, Layout
 from hrl_from_scratch.rbm.cd import CDConfig
-from hrl_from_scratch.rbm.clamped import clamped_gibbs, exact_clamped, group_posterior
+from hrl_from_scratch.rbm.clamped import (
+    ClampedEnumeration,
+    clamped_gibbs,
+    exact_clamped,
+    group_posterior,
+)
 from hrl_from_scratch.rbm.crbm import CRBM, history_windows
 from hrl_from_scratch.rbm.crbm_cd import train_crbm
 
@@ -59,6 +64,26 @@ def test_clamped_gibbs_matches_exact_conditional():
     np.testing.assert_allclose(group_posterior(crbm, v[:1], u[:1], "s")[0], exact_marg[0, 2:],
                                rtol=1e-10)
     assert np.all(res.v[:, :2] == v[:, :2])
+
+
+@pytest.mark.parametrize("side", [(), ("s",)])
+def test_clamped_enumeration_equals_exact_clamped_under_changing_fields(side):
+    # what stack.infer runs: one enumeration, re-solved under several top-down fields
+    rng = np.random.default_rng(5)
+    layout = Layout([Group("x", "bernoulli", 2), Group("s", "softmax", 3),
+                     Group("y", "bernoulli", 1)])
+    crbm = randomize_params(CRBM(layout, 4, 2, rng, hidden_side=side), rng, scale=1.0)
+    v = rng.random((3, 6))
+    u = rng.normal(size=(3, 12))
+    for clamp in ([True, True, False, False, False, False], [False, False, True, True, True,
+                                                                True]):
+        clamp = np.array(clamp)
+        solve = ClampedEnumeration(crbm, v, u, clamp)
+        for field in (None, rng.normal(size=(3, 4)), 30 * rng.normal(size=(3, 4))):
+            for fast, ref in zip(solve(field), exact_clamped(crbm, v, u, clamp, field)):
+                np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=1e-15)
+    with pytest.raises(ValueError, match="hidden_field"):
+        solve(np.zeros((3, 5)))
 
 
 def test_crbm_learns_a_deterministic_sequence():

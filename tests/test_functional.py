@@ -85,3 +85,14 @@ def test_in_place_sigmoid_and_tanh_match_the_reference_forms(dtype, atol, n):
     np.testing.assert_allclose(t, np.tanh(x), rtol=0, atol=atol)
     np.testing.assert_array_equal(y, s)
     assert t[-1] == 1.0 and t[-8] == -1.0 and s[-1] == 1.0 and s[-8] == 0.0
+
+
+def test_softplus_and_sigmoid_from_one_exp_match_the_two_functions():
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.normal(scale=8.0, size=(4, 50)).ravel(),
+                        [-1e4, -800.0, -40.0, -1e-12, 0.0, 1e-12, 40.0, 800.0, 1e4]])
+    with np.errstate(over="raise", invalid="raise", divide="raise"):
+        sp, s = F.softplus_and_sigmoid(x)
+    np.testing.assert_allclose(sp, F.softplus(x), rtol=2 * np.finfo(float).eps, atol=1e-300)
+    np.testing.assert_allclose(s, F.sigmoid(x), rtol=2 * np.finfo(float).eps, atol=1e-300)
+    assert s[-1] == 1.0 and s[-9] == 0.0 and sp[-1] == 1e4 and sp[-9] == 0.0

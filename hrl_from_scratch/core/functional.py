@@ -104,6 +104,23 @@ def softplus(x):
     return np.logaddexp(0.0, x)
 
 
+def softplus_and_sigmoid(x):
+    """(softplus(x), sigm(x)) from one exp: with e = exp(-|x|),
+    softplus(x) = max(x, 0) + log(1 + e) and sigm(x) = 1 / (1 + e) for x >= 0, e / (1 + e) below.
+
+    The same formulas as softplus (np.logaddexp(0, x) evaluates exactly this) and sigmoid; the
+    exp is the costly pass (about 25 ns per float64 entry where NumPy has no SIMD exp), so
+    computing it once halves the work where both are needed (an RBM's free energy and p(h | v)).
+    """
+    x = np.asarray(x)
+    e = np.exp(-np.abs(x))
+    one_e = 1.0 + e
+    pos = (x >= 0).astype(one_e.dtype)
+    # (pos + (1 - pos) e) / (1 + e) is 1 / (1 + e) or e / (1 + e) exactly, without np.where,
+    # which costs about 25 ns an entry on a random sign pattern
+    return np.maximum(x, 0.0) + np.log1p(e), (pos + (1.0 - pos) * e) / one_e
+
+
 def softplus_deriv(x):
     """d softplus / dx = sigm(x)."""
     return sigmoid(x)

@@ -29,6 +29,7 @@ from hrl_from_scratch.core.validate import check_int
 from hrl_from_scratch.envs.cart_delivery import CartDelivery, expert_action, start_cell
 
 N_BITS = 3
+N_CODES = 1 + 4 * 2 ** N_BITS   # frame codes: 0 (no frame) and 1 + action + 4 obs
 
 
 def frame_codes(trace):
@@ -38,11 +39,17 @@ def frame_codes(trace):
     return 1 + trace.action.astype(int) + 4 * bits
 
 
-def window_keys(trace, n):
-    """The n frames before every step, newest first, as tuples of frame codes (0 = no frame)."""
+def window_frames(trace, n):
+    """(T, n) array: the n frame codes before every step, newest first (0 = no frame)."""
     n = check_int("n", n, low=0)
     codes = np.concatenate([np.zeros(n, dtype=int), frame_codes(trace)])
-    return [tuple(codes[t + n - k] for k in range(1, n + 1)) for t in range(len(trace.action))]
+    steps, back = np.arange(len(trace.action))[:, None], np.arange(1, n + 1)[None, :]
+    return codes[steps + n - back]
+
+
+def window_keys(trace, n):
+    """The n frames before every step, newest first, as tuples of frame codes (0 = no frame)."""
+    return [tuple(row) for row in window_frames(trace, n).tolist()]
 
 
 class WindowTable:
@@ -51,11 +58,17 @@ class WindowTable:
 
     def __init__(self, traces, n):
         self.n = check_int("n", n, low=0)
-        self.counts = defaultdict(lambda: np.zeros(N_BITS + 1))
-        for tr in traces:
-            for key, obs in zip(window_keys(tr, self.n), tr.obs):
-                self.counts[key] += np.concatenate([[1.0], obs])
-        total = sum(self.counts.values())
+        frames = np.concatenate([window_frames(tr, self.n) for tr in traces])       # (N, n)
+        obs = np.concatenate([tr.obs for tr in traces])
+        seen = np.concatenate([np.ones((len(obs), 1)), obs], axis=1)   # [1, obs bits] per step
+        which = np.zeros(len(frames), dtype=int)       # window number, frame by frame
+        for column in frames.T:   # (number so far, next frame) renumbered: no overflow for any n
+            which = np.unique(which * N_CODES + column, return_inverse=True)[1]
+        first = np.unique(which, return_index=True)[1]
+        counts = np.zeros((len(first), N_BITS + 1))
+        np.add.at(counts, which, seen)                  # [steps, bit counts] per window
+        self.counts = {tuple(k): c for k, c in zip(frames[first].tolist(), counts)}
+        total = counts.sum(axis=0)
         self.marginal = total[1:] / total[0]
         self.unseen = 0
 

@@ -8,13 +8,17 @@ label, the history u) and infer the rest.
     mean_field       the deterministic version: alternate mu = p(h | v) and v_free = E[v | mu].
     group_posterior  Eq. (3) exactly: one free softmax group (the action, a policy ID) given all
                      other visible units, from the free energies of its alternatives.
+    exact_clamped    exact p(free | clamped, u) by enumerating the free configurations (the
+                     readable reference); ClampedEnumeration computes the same with the parts
+                     that do not change between up-down passes made once (CRBMStack.infer).
 """
 
 from typing import NamedTuple
 
 import numpy as np
 
-from hrl_from_scratch.core.validate import check_int, check_rng
+from hrl_from_scratch.core.functional import softplus_and_sigmoid
+from hrl_from_scratch.core.validate import check_array, check_int, check_rng
 from hrl_from_scratch.rbm.exact import poe_conditional
 
 
@@ -112,3 +116,45 @@ def exact_clamped(crbm, v, u, clamp, hidden_field=None):
     marg = np.einsum("bs,bsd->bd", post, full)
     mu = np.einsum("bs,bsh->bh", post, crbm.p_h(flat, rep_u, field).reshape(B, S, -1))
     return marg, mu, post
+
+
+class ClampedEnumeration:
+    """exact_clamped split in two, for inference that re-solves one level under a changing
+    top-down field: what the clamped units and the history fix is made once (here), and each
+    call with a hidden field costs one pass over the (B, S, H) hidden inputs.
+
+    With full the (B, S, D) rows (clamped entries from v, free ones from the S configurations),
+        x = b_hat + full W (+ field),   F(full | u) = (visible term with a_hat) - sum_j softplus(x_j)
+    and the posterior over configurations is softmax_s(-F); the visible term, the lateral x V y
+    and b_hat + full W do not depend on the field.
+    """
+
+    def __init__(self, crbm, v, u, clamp):
+        v, u = crbm._vu(v, u)
+        clamp = _mask(crbm, clamp)
+        configs = free_configurations(crbm.layout, clamp)            # (S, D)
+        B, S = v.shape[0], configs.shape[0]
+        self.full = np.where(clamp, v[:, None, :], configs[None])    # (B, S, D)
+        flat = self.full.reshape(B * S, -1)
+        a_hat, b_hat = crbm.dynamic_biases(u)
+        self.x = b_hat[:, None, :] + (flat @ crbm.weights()).reshape(B, S, -1)    # (B, S, H)
+        self.visible = crbm.layout.energy_term(self.full, a_hat[:, None, :])      # (B, S)
+        self.lateral = crbm.lateral(self.full)
+        self.n_hidden = crbm.n_hidden
+
+    def __call__(self, hidden_field=None):
+        """(marginals (B, D) with clamped entries copied from v, mu (B, H) = E[p(h | v, u)]
+        under the posterior, posterior (B, S) over the configurations)."""
+        B = self.x.shape[0]
+        if hidden_field is None:
+            x = self.x
+        else:
+            hidden_field = check_array("hidden_field", hidden_field, shape=(B, self.n_hidden))
+            x = self.x + hidden_field[:, None, :]
+        softplus, p_h = softplus_and_sigmoid(x)
+        neg_F = -((self.visible - np.sum(softplus, axis=2)) - self.lateral)
+        post = np.exp(neg_F - neg_F.max(axis=1, keepdims=True))
+        post /= post.sum(axis=1, keepdims=True)
+        marg = np.einsum("bs,bsd->bd", post, self.full)
+        mu = np.einsum("bs,bsh->bh", post, p_h)
+        return marg, mu, post

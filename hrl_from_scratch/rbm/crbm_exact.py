@@ -11,7 +11,7 @@ the visible term is -a_hat.v, so -F(v' | u) = a_hat.v' + sum_j softplus(b_hat_j 
 
 import numpy as np
 
-from hrl_from_scratch.core.functional import sigmoid, softmax, softplus
+from hrl_from_scratch.core.functional import softmax, softplus_and_sigmoid
 from hrl_from_scratch.rbm.clamped import free_configurations
 from hrl_from_scratch.rbm.crbm_cd import crbm_statistics
 
@@ -23,12 +23,13 @@ def _configurations(crbm):
 
 
 def _negative_free_energies(crbm, u, configs):
-    """-F(v' | u) for every history row and configuration, and the hidden inputs:
+    """-F(v' | u) for every history row and configuration, and p(h = 1 | v', u):
     (B, S) and (B, S, H)."""
     a_hat, b_hat = crbm.dynamic_biases(u)
     x = b_hat[:, None, :] + (configs @ crbm.weights())[None]
     lateral = np.atleast_1d(crbm.lateral(configs))[None]         # x' V y' (0 if none)
-    return a_hat @ configs.T + softplus(x).sum(axis=2) + lateral, x
+    softplus, p_h = softplus_and_sigmoid(x)
+    return a_hat @ configs.T + softplus.sum(axis=2) + lateral, p_h
 
 
 def conditional_log_likelihood(crbm, v, u):
@@ -46,9 +47,9 @@ def exact_conditional_gradient(crbm, v, u):
     v, u = crbm._vu(v, u)
     configs = _configurations(crbm)
     positive = crbm_statistics(crbm, v, u, crbm.p_h(v, u))
-    neg_F, x = _negative_free_energies(crbm, u, configs)
+    neg_F, p_h = _negative_free_energies(crbm, u, configs)
     p = softmax(neg_F)                                   # p(v' | u), (B, S)
-    p_h = p[:, :, None] * sigmoid(x)                     # p(v' | u) p(h = 1 | v', u)
+    p_h = p[:, :, None] * p_h                            # p(v' | u) p(h = 1 | v', u)
     n = v.shape[0]
     Ev, Eh = p @ configs, p_h.sum(axis=1)                # E[v' | u], E[h | u], per row
     negative = {"W": configs.T @ p_h.sum(axis=0) / n * crbm.w_mask, "A": u.T @ Ev / n,

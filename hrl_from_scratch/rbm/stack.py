@@ -49,7 +49,7 @@ import numpy as np
 
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
 from hrl_from_scratch.rbm.cd import CDConfig
-from hrl_from_scratch.rbm.clamped import exact_clamped
+from hrl_from_scratch.rbm.clamped import ClampedEnumeration
 from hrl_from_scratch.rbm.crbm import CRBM, history_windows
 from hrl_from_scratch.rbm.crbm_cd import train_crbm
 from hrl_from_scratch.rbm.crbm_exact import exact_conditional_gradient
@@ -172,10 +172,11 @@ class CRBMStack:
         a2, _ = c2.dynamic_biases(hist[1])
         a3, _ = c3.dynamic_biases(hist[2])
         mu2 = mu3 = None
+        level1 = ClampedEnumeration(c1, x1, hist[0], clamp1)    # its clamped part is fixed
         for _ in range(n_iter):
             td1 = None if mu2 is None else top_down * self._down(c2, a2, mu2, 1)
             # level 1's free units are few (at most 256 joint values): solved exactly
-            x1, mu1, _ = exact_clamped(c1, x1, hist[0], clamp1, td1)
+            x1, mu1, _ = level1(td1)
             x2 = np.concatenate([mu1, lab[1]], axis=1)
             td2 = None if mu3 is None else top_down * self._down(c3, a3, mu3, 2)
             mu2 = c2.p_h(x2, hist[1], td2)

@@ -124,7 +124,7 @@ class ClampedEnumeration:
     call with a hidden field costs one pass over the (B, S, H) hidden inputs.
 
     With full the (B, S, D) rows (clamped entries from v, free ones from the S configurations),
-        x = b_hat + full W (+ field),   F(full | u) = (visible term with a_hat) - sum_j softplus(x_j)
+        x = b_hat + full W (+ field),  F(full | u) = (visible term, a_hat) - sum_j softplus(x_j)
     and the posterior over configurations is softmax_s(-F); the visible term, the lateral x V y
     and b_hat + full W do not depend on the field.
     """

@@ -24,12 +24,28 @@ def _configurations(crbm):
 
 def _negative_free_energies(crbm, u, configs):
     """-F(v' | u) for every history row and configuration, and p(h = 1 | v', u):
-    (B, S) and (B, S, H)."""
+    (B, S) and (B, S, H).
+
+    The hidden input x = b_hat + v' W is a row term plus a configuration term, so
+    t = exp(x) = exp(b_hat) exp(v' W) costs B H + S H exponentials instead of B S H (the exp is
+    the costly pass); with e = exp(-|x|) = min(t, 1 / t) (functional.softplus_and_sigmoid),
+        sum_j softplus(x_j) = sum_j max(x_j, 0) + log prod_j (1 + e_j),   sigm(x) = t / (1 + t),
+    where 1 + e lies in (1, 2], so the product cannot overflow below 1,000 hidden units. Inputs
+    that could overflow t (|b_hat| + |v' W| up to 300 is safe) take the direct path.
+    """
     a_hat, b_hat = crbm.dynamic_biases(u)
-    x = b_hat[:, None, :] + (configs @ crbm.weights())[None]
+    cW = configs @ crbm.weights()
+    x = b_hat[:, None, :] + cW[None]
     lateral = np.atleast_1d(crbm.lateral(configs))[None]         # x' V y' (0 if none)
-    softplus, p_h = softplus_and_sigmoid(x)
-    return a_hat @ configs.T + softplus.sum(axis=2) + lateral, p_h
+    if np.abs(b_hat).max() + np.abs(cW).max() < 300 and crbm.n_hidden < 1000:
+        t = np.exp(b_hat)[:, None, :] * np.exp(cW)[None]
+        e = np.minimum(t, 1.0 / t)
+        softplus_sum = np.maximum(x, 0.0).sum(axis=2) + np.log(np.prod(1.0 + e, axis=2))
+        p_h = t / (1.0 + t)
+    else:
+        softplus, p_h = softplus_and_sigmoid(x)
+        softplus_sum = softplus.sum(axis=2)
+    return a_hat @ configs.T + softplus_sum + lateral, p_h
 
 
 def conditional_log_likelihood(crbm, v, u):

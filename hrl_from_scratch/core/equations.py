@@ -22,6 +22,11 @@ class Equation:
     def status(self):
         return "pending" if self.target is None else "implemented"
 
+    @property
+    def latex(self):
+        """The statement as LaTeX (the site renders it; LATEX below holds them all)."""
+        return LATEX[self.number]
+
 
 EQUATIONS = [
     Equation(1, "P(d | theta) = prod_k p_k(d | theta_k) / sum_d' prod_k p_k(d' | theta_k)  "
@@ -67,6 +72,11 @@ class AlgorithmLine:
     statement: str
     target: str
 
+    @property
+    def latex(self):
+        """The line as LaTeX (the site renders it; ALGORITHM_1_LATEX below holds them all)."""
+        return ALGORITHM_1_LATEX[self.line]
+
 
 # Algorithm 1 ("High level pseudo code for training", Sec. 3.4.3), the text's wording shortened.
 ALGORITHM_1 = [
@@ -106,6 +116,62 @@ ALGORITHM_1 = [
     AlgorithmLine("19", "adjust the exploration noise and the replay mixing",
                   "hrl_from_scratch.agents.trainer:Trainer.exploration"),
 ]
+
+
+# Each statement above as LaTeX, for the site's equation page (tools/build_site.py). The plain
+# statements stay what `hrl-from-scratch equations` prints; these say the same in mathematics.
+LATEX = {
+    1: r"P(d \mid \theta) = \frac{\prod_k p_k(d \mid \theta_k)}"
+       r"{\sum_{d'} \prod_k p_k(d' \mid \theta_k)}",
+    2: r"\Delta w_{ij} \propto \langle v_i h_j \rangle_0 - \langle v_i h_j \rangle_1",
+    3: r"P(s, a \mid \theta) = \frac{\prod_k p_k(s, a \mid \theta_k)}"
+       r"{\sum_{a'} \prod_k p_k(s, a' \mid \theta_k)}",
+    4: r"P(v) = \frac{e^{-F(v)}}{\sum_{v'} e^{-F(v')}}"
+       r"\qquad \text{(the CRBM: } P(v \mid u) \text{ with } F(v \mid u) \text{)}",
+    5: r"F(v) = -\log \sum_h e^{-E(v, h)}",
+    6: r"h_t^l, m_t^l, z_t^l = \mathcal{F}^l\left(m_{t-1}^l, h_{t-1}^l, h_t^{l-1}, "
+       r"h_{t-1}^{l+1}, z_{t-1}^l, z_t^{l-1}\right)",
+    7: r"m_t = \begin{cases} f \odot m_{t-1} + i \odot g & \text{UPDATE} \\ "
+       r"m_{t-1} & \text{COPY} \\ i \odot g & \text{FLUSH} \end{cases}",
+    8: r"h_t = \begin{cases} h_{t-1} & \text{COPY} \\ "
+       r"o \odot \tanh(m_t) & \text{otherwise} \end{cases}",
+    9: r"(f, i, o, g, z) = (\sigma, \sigma, \sigma, \tanh, \operatorname{hard\,sigm})"
+       r"\left(s_{\mathrm{rec}} + s_{\mathrm{td}} + s_{\mathrm{bu}} + b\right)",
+    10: r"s_{\mathrm{rec}} = U^l h_{t-1}^l, \quad "
+        r"s_{\mathrm{td}} = z_{t-1}^l \, U_{\mathrm{td}}^l h_{t-1}^{l+1}, \quad "
+        r"s_{\mathrm{bu}} = z_t^{l-1} \, W^l h_t^{l-1}",
+    11: r"V(s) = \max_a \Big(R(s) + \gamma \sum_{s'} P(s' \mid s, a) \, V(s')\Big), \qquad "
+        r"Q(s, a) \leftarrow Q(s, a) + \alpha \big(r + \gamma \max_{a'} Q(s', a') - Q(s, a)\big)",
+    12: r"Q(s, a) = V(s) + A(s, a)",
+    13: r"V^s = \sum_l V^s_l",
+}
+
+ALGORITHM_1_LATEX = {
+    "1": r"\text{initialize the actor, the critic } Q = V + A \text{, the predictor } S"
+         r"\text{, the replay store } \mathcal{D} \text{ and Adam}",
+    "2": r"\eta = 0.001, \ \gamma = 0.95, \ r_{\text{step}} = -0.05, \ T_{\max}, \ "
+         r"|\mathcal{D}|, \ \rho_{\text{replay}}",
+    "3": r"\textbf{for } \text{trail} \in \text{trails}",
+    "4": r"\text{world} \leftarrow (\text{track length}, x_{\text{cart}}, x_{\text{packet}}, "
+         r"x_{\text{base}})",
+    "5": r"\textbf{for } t = 1, 2, \dots \textbf{ until } \text{goal} \lor t = T_{\max}",
+    "6": r"s \leftarrow \phi(\text{factored state})",
+    "7": r"q \leftarrow \max_a \big(Q(s, a) = V(s) + A(s, a)\big) + \text{noise}",
+    "8": r"a \leftarrow \arg\max_a A(s, a) \quad \text{or} \quad "
+         r"a \leftarrow \text{good trajectories}(s_0, s)",
+    "9": r"s' \leftarrow \text{world}(a)",
+    "10": r"s'', r \leftarrow S(s, a)",
+    "11": r"r' \leftarrow r + c \cdot \text{error}(s - s')",
+    "12": r"\textbf{if } \text{goal} \textbf{ break}; \ \text{record the trajectory } (s_0, [a])",
+    "13": r"\textbf{for } t = T, T - 1, \dots, 1",
+    "14": r"q^*(s, a, t) = r(t) + \gamma \max_{a'} q(s, a', t + 1)",
+    "15": r"\text{error}(q, t) = q^*(s, a, t) - Q(s, a, t)",
+    "16": r"\text{error}(a, t) = a(t) - \arg\max_a A(t)",
+    "17": r"\text{error}(s, t) = s(t) - S(t)",
+    "18": r"\theta_{Q, A, S} \leftarrow \operatorname{Adam}\big(\theta_{Q, A, S}, \ "
+          r"\nabla_{\theta} \text{ of the losses of lines 15-17}\big)",
+    "19": r"\text{adjust the exploration noise and the replay mixing } \rho_{\text{replay}}",
+}
 
 
 def resolve(target):

@@ -70,6 +70,9 @@ def test_source_href_and_python_name():
     target = "hrl_from_scratch.rbm.rbm:RBM.free_energy"
     assert build_site.python_name(target) == "hrl_from_scratch.rbm.rbm.RBM.free_energy"
     assert build_site.source_href(target) == "_modules/hrl_from_scratch/rbm/rbm.html#RBM.free_energy"
+    # an inherited method is shown where it is defined
+    assert build_site.python_name("hrl_from_scratch.core.optim:Adam.step") == \
+        "hrl_from_scratch.core.optim.Optimizer.step"
 
 
 def test_library_modules_cover_the_package():

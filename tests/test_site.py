@@ -119,22 +119,40 @@ def browser(tmp_path_factory):
         context.close()
 
 
+class Tab:
+    """One browser tab that opens page after page, recording what goes wrong while each loads."""
+
+    def __init__(self, browser, base):
+        self.base, self.seen = base, []
+        self.page = browser.new_page()
+        self.page.on("console", lambda m: self.seen.append(f"console {m.type}: {m.text}")
+                     if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.seen.append(f"uncaught exception: {e}"))
+        self.page.on("requestfailed", lambda r: self.seen.append(f"request failed: {r.url}"))
+        self.page.on("response", lambda r: self.seen.append(f"HTTP {r.status}: {r.url}")
+                     if r.status >= 400 else None)
+        self.page.on("request", self._request)
+
+    def _request(self, r):
+        if not r.url.startswith((self.base, "data:", "blob:", "about:")):
+            self.seen.append(f"request outside the site: {r.url}")
+
+    def open(self, url):
+        """The probe's findings on url, and the problems seen while it loaded."""
+        self.seen = []
+        self.page.goto(url, wait_until="load")
+        found = self.page.evaluate(PROBE)
+        return found, list(self.seen)
+
+    def close(self):
+        self.page.close()
+
+
 def visit(browser, url, base):
-    """Open url; return the probe's findings and the problems seen while loading."""
-    problems = []
-    page = browser.new_page()
-    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}")
-            if m.type == "error" else None)
-    page.on("pageerror", lambda e: problems.append(f"uncaught exception: {e}"))
-    page.on("requestfailed", lambda r: problems.append(f"request failed: {r.url}"))
-    page.on("response", lambda r: problems.append(f"HTTP {r.status}: {r.url}")
-            if r.status >= 400 else None)
-    page.on("request", lambda r: problems.append(f"request outside the site: {r.url}")
-            if not (r.url.startswith(base) or r.url.startswith(("data:", "blob:", "about:")))
-            else None)
-    page.goto(url, wait_until="load")
-    found = page.evaluate(PROBE)
-    return page, found, problems
+    """Open url in a new tab: (the tab, the probe's findings, the problems seen loading it)."""
+    tab = Tab(browser, base)
+    found, seen = tab.open(url)
+    return tab, found, seen
 
 
 def page_problems(found, problems):
@@ -180,14 +198,15 @@ def link_problems(site, pages, base):
 def check_site(browser, site, base, screenshots=None):
     """Every page of the site checked; returns (problems, probes by page)."""
     pages, problems = {}, []
+    tab = Tab(browser, base)
     for html in sorted(site.rglob("*.html")):
         rel = html.relative_to(site).as_posix()
-        page, found, seen = visit(browser, urljoin(base, rel), base)
+        found, seen = tab.open(urljoin(base, rel))
         pages[rel] = found
         problems += [f"{rel}: {p}" for p in page_problems(found, seen)]
         if screenshots and rel in screenshots:
-            _screenshot(page, screenshots[rel])
-        page.close()
+            _screenshot(tab.page, screenshots[rel])
+    tab.close()
     return problems + link_problems(site, pages, base), pages
 
 
@@ -238,15 +257,15 @@ def test_every_page_passes_the_browser_checks(site, browser, serve):
 def test_every_equation_is_rendered_and_links_to_its_code(site, browser, serve):
     from hrl_from_scratch.core.equations import ALGORITHM_1, EQUATIONS
     base = serve(site)
-    page, found, seen = visit(browser, urljoin(base, "equations.html"), base)
-    page.close()
+    tab, found, seen = visit(browser, urljoin(base, "equations.html"), base)
+    tab.close()
     assert not page_problems(found, seen)
     assert found["mathRendered"] >= len(EQUATIONS) + len(ALGORITHM_1)
     for anchor in [f"eq-{e.number}" for e in EQUATIONS] + \
                   [f"algorithm-1-line-{a.line}" for a in ALGORITHM_1]:
         assert anchor in found["ids"], anchor
     sources = [h for h in found["links"] if h.startswith("_modules/")]
-    functions = [h for h in found["links"] if h.startswith("api/")]
+    functions = [h for h in found["links"] if h.startswith("api/") and "#hrl_from_scratch." in h]
     assert len(sources) == len(EQUATIONS) + len(ALGORITHM_1)
     assert len(functions) == len(EQUATIONS) + len(ALGORITHM_1)
 
@@ -283,8 +302,8 @@ def toy_site(tmp_path_factory):
 
 def test_a_good_page_passes(browser, toy_site, serve):
     base = serve(toy_site)
-    page, found, seen = visit(browser, urljoin(base, "good.html"), base)
-    page.close()
+    tab, found, seen = visit(browser, urljoin(base, "good.html"), base)
+    tab.close()
     assert page_problems(found, seen) == []
     assert found["mathRendered"] == 1
 

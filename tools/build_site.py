@@ -32,6 +32,8 @@ LESSONS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 MATHJAX_FILES = ["tex-svg-full.js", "a11y", "ui", "input/tex/extensions", "adaptors"]
 MODULE_SKIP = re.compile(r"\.__main__$")
 SOLUTION_SUMMARY = "Solution (click to show)"
+# Jinja macro files the themes keep among their static files: templates, not pages of the site
+THEME_TEMPLATES = ["webpack-macros.html", "sbt-webpack-macros.html"]
 
 
 # ----------------------------------------------------------------------------- README and docs
@@ -138,16 +140,25 @@ def copy_lessons(src):
 
 # ----------------------------------------------------------------------------- equations
 
-def python_name(target):
-    """'pkg.mod:Obj.attr' -> 'pkg.mod.Obj.attr', the name the API reference documents it by."""
+def defined_at(target):
+    """(module, qualified name) of where 'pkg.mod:Obj.attr' is defined: an inherited method is
+    documented, and its source shown, in the class that defines it (Adam.step -> Optimizer.step)."""
+    from hrl_from_scratch.core.equations import resolve
+    obj = resolve(target)
     module, _, attr = target.partition(":")
-    return f"{module}.{attr}"
+    return getattr(obj, "__module__", module), getattr(obj, "__qualname__", attr)
+
+
+def python_name(target):
+    """The name the API reference documents the target by: 'pkg.mod.Obj.attr'."""
+    module, qualname = defined_at(target)
+    return f"{module}.{qualname}"
 
 
 def source_href(target, prefix=""):
     """The link to the target's lines in the site's highlighted source (Sphinx's viewcode)."""
-    module, _, attr = target.partition(":")
-    return f"{prefix}_modules/{module.replace('.', '/')}.html#{attr}"
+    module, qualname = defined_at(target)
+    return f"{prefix}_modules/{module.replace('.', '/')}.html#{qualname}"
 
 
 def equation_entry(title, anchor, latex, statement, target, reading=None):
@@ -282,6 +293,8 @@ def main(argv=None):
         shutil.rmtree(html)
     code = build_main(["-b", "html", "-W", "--keep-going", "-q", "-d", str(out / "doctrees"),
                        str(src), str(html)])
+    for name in THEME_TEMPLATES:
+        (html / "_static" / name).unlink(missing_ok=True)
     took = time.perf_counter() - start
     mode = "full" if args.full else "fast"
     if code == 0:

@@ -52,8 +52,11 @@ mathjax_path = "mathjax/tex-svg-full.js"
 mathjax3_config = {"tex": {"inlineMath": [["\\(", "\\)"]], "displayMath": [["\\[", "\\]"]]},
                    "options": {"enableMenu": False}}
 
-autodoc_default_options = {"members": True, "member-order": "bysource",
-                           "special-members": "__init__", "show-inheritance": False}
+# every object documented once, under the module that defines it (a package's __all__ would
+# document its re-exports a second time, under the package's name)
+autodoc_default_options = {"members": True, "undoc-members": True, "member-order": "bysource",
+                           "special-members": "__init__", "ignore-module-all": True,
+                           "no-value": True}
 autodoc_typehints = "none"
 autodoc_preserve_defaults = True
 autodoc_mock_imports = [m for m in ("torch", "sklearn", "gymnasium")
@@ -64,9 +67,13 @@ html_theme = "sphinx_book_theme"
 html_title = "hrl_from_scratch"
 html_static_path = ["_static"]
 html_css_files = ["site.css"]
+html_favicon = "_static/favicon.svg"
 html_last_updated_fmt = None
 html_show_sourcelink = False
 html_copy_source = False
+# a first visit (nothing stored yet) starts in the reader's system colours, without the theme's
+# console error about an empty mode
+html_context = {"default_mode": "auto"}
 html_theme_options = {
     "show_navbar_depth": 1,
     "show_toc_level": 2,

@@ -42,7 +42,8 @@ def test_site_tags_hide_what_the_lesson_hides(cell, tags):
 
 
 def test_prepare_notebook_collapses_a_solution():
-    nb = {"cells": [_cell(tags=["solution"]), _cell("markdown", "**Solution.** f", tags=["solution"]),
+    nb = {"cells": [_cell(tags=["solution"]),
+                    _cell("markdown", "**Solution.** f", tags=["solution"]),
                     _cell(tags=["keep"])]}
     out = build_site.prepare_notebook(nb)
     assert out["cells"][0]["metadata"]["tags"] == ["hide-cell", "solution"]
@@ -69,7 +70,8 @@ def test_the_equation_page_has_every_entry_as_math_with_its_links():
 def test_source_href_and_python_name():
     target = "hrl_from_scratch.rbm.rbm:RBM.free_energy"
     assert build_site.python_name(target) == "hrl_from_scratch.rbm.rbm.RBM.free_energy"
-    assert build_site.source_href(target) == "_modules/hrl_from_scratch/rbm/rbm.html#RBM.free_energy"
+    assert build_site.source_href(target) == \
+        "_modules/hrl_from_scratch/rbm/rbm.html#RBM.free_energy"
     # an inherited method is shown where it is defined
     assert build_site.python_name("hrl_from_scratch.core.optim:Adam.step") == \
         "hrl_from_scratch.core.optim.Optimizer.step"

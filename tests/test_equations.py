@@ -46,7 +46,7 @@ KNOWN_TEX = {"frac", "prod", "sum", "mid", "theta", "Delta", "propto", "langle",
              "qquad", "quad", "log", "mathcal", "left", "right", "begin", "end", "odot", "tanh",
              "sigma", "operatorname", "mathrm", "max", "Big", "big", "gamma", "alpha",
              "leftarrow", "eta", "textbf", "in", "dots", "lor", "phi", "arg", "cdot", "nabla",
-             "mathbf", "rho", "max"}
+             "mathbf", "rho"}
 
 
 def _tex_problems(tex):

@@ -65,7 +65,8 @@ PROBE = """async () => {
   }
   return {
     title: document.title.trim(),
-    images: imgs.map(img => ({src: img.getAttribute('src'), ok: img.complete && img.naturalWidth > 0})),
+    images: imgs.map(img => ({src: img.getAttribute('src'),
+                              ok: img.complete && img.naturalWidth > 0})),
     links: Array.from(document.querySelectorAll('a[href]'), a => a.getAttribute('href')),
     ids: Array.from(document.querySelectorAll('[id]'), el => el.id).concat(
       Array.from(document.querySelectorAll('a[name]'), a => a.getAttribute('name'))),
@@ -128,7 +129,10 @@ class Tab:
         self.page.on("console", lambda m: self.seen.append(f"console {m.type}: {m.text}")
                      if m.type == "error" else None)
         self.page.on("pageerror", lambda e: self.seen.append(f"uncaught exception: {e}"))
-        self.page.on("requestfailed", lambda r: self.seen.append(f"request failed: {r.url}"))
+        # a request the browser cancels itself (the favicon still loading when the next page
+        # is opened) is no defect; an image cancelled that way fails the image check instead
+        self.page.on("requestfailed", lambda r: self.seen.append(f"request failed: {r.url}")
+                     if r.failure != "net::ERR_ABORTED" else None)
         self.page.on("response", lambda r: self.seen.append(f"HTTP {r.status}: {r.url}")
                      if r.status >= 400 else None)
         self.page.on("request", self._request)
@@ -171,7 +175,7 @@ def page_problems(found, problems):
 
 
 def link_problems(site, pages, base):
-    """Internal links that lead nowhere: pages maps a page's path (relative to site) to its probe."""
+    """Internal links that lead nowhere; pages maps each page's path in the site to its probe."""
     out = []
     for path, found in pages.items():
         url = urljoin(base, path)
@@ -243,7 +247,8 @@ def site():
 def test_every_page_passes_the_browser_checks(site, browser, serve):
     shots = Path(os.environ.get("HRL_SITE_SCREENSHOTS", ROOT / "site-screenshots"))
     screenshots = {"notebooks/06_actor_critic_taxi.html": (shots / "lesson.png", "img"),
-                   "api/rnn.html": (shots / "api.png", "dl.py.function mjx-container")}
+                   "api/rnn.html": (shots / "api.png",
+                                    'dt[id="hrl_from_scratch.rnn.m3lstm_step.cell_update"]')}
     problems, pages = check_site(browser, site, serve(site), screenshots)
     assert not problems, f"{len(problems)} problem(s):\n" + "\n".join(problems[:80])
     lessons = [p for p in pages if p.startswith("notebooks/")]
@@ -272,13 +277,13 @@ def test_every_equation_is_rendered_and_links_to_its_code(site, browser, serve):
 
 # ------------------------------------------------------------------------------ the checks fail
 
-GOOD = """<!doctype html><html><head><title>Good</title>
+GOOD = """<!doctype html><html><head><title>Good</title><link rel="icon" href="data:,">
 <script>window.MathJax = {tex: {inlineMath: [['\\\\(', '\\\\)']]}};</script>
 <script src="tex-svg-full.js"></script></head>
 <body><p id="top">The energy \\(E(v, h) = -v^\\top W h\\)</p><img src="dot.png">
 <a href="bad.html">bad</a><a href="good.html#top">top</a><pre>$ pip install x</pre></body></html>"""
 
-BAD = """<!doctype html><html><head></head><body>
+BAD = """<!doctype html><html><head><link rel="icon" href="data:,"></head><body>
 <p>The energy $E(v, h) = -v W h$ left as typed, and \\frac{a}{b}.</p>
 <img src="missing.png"><a href="nowhere.html">gone</a><a href="good.html#bottom">no anchor</a>
 <script>console.error("broken");</script></body></html>"""

@@ -32,6 +32,7 @@ from hrl_from_scratch.agents.targets import lambda_returns
 from hrl_from_scratch.exercises.report import Case, join_hints, run
 
 EXERCISE = "lambda_returns"
+SOLUTION = (lambda_returns,)   # shown after the exercise
 
 
 def stub(r, V, term, end, mask, gamma, lam):
@@ -136,7 +137,7 @@ def wrong_versions(r, V, term, end, mask, gamma, lam):
     ]
 
 
-def diagnose(case, mismatch, got):
+def diagnose(case, mismatch, got, args):
     if mismatch.index is None:
         return "A and y have the shape (T, B) of r."
     right_A, right_y = case.expected["A"], case.expected["y"]

@@ -34,7 +34,7 @@ def _cell(kind="code", source="x = 1", **metadata):
     (_cell(tags=["solution"]), {"hide-cell"}),
     (_cell(jupyter={"source_hidden": True}), {"hide-input"}),
     (_cell(jupyter={"outputs_hidden": True}), {"hide-output"}),
-    (_cell(source='show_solution("lstm_step_backward")'), {"hide-output"}),
+    (_cell(source='show_solution("lstm_step_backward")'), set()),   # its output is folded
     (_cell(source="show_source(numerical_grad)"), set()),
 ])
 def test_site_tags_hide_what_the_lesson_hides(cell, tags):

@@ -259,6 +259,28 @@ def test_every_page_passes_the_browser_checks(site, browser, serve):
         assert shot.is_file() and shot.stat().st_size > 10_000, shot
 
 
+FOLDS = """() => Array.from(document.querySelectorAll('details'), d => ({
+  summary: d.querySelector('summary') ? d.querySelector('summary').innerText : '',
+  open: d.open,
+  codeVisible: Array.from(d.querySelectorAll('pre'), p => p.checkVisibility()).some(Boolean),
+}))"""
+
+
+def test_every_solution_is_folded(site, browser, serve):
+    import json
+
+    base = serve(site)
+    tab = Tab(browser, base)
+    for path in sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")):
+        calls = sum("".join(c["source"]).count("show_solution(")
+                    for c in json.loads(path.read_text())["cells"] if c["cell_type"] == "code")
+        tab.open(urljoin(base, f"notebooks/{path.stem}.html"))
+        folds = [f for f in tab.page.evaluate(FOLDS) if f["summary"].startswith("Solution")]
+        assert len(folds) == calls, (path.name, folds)
+        assert not any(f["open"] or f["codeVisible"] for f in folds), (path.name, folds)
+    tab.close()
+
+
 def test_every_equation_is_rendered_and_links_to_its_code(site, browser, serve):
     from hrl_from_scratch.core.equations import ALGORITHM_1, EQUATIONS
     base = serve(site)

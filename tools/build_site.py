@@ -94,8 +94,8 @@ def site_tags(cell):
     """The tags that hide a cell's solution on the site, from how the lesson marks it.
 
     A cell tagged "solution" is collapsed whole; JupyterLab's collapsed input or output
-    (metadata jupyter.source_hidden / outputs_hidden) stays collapsed; a cell that calls
-    show_solution(...) keeps its call visible and collapses what it shows.
+    (metadata jupyter.source_hidden / outputs_hidden) stays collapsed. A cell that calls
+    show_solution(...) needs nothing: what it displays is already a closed <details> fold.
     """
     meta = cell.get("metadata", {})
     tags = set(meta.get("tags", []))
@@ -106,8 +106,6 @@ def site_tags(cell):
     if jupyter.get("source_hidden"):
         extra.add("hide-input")
     if jupyter.get("outputs_hidden"):
-        extra.add("hide-output")
-    if cell.get("cell_type") == "code" and "show_solution(" in "".join(cell.get("source", "")):
         extra.add("hide-output")
     return extra
 

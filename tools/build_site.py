@@ -1,15 +1,16 @@
 """Build the lessons' website: the README, the eight lessons executed, the equation index and the
 API reference, as static HTML that renders everything (MathJax included) from its own files.
 
-    python tools/build_site.py            # lessons in fast mode (HRL_FAST=1), a few minutes
-    python tools/build_site.py --full     # lessons in full mode (every model trained; ~20 min)
-    python tools/build_site.py --no-execute   # reuse the executed lessons cached by a build
+    python tools/build_site.py                # lessons executed in fast mode (HRL_FAST=1)
+    python tools/build_site.py --full         # in full mode: every model trained (the README's
+                                              # table gives each lesson's full running time)
+    python tools/build_site.py --no-execute   # lessons without outputs, to work on the pages
 
 Needs the docs extra (`pip install -e ".[docs]"`). Writes build/site/html/ (open
 build/site/html/index.html, or serve the folder: `python -m http.server -d build/site/html`).
 Executed notebooks are cached in build/site/cache-fast/ (cache-full/ for --full) by the source
-of their code cells, so a second build only executes the lessons whose code changed; a change in
-the library alone does not invalidate the cache, so delete the folder (or pass --fresh) to rerun.
+of their code cells, so a second build executes only the lessons whose code changed; a change in
+the library alone keeps the cache, so pass --fresh after one.
 
 The build reads nothing from the network: the theme and MathJax come from installed packages,
 and MathJax is copied into the site's _static/ folder.
@@ -259,8 +260,7 @@ def parse_args(argv):
     p.add_argument("--full", action="store_true",
                    help="execute the lessons in full mode (without HRL_FAST)")
     p.add_argument("--no-execute", action="store_true",
-                   help="do not execute: use the cached executions (lessons not cached show "
-                        "without outputs)")
+                   help="do not execute the lessons: they show without outputs")
     p.add_argument("--fresh", action="store_true", help="empty the execution cache first")
     p.add_argument("--out", default=str(ROOT / "build" / "site"),
                    help="build folder (default build/site; the pages go to OUT/html)")

@@ -22,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 from hrl_from_scratch.core.gradcheck import numerical_grad, rel_error
+from hrl_from_scratch.core.threads import limit_threads
 
 TOL = 1e-6   # against the library: the same formulas in another order agree to about 1e-14
 
@@ -280,6 +281,7 @@ BACKWARD_WRITES_PROBLEM = "a backward pass reads its inputs and never writes int
 BACKWARD_WRITES_HINT = "allocate new arrays instead of writing into the inputs."
 
 
+@limit_threads
 def run(exercise, fn, cases, unpack, diagnose, reference, tol=TOL,
         coverage="batch 1 and width 1 included", writes_problem=WRITES_PROBLEM,
         writes_hint=WRITES_HINT):

@@ -7,6 +7,7 @@
                                                curriculum, print Tables 3 and 5, write figures
     hrl-from-scratch train --length 6 [--max-length 15] --agents 8 --episodes N --seed S
                            --out DIR [--arch m3lstm|lstm] [--preset default] [--max-memory 4G]
+                           [--reference]       (the readable rnn/ networks, not fast/'s twins)
     hrl-from-scratch train --out DIR --resume --episodes N     continue a run (nothing else)
     hrl-from-scratch evaluate CHECKPOINT|NAME --length N --episodes M --seed S [--no-packet]
                            [--json]                a checkpoint, or a shipped model by name
@@ -221,8 +222,8 @@ def _train_checks(args):
         if given:
             raise ArgumentError(f"--resume: the run's config, schedule and seed come from its "
                                 f"checkpoint, so {', '.join(given)} cannot change them; "
-                                f"expected only --episodes, --out, --max-memory and "
-                                f"--no-progress with --resume")
+                                f"expected only --episodes, --out, --max-memory, "
+                                f"--reference and --no-progress with --resume")
         return None, None, path, limit
     _check_common(args)
     check_range("--first-episodes", args.first_episodes, 0, MAX_EPISODES)
@@ -251,9 +252,10 @@ def _open_run(args, config, schedule, path, limit):
 
     check_run_state("--out", args.out, path, args.resume)
     if not args.resume:
-        return Trainer(config, schedule, DEFAULT_SEED if args.seed is None else args.seed)
+        return Trainer(config, schedule, DEFAULT_SEED if args.seed is None else args.seed,
+                       reference=args.reference)
     try:
-        trainer = Trainer.load(path)
+        trainer = Trainer.load(path, reference=args.reference)
     except CheckpointError as e:
         raise ArgumentError(f"--resume: {e}") from None
     if args.episodes <= trainer.episodes:
@@ -530,6 +532,9 @@ def build_parser():
                    help="continue from DIR/checkpoint.npz up to --episodes; the config, "
                         "schedule and seed are the checkpoint's, so any flag that would change "
                         "them is refused")
+    p.add_argument("--reference", action="store_true",
+                   help="train through the readable reference networks (rnn/) instead of their "
+                        "fast twins (fast/); slower, the same within rounding")
     p.add_argument("--arch", choices=("m3lstm", "lstm"), default=None,
                    help="m3lstm (default) or lstm, the flat baseline (one layer of 16 units "
                         "unless --hidden)")

@@ -7,7 +7,7 @@ T_max = max_steps_factor x the longest track + 1 steps, B tracks. What is kept p
 track (float64, booleans and integers counted as 8 bytes):
   - the rollout's records (agents/rollout.py): inputs, features, indicators, pi, rewards,
     actions, flags and the oracle's state;
-  - each M3LSTM layer of width H, with Ha units above and Hb below (rnn/m3lstm_sequence.py):
+  - each M3LSTM layer of width H, with Ha units above and Hb below (fast/m3lstm_forward.py):
     the forward record (H + Ha + Hb inputs of the recurrent product, 4H + 1 gate columns, 3H
     memories and products, 3 indicator values) and the BPTT arrays (6H gate factors, 4H
     indicator products, 4H + 1 gradients of the gate columns, 2H scratch);

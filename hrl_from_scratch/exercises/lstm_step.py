@@ -228,7 +228,7 @@ def diagnose(case, mismatch, got, args):
                               "share dm, so dm itself is wrong, before any gate: dm = dm_next + "
                               f"dh * o * (1 - tanh(m)^2){peep}.", case.hint)
         if len(wrong) == 1:
-            cols = f"{GATES.index(gate) * H}:{(GATES.index(gate) + 1) * H}"
+            cols = f"{gate_slice(gate, H).start}:{gate_slice(gate, H).stop}"
             return f"Only the {gate} slice of ds (columns {cols}) is wrong. " + GATE_HINTS[gate]
         return f"The slices {', '.join(wrong)} of ds are wrong."
     if mismatch.name.startswith("grads['p_"):

@@ -28,8 +28,9 @@ import numpy as np
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import sigmoid_into, tanh_into
 from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_array, check_int, check_rng
-from hrl_from_scratch.rnn.lstm import LSTMState
+from hrl_from_scratch.core.validate import check_input, check_int, check_rng
+from hrl_from_scratch.rnn.lstm import LSTMState, gate_slice
+from hrl_from_scratch.rnn.sequence import check_state
 
 
 def _T(A):
@@ -56,8 +57,7 @@ class MDLSTMCell(Module):
             raise ValueError(f"dims: expected distinct dimension names, got {dims!r}")
         self.dims = tuple(dims)
         self.gates = tuple(f"f_{k}" for k in self.dims) + ("i", "o", "g")
-        G = len(self.gates) * H
-        self._slices = {name: slice(n * H, (n + 1) * H) for n, name in enumerate(self.gates)}
+        G = gate_slice(self.gates[-1], H, self.gates).stop
         b = np.zeros((nd, G))
         for k in self.dims:
             b[:, self.gate_slice(f"f_{k}")] = forget_bias
@@ -69,8 +69,9 @@ class MDLSTMCell(Module):
         self.params = {k: v.astype(dtype) for k, v in params.items()}
 
     def gate_slice(self, name):
-        """Columns of gate `name` (f_up, f_left, f_time, i, o, g) in the G-wide pre-activation."""
-        return self._slices[name]
+        """Columns of gate `name` (f_up, f_left, f_time, i, o, g) in the G-wide pre-activation
+        (rnn.lstm.gate_slice over this cell's gate order)."""
+        return gate_slice(name, self.hidden_size, self.gates)
 
     def direction(self, d):
         """A one-direction cell whose params are views of direction d's slices of this one."""
@@ -132,7 +133,7 @@ class MDLSTMCell(Module):
         preds, inv_n, f, i, o, g, tanh_m = cache
         dh, dm_in = dstate
         dm = dm_in + dh * o * (1.0 - tanh_m * tanh_m)
-        ds = np.empty(o.shape[:2] + (len(self.gates) * self.hidden_size,), np.result_type(o, dh))
+        ds = np.empty(o.shape[:2] + (self.gate_slice(self.gates[-1]).stop,), np.result_type(o, dh))
         ds_gate = {name: ds[..., self.gate_slice(name)] for name in self.gates}
         np.multiply(dh * tanh_m, o * (1.0 - o), out=ds_gate["o"])
         np.multiply(dm * g, i * (1.0 - i), out=ds_gate["i"])
@@ -152,19 +153,25 @@ class MDLSTMCell(Module):
         return ds, dpreds, grads
 
     def forward(self, x, preds, inv_n):
-        """Module form: preds is a tuple of LSTMStates in the order of self.dims."""
-        nd, H = self.n_directions, self.hidden_size
-        check_array("x", x, shape=(nd, None, self.input_size))
+        """Module form: preds is a tuple of LSTMStates in the order of self.dims. x, preds and
+        inv_n are copied in (cast to the parameters' dtype), so the cache holds no array of the
+        caller's; the returned state is not in the cache."""
+        nd, H, dt = self.n_directions, self.hidden_size, self.params["W"].dtype
+        x = check_input("x", x, (nd, None, self.input_size), dt)
         M = x.shape[1]
         if not (isinstance(preds, tuple) and len(preds) == len(self.dims)):
             raise ValueError(f"preds: expected a tuple of {len(self.dims)} LSTMStates "
                              f"({self.dims}), got {type(preds).__name__}")
-        for k, st in zip(self.dims, preds):
-            check_array(f"preds.{k}.h", st.h, shape=(nd, M, H))
-            check_array(f"preds.{k}.m", st.m, shape=(nd, M, H))
-        check_array("inv_n", inv_n, shape=(M, 1))
-        return self.step_forward(x, dict(zip(self.dims, preds)), inv_n)
+        preds = {k: check_state(f"preds.{k}", st, LSTMState, (nd, M, H), dt)
+                 for k, st in zip(self.dims, preds)}
+        inv_n = check_input("inv_n", inv_n, (M, 1), dt)
+        return self.step_forward(x, preds, inv_n)
 
     def backward(self, dstate, cache):
+        """(dstate, cache) -> ((dx, dpreds tuple in the order of self.dims, None), grads);
+        dstate (an LSTMState of (n_dir, M, H) arrays) checked like any dout."""
+        x = cache[0]
+        dstate = check_state("dstate", dstate, LSTMState, x.shape[:2] + (self.hidden_size,),
+                             self.params["W"].dtype, grad=True)
         dx, dpreds, grads = self.step_backward(dstate, cache)
         return (dx, tuple(dpreds[k] for k in self.dims), None), grads

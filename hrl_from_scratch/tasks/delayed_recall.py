@@ -18,7 +18,7 @@ import numpy as np
 
 from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
-from hrl_from_scratch.rnn.lstm import LSTM
+from hrl_from_scratch.fast.lstm import FastLSTM
 from hrl_from_scratch.rnn.rnn_cell import RNN
 from hrl_from_scratch.rnn.train import SequenceClassifier, accuracy, fit
 
@@ -76,7 +76,7 @@ def train_recall(cell="lstm", delay=50, hidden_size=32, seed=0, steps=1500, batc
     val = delayed_recall_batch(np.random.default_rng(seed + 10_000), n_val, delay, n_symbols)
     if cell == "lstm":
         extra = {} if forget_bias is None else {"forget_bias": forget_bias}
-        layer = LSTM(val[0].shape[2], hidden_size, rng, **extra)
+        layer = FastLSTM(val[0].shape[2], hidden_size, rng, **extra)
     else:
         layer = RNN(val[0].shape[2], hidden_size, rng)
     model = SequenceClassifier(layer, n_symbols, rng)

@@ -1,0 +1,65 @@
+"""Table 5 on every empty track: does the greedy agent patrol when there is no packet?
+
+Table 5 (Sec. 3.4.5) shows the agent on Table 4's packet-free layout walking to one edge,
+turning, walking to the other and turning again, "drop not triggered". A layout here patrols
+when, in its whole capped episode (max_steps_factor x length steps), the greedy agent presses
+neither pick nor drop and turns at both edges.
+
+    rows = patrol_rows(agent, predictor, config, packet_free_layouts(range(6, 16)))
+    summary = patrol_summary(rows)
+"""
+
+import numpy as np
+
+from hrl_from_scratch.agents.evaluate import greedy_traces
+from hrl_from_scratch.core.validate import check_choice
+from hrl_from_scratch.envs.taxi_rules import DROP, LEFT, PICK, RIGHT, Layout, start_cells
+
+LAYOUT_SETS = ("start", "all")
+
+
+def packet_free_layouts(lengths, which="all"):
+    """Every packet-free layout of the given lengths: which="all" puts base and cart on every
+    pair of cells (Table 4's base 7, cart 1 among them); which="start" only on the cells
+    training draws them from (taxi_rules.start_cells, either start)."""
+    check_choice("which", which, LAYOUT_SETS)
+    out = []
+    for L in lengths:
+        cells = range(L) if which == "all" else start_cells(L)
+        out += [Layout(L, base, cart, None) for base in cells for cart in cells]
+    return out
+
+
+def patrol_counts(trace):
+    """Drops, picks, turns at the left and right edges, turns elsewhere, and presses into an
+    edge (a move that leaves the cart on its edge cell) of one trace, plus whether it patrols."""
+    a, pos, L = trace.actions, trace.positions, trace.layout.length
+    turns = trace.turn_steps
+    at = pos[turns]
+    left, right = int(np.sum(at == 0)), int(np.sum(at == L - 1))
+    presses = int(np.sum(((a == LEFT) & (pos == 0)) | ((a == RIGHT) & (pos == L - 1))))
+    drops, picks = int(np.sum(a == DROP)), int(np.sum(a == PICK))
+    return {"drops": drops, "picks": picks, "left_turns": left, "right_turns": right,
+            "inner_turns": int(len(turns)) - left - right, "edge_presses": presses,
+            "steps": trace.T,
+            "patrols": drops == 0 and picks == 0 and left > 0 and right > 0}
+
+
+def patrol_rows(agent, predictor, config, layouts):
+    """patrol_counts of the greedy episode on each layout, with the layout's fields."""
+    traces, _ = greedy_traces(agent, predictor, config, layouts)
+    return [dict(length=t.layout.length, base=t.layout.base, cart=t.layout.cart,
+                 **patrol_counts(t)) for t in traces]
+
+
+def patrol_summary(rows):
+    """Totals over rows: layouts, how many patrol, press drop, press pick, miss an edge."""
+    n = len(rows)
+    return {"layouts": n,
+            "patrol": sum(r["patrols"] for r in rows),
+            "with_drop": sum(r["drops"] > 0 for r in rows),
+            "with_pick": sum(r["picks"] > 0 for r in rows),
+            "no_left_turn": sum(r["left_turns"] == 0 for r in rows),
+            "no_right_turn": sum(r["right_turns"] == 0 for r in rows),
+            "drops": sum(r["drops"] for r in rows),
+            "picks": sum(r["picks"] for r in rows)}

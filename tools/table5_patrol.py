@@ -1,7 +1,7 @@
 """Table 5's patrol on every packet-free layout: drops, picks and edge turns of the greedy agent.
 
-    python tools/table5_patrol.py CHECKPOINT|pretrained:taxi_agent [--lengths 6-15] [--which all|start] [--per-layout]
-        [--json FILE]
+    python tools/table5_patrol.py CHECKPOINT|pretrained:taxi_agent [--lengths 6-15]
+        [--which all|start] [--per-layout] [--json FILE]
 
 Prints Table 4's layout (length 10, base 7, cart 1) first, then one row per length with how many
 of its layouts patrol (no pick, no drop, a turn at both edges in the capped episode), and the

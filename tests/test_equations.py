@@ -18,8 +18,16 @@ def test_algorithm_1_is_indexed_line_by_line_and_every_target_resolves():
 
     assert [a.line for a in ALGORITHM_1] == [str(k) for k in range(1, 20)]
     for a in ALGORITHM_1:
-        obj = resolve(a.target)
-        assert callable(obj), f"line {a.line}: {a.target} is not a function, class or method"
+        for target in a.targets:
+            obj = resolve(target)
+            assert callable(obj), f"line {a.line}: {target} is not a function, class or method"
+
+
+def test_line_19_points_at_both_schedules():
+    from hrl_from_scratch.core.equations import ALGORITHM_1
+
+    assert ALGORITHM_1[18].targets == ("hrl_from_scratch.agents.trainer:Trainer.exploration",
+                                       "hrl_from_scratch.agents.trainer:Trainer.update")
 
 
 def test_eq13_entry_states_the_telescoping_reading():

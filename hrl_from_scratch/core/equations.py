@@ -65,7 +65,11 @@ EQUATIONS = [
 class AlgorithmLine:
     line: str
     statement: str
-    target: str
+    target: str            # one dotted path, or several joined by ", " when a line lives in two
+
+    @property
+    def targets(self):
+        return tuple(self.target.split(", "))
 
 
 # Algorithm 1 ("High level pseudo code for training", Sec. 3.4.3), the text's wording shortened.
@@ -104,7 +108,8 @@ ALGORITHM_1 = [
     AlgorithmLine("18", "gradient descent on Q, A, S with the errors above",
                   "hrl_from_scratch.core.optim:Adam.step"),
     AlgorithmLine("19", "adjust the exploration noise and the replay mixing",
-                  "hrl_from_scratch.agents.trainer:Trainer.exploration"),
+                  "hrl_from_scratch.agents.trainer:Trainer.exploration, "
+                  "hrl_from_scratch.agents.trainer:Trainer.update"),
 ]
 
 

@@ -121,6 +121,10 @@ def segment_value_grads(agent, ro, config, r_prime, y, n):
     """Eq. (13): each layer's value V_l regressed on its telescoping part y^l of the return y
     that Q is regressed on (targets.telescoping_targets, so sum_l y^l = y). Segments as Eq. (7):
     z^l_t > 0.5 closes the layer's segment at t. Returns (dV_l rows, loss).
+    Departure: Eq. (13) needs where an option ends, and the text's soft ("gradual", Sec. 3.4.5)
+    z gives no end; a segment closes where z > 0.5, the hard sigmoid's midpoint and the value
+    at which gating "discrete" switches. The threshold only decides these targets: the network
+    itself blends copy, update and flush with the soft z (rnn/m3lstm_step.cell_update).
     Departure: a network without indicators (the flat LSTM) has one layer and one segment per
     episode, so its V_1 is regressed on the whole return y; this keeps the flat baseline on the
     default preset's critic, minus the indicators."""

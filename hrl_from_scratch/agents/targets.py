@@ -92,6 +92,11 @@ def telescoping_targets(r, fired, y, end, mask, gamma):
     separate models; this is the telescoping reading, with a layer's segment closing only where
     the layer below closes too (the M3LSTM's upper layer only updates when the lower one fires).
 
+    Departure: the top layer's indicator z^L plays no part in the targets (closing_steps never
+    closes a layer-L segment before the episode ends): the text's sum for V_L has no layer above
+    it to hand the rest of the episode to, so y^L is the rest of the return whatever z^L does.
+    z^L still gates the network itself (Eqs. 7-10, the copy and flush of the top layer).
+
     Worked example (eq13_worked_example): gamma 0.5, r' = (1, 1, 1, 1), layer 1 fires at step 1,
     two layers. Returns y = (1.875, 1.75, 1.5, 1); layer-1 segments {0, 1} and {2, 3};
     y^1 = (1 + 0.5, 1, 1 + 0.5, 1) = (1.5, 1, 1.5, 1); y^2 = y - y^1 = (0.375, 0.75, 0, 0).

@@ -71,6 +71,9 @@ fig
 #   and the top layer's $V_L$ the rest of the episode. A layer's segment closes at step $t$
 #   when $z^l_t = 1$ (by Eq. (7) the layer then flushes at $t + 1$). The parts' targets add up
 #   to the return that $Q = \sum_l V_l + A - \mathrm{mean}_{a'} A$ is regressed on. The
+#   lower parts' targets are sums of rewards actually received, while that return bootstraps
+#   from the critic's own values (the default's $\lambda$-return, the literal max-Q target), so
+#   the top part $V_L$ also absorbs the error of the bootstrapped estimate. The
 #   `default` preset uses this critic (`segment_value_grads` below).
 # - Algorithm 1 line 11: $r' = r + c \cdot \mathrm{error}(s' - S(s, a))$, the predictor's
 #   novelty. The default keeps $c = 0$.

@@ -5,6 +5,7 @@ from agentviz_examples import TABLE5, from_table, table5_trace
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.networks import ActorCritic, Predictor
 from hrl_from_scratch.agents.patrol import (
+    longest_run,
     packet_free_layouts,
     patrol_counts,
     patrol_rows,
@@ -16,7 +17,7 @@ from hrl_from_scratch.envs.taxi_rules import TABLE4_LAYOUT, start_cells
 def test_the_dissertations_table5_patrols():
     c = patrol_counts(table5_trace())
     assert c == {"drops": 0, "picks": 0, "left_turns": 1, "right_turns": 1, "inner_turns": 0,
-                 "edge_presses": 0, "steps": 18, "patrols": True}
+                 "edge_presses": 0, "longest_stay": 1, "steps": 18, "patrols": True}
 
 
 def test_a_drop_or_a_missing_edge_turn_is_not_a_patrol():
@@ -26,6 +27,12 @@ def test_a_drop_or_a_missing_edge_turn_is_not_a_patrol():
     pressed = dict(TABLE5, actions=TABLE5["actions"][:-1] + "0")   # presses into the edge
     c = patrol_counts(from_table(pressed, terminated=False))
     assert c["edge_presses"] == 1 and c["left_turns"] == 0 and not c["patrols"]
+    assert c["longest_stay"] == 1      # the press is the last action: no row after it
+
+
+def test_longest_stay():
+    assert longest_run(np.array([1, 2, 2, 2, 3, 3])) == 3
+    assert longest_run(np.array([4])) == 1
 
 
 def test_layout_sets():

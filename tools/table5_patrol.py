@@ -45,19 +45,22 @@ def main(argv=None):
     lengths = parse_lengths(args.lengths)
     table4 = patrol_rows(tr.agent, tr.predictor, tr.config, [TABLE4_LAYOUT])[0]
     rows = patrol_rows(tr.agent, tr.predictor, tr.config, packet_free_layouts(lengths, args.which))
-    keys = ("drops", "picks", "left_turns", "right_turns", "inner_turns", "edge_presses", "steps")
+    keys = ("drops", "picks", "left_turns", "right_turns", "inner_turns", "edge_presses",
+            "longest_stay", "steps")
     print("Table 4's layout (length 10, base 7, cart 1): "
           + ", ".join(f"{k} {table4[k]}" for k in keys) + f", patrols {table4['patrols']}")
     print(f"\n{args.which} packet-free layouts: per length")
-    print("| length | layouts | patrol | with drop | with pick | no left turn | no right turn |")
-    print("|---|---|---|---|---|---|---|")
+    print("| length | layouts | patrol | with drop | with pick | no left turn | no right turn "
+          "| stays 3+ steps |")
+    print("|---|---|---|---|---|---|---|---|")
     for L in lengths:
         s = patrol_summary([r for r in rows if r["length"] == L])
         print(f"| {L} | {s['layouts']} | {s['patrol']} | {s['with_drop']} | {s['with_pick']} "
-              f"| {s['no_left_turn']} | {s['no_right_turn']} |")
+              f"| {s['no_left_turn']} | {s['no_right_turn']} | {s['stays_3']} |")
     total = patrol_summary(rows)
     print(f"| all | {total['layouts']} | {total['patrol']} | {total['with_drop']} | "
-          f"{total['with_pick']} | {total['no_left_turn']} | {total['no_right_turn']} |")
+          f"{total['with_pick']} | {total['no_left_turn']} | {total['no_right_turn']} | "
+          f"{total['stays_3']} |")
     print(f"drops pressed in all: {total['drops']}, picks: {total['picks']}")
     if args.per_layout:
         print("\n| length | base | cart | " + " | ".join(keys) + " | patrols |")

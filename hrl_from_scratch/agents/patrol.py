@@ -41,8 +41,17 @@ def patrol_counts(trace):
     drops, picks = int(np.sum(a == DROP)), int(np.sum(a == PICK))
     return {"drops": drops, "picks": picks, "left_turns": left, "right_turns": right,
             "inner_turns": int(len(turns)) - left - right, "edge_presses": presses,
-            "steps": trace.T,
+            "longest_stay": longest_run(pos), "steps": trace.T,
             "patrols": drops == 0 and picks == 0 and left > 0 and right > 0}
+
+
+def longest_run(positions):
+    """The most consecutive steps the cart spent on one cell (1 when it moves every step)."""
+    best = run = 1
+    for prev, cur in zip(positions[:-1], positions[1:]):
+        run = run + 1 if cur == prev else 1
+        best = max(best, run)
+    return best
 
 
 def patrol_rows(agent, predictor, config, layouts):
@@ -53,7 +62,8 @@ def patrol_rows(agent, predictor, config, layouts):
 
 
 def patrol_summary(rows):
-    """Totals over rows: layouts, how many patrol, press drop, press pick, miss an edge."""
+    """Totals over rows: layouts, how many patrol, press drop, press pick, miss an edge, stay
+    on one cell for 3 or more steps in a row."""
     n = len(rows)
     return {"layouts": n,
             "patrol": sum(r["patrols"] for r in rows),
@@ -61,5 +71,6 @@ def patrol_summary(rows):
             "with_pick": sum(r["picks"] > 0 for r in rows),
             "no_left_turn": sum(r["left_turns"] == 0 for r in rows),
             "no_right_turn": sum(r["right_turns"] == 0 for r in rows),
+            "stays_3": sum(r["longest_stay"] >= 3 for r in rows),
             "drops": sum(r["drops"] for r in rows),
             "picks": sum(r["picks"] for r in rows)}

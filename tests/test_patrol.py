@@ -16,7 +16,8 @@ from hrl_from_scratch.envs.taxi_rules import TABLE4_LAYOUT, start_cells
 
 def test_the_dissertations_table5_patrols():
     c = patrol_counts(table5_trace())
-    assert c == {"drops": 0, "picks": 0, "left_turns": 1, "right_turns": 1, "inner_turns": 0,
+    assert c == {"drops": 0, "picks": 0, "drops_on_base": 0, "drops_on_edge": 0,
+                 "picks_on_base": 0, "left_turns": 1, "right_turns": 1, "inner_turns": 0,
                  "edge_presses": 0, "longest_stay": 1, "steps": 18, "patrols": True}
 
 
@@ -24,6 +25,7 @@ def test_a_drop_or_a_missing_edge_turn_is_not_a_patrol():
     dropped = dict(TABLE5, actions=TABLE5["actions"][:-1] + "3")   # drop at the left edge
     c = patrol_counts(from_table(dropped, terminated=False))
     assert c["drops"] == 1 and c["left_turns"] == 0 and not c["patrols"]
+    assert c["drops_on_edge"] == 1 and c["drops_on_base"] == 0
     pressed = dict(TABLE5, actions=TABLE5["actions"][:-1] + "0")   # presses into the edge
     c = patrol_counts(from_table(pressed, terminated=False))
     assert c["edge_presses"] == 1 and c["left_turns"] == 0 and not c["patrols"]

@@ -61,7 +61,9 @@ def main(argv=None):
     print(f"| all | {total['layouts']} | {total['patrol']} | {total['with_drop']} | "
           f"{total['with_pick']} | {total['no_left_turn']} | {total['no_right_turn']} | "
           f"{total['stays_3']} |")
-    print(f"drops pressed in all: {total['drops']}, picks: {total['picks']}")
+    print(f"drops pressed in all: {total['drops']} ({total['drops_on_base']} on the base, "
+          f"{total['drops_on_edge']} on an edge), picks: {total['picks']} "
+          f"({total['picks_on_base']} on the base)")
     if args.per_layout:
         print("\n| length | base | cart | " + " | ".join(keys) + " | patrols |")
         print("|" + "---|" * (len(keys) + 4))

@@ -31,15 +31,23 @@ def packet_free_layouts(lengths, which="all"):
 
 
 def patrol_counts(trace):
-    """Drops, picks, turns at the left and right edges, turns elsewhere, and presses into an
-    edge (a move that leaves the cart on its edge cell) of one trace, plus whether it patrols."""
+    """Drops and picks (and how many of them on the base, the drops on an edge cell that is not
+    the base), turns at the left and right edges, turns elsewhere, presses into an edge (a move
+    that leaves the cart on its edge cell) and the longest stay on one cell of one trace, plus
+    whether it patrols."""
     a, pos, L = trace.actions, trace.positions, trace.layout.length
     turns = trace.turn_steps
     at = pos[turns]
     left, right = int(np.sum(at == 0)), int(np.sum(at == L - 1))
     presses = int(np.sum(((a == LEFT) & (pos == 0)) | ((a == RIGHT) & (pos == L - 1))))
     drops, picks = int(np.sum(a == DROP)), int(np.sum(a == PICK))
-    return {"drops": drops, "picks": picks, "left_turns": left, "right_turns": right,
+    on_edge = (pos == 0) | (pos == L - 1)
+    on_base = pos == trace.layout.base
+    return {"drops": drops, "picks": picks,
+            "drops_on_base": int(np.sum((a == DROP) & on_base)),
+            "drops_on_edge": int(np.sum((a == DROP) & on_edge & ~on_base)),
+            "picks_on_base": int(np.sum((a == PICK) & on_base)),
+            "left_turns": left, "right_turns": right,
             "inner_turns": int(len(turns)) - left - right, "edge_presses": presses,
             "longest_stay": longest_run(pos), "steps": trace.T,
             "patrols": drops == 0 and picks == 0 and left > 0 and right > 0}
@@ -73,4 +81,7 @@ def patrol_summary(rows):
             "no_right_turn": sum(r["right_turns"] == 0 for r in rows),
             "stays_3": sum(r["longest_stay"] >= 3 for r in rows),
             "drops": sum(r["drops"] for r in rows),
+            "drops_on_base": sum(r["drops_on_base"] for r in rows),
+            "drops_on_edge": sum(r["drops_on_edge"] for r in rows),
+            "picks_on_base": sum(r["picks_on_base"] for r in rows),
             "picks": sum(r["picks"] for r in rows)}

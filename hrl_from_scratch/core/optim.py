@@ -122,6 +122,12 @@ def clip_by_global_norm(grads, max_norm):
     """Scale every gradient by min(1, max_norm / global_norm); return (new grads, the norm).
 
     A non-finite norm raises: a NaN gradient must stop training, not be clipped into the weights.
+
+    Departure: Algorithm 1 line 18 is plain gradient descent; every taxi preset clips the
+    agent's and the predictor's gradients at global norm 1.0 (config clip_norm). On the default
+    recipe (training seed 0, the demo's budget) the norm exceeds 1.0 on 7 of 2,250 updates
+    (median 0.13, largest 1.78); trained without it (clip_norm=1e9) the agent still meets the
+    success and steps targets (1.000, 1.024 x the scripted steps) with best-layer F1 0.783.
     """
     max_norm = check_float("max_norm", max_norm, low=0.0, low_open=True)
     norm = global_norm(grads)

@@ -35,7 +35,7 @@ def main(argv=None):
     p.add_argument("--seed", type=int, default=12345)
     args = p.parse_args(argv)
     tr = Trainer.load(args.checkpoint)
-    layouts = evaluation_layouts(args.length, args.episodes, args.seed, tr.config.start)
+    layouts = evaluation_layouts(args.length, args.episodes, args.seed)
     traces, _ = greedy_traces(tr.agent, tr.predictor, tr.config, layouts)
     acts = np.concatenate([t.actions for t in traces])
     success = np.array(tr.history["success"], float)

@@ -71,6 +71,22 @@ def taxi_agent(checkpoint=None):
     return {"taxi_agent": (*kinds.pack_trainer(tr), tr.history, info)}
 
 
+def taxi_flat_lstm():
+    """Notebook 07's flat baseline: the demo's recipe and curriculum (seed 0, 72,000 episodes)
+    with one LSTM layer of 15 units in place of the 2 x 8 M3LSTM."""
+    from hrl_from_scratch.agents.trainer import Trainer
+    config, schedule, budget = _demo_recipe()
+    config = config.replace(arch="lstm", hidden_sizes=(15,))
+    tr, t = _timed(lambda: Trainer(config, schedule, seed=0).train(budget["total"],
+                                                                  progress=False))
+    info = {"command": ("hrl-from-scratch train --arch lstm --hidden 15 --schedule "
+                        "6:16000,6-15 --episodes 72000 --seed 0"), **t, "seed": 0,
+            "eval_lengths": [10], "eval_episodes": 1000, "eval_seed": checks.EVAL_SEED,
+            "first_episodes": budget["first"],
+            "stated": {"success_L10": ["==", 1.0], "steps_ratio_L10": ["<=", 1.05]}}
+    return {"taxi_flat_lstm": (*kinds.pack_trainer(tr), tr.history, info)}
+
+
 def _transfer_common(first_budget, budget, seed):
     return {"command": (f"python tools/transfer_experiment.py --preset default --seeds {seed} "
                         f"--first-budget {first_budget} --budget {budget}"),
@@ -198,6 +214,7 @@ RECIPES = {
     "taxi_agent": taxi_agent,
     **{n: taxi_transfer_run for n in TRANSFER},
     "taxi_scratch": taxi_scratch,
+    "taxi_flat_lstm": taxi_flat_lstm,
     "crbm_stack": crbm_stack,
     "modulo_counter": lambda: modulo_counter("literal"),
     "modulo_counter_memory": lambda: modulo_counter("memory"),

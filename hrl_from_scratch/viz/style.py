@@ -52,13 +52,13 @@ def colorbar(fig, mappable, ax, label):
 
 def show_figures_inline():
     """In IPython / Jupyter, display Figure objects as PNG images (what `%matplotlib inline`
-    does); outside IPython this does nothing and returns False."""
+    does); outside IPython this does nothing. Returns None, so a cell ending with the call
+    shows no output."""
     try:
         from IPython import get_ipython
     except ImportError:
-        return False
+        return None
     shell = get_ipython()
-    if shell is None:
-        return False
-    shell.run_line_magic("matplotlib", "inline")
-    return True
+    if shell is not None:
+        shell.run_line_magic("matplotlib", "inline")
+    return None

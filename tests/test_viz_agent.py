@@ -18,7 +18,9 @@ from hrl_from_scratch.viz.tables import trace_rows, trace_table, trace_table_fig
 from hrl_from_scratch.viz.training_figures import (  # noqa: E402
     plot_critic_error,
     plot_length_ratio,
+    plot_success_to_target,
     running_mean,
+    scripted_ratio,
 )
 
 # Table 3 of the dissertation, typed by hand, without its 15th (post-drop) column.
@@ -141,17 +143,45 @@ def test_running_mean_by_hand():
 
 def test_length_ratio_raw_points_running_mean_and_comparison(tmp_path):
     a, b = _history(200, 1), _history(150, 2)
-    fig = plot_length_ratio(a, "Fig. 34", window=20)
+    fig = plot_length_ratio(a, "Fig. 34", window=20, reference=("scripted", 1.3))
     (ax,) = fig.axes
-    assert len(ax.lines) == 3  # raw, running mean, optimum at 1
+    assert len(ax.lines) == 4  # raw, running mean, the scripted reference, the oracle at 1
     raw = ax.lines[0].get_ydata()
     assert raw.max() == 2.0 and raw.min() >= 1.0  # clipped at 2
-    np.testing.assert_allclose(ax.lines[1].get_ydata(), running_mean(raw, 20))
+    # the running mean starts once a whole window is in: no jump from a mean of 1 episode
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), running_mean(raw, 20)[19:])
+    np.testing.assert_allclose(ax.lines[1].get_xdata(), a["episodes"][19:])
+    assert list(ax.lines[2].get_ydata()) == [1.3, 1.3] and list(ax.lines[3].get_ydata()) == [1, 1]
+    assert "scripted" in ax.get_legend().get_texts()[1].get_text()
     assert ax.get_title() == "Fig. 34"
     fig = plot_length_ratio(a, "Figs. 34-35", compare=b)
     assert len(fig.axes[0].lines) == 5
     assert len(fig.axes[0].lines[2].get_ydata()) == 150
     fig.savefig(tmp_path / "ratio.png")
+
+
+def test_scripted_ratio_is_the_floor_table_and_stays_above_one():
+    # tools/taxi_floors.py: the scripted policy's exact mean ratio is 1.450 on length 6 and
+    # 1.605 on length 10 (unclipped)
+    assert abs(scripted_ratio([6], clip=None) - 1.450) < 5e-4
+    assert abs(scripted_ratio([10], clip=None) - 1.605) < 5e-4
+    assert 1.0 < scripted_ratio(range(6, 16)) < scripted_ratio([6], clip=None)
+    with pytest.raises(ValueError, match="lengths"):
+        scripted_ratio([1])
+
+
+def test_success_to_target_draws_the_stopping_rule(tmp_path):
+    ep = np.arange(1, 1001)
+    run = {"episodes": ep, "success": ep > 500}
+    fig = plot_success_to_target({"a": (run, 600), "b": (run, None)}, "t", window=100)
+    ax = fig.axes[0]
+    curve = ax.lines[0]
+    assert curve.get_xdata()[0] == 100 and curve.get_ydata()[0] == 0.0
+    # the dot sits where the count ends, on the curve: 95 of the last 100 at episode 595..600
+    assert ax.lines[1].get_xdata()[0] == 600 and ax.lines[1].get_ydata()[0] == 1.0
+    assert len(ax.lines) == 4 and list(ax.lines[-1].get_ydata()) == [0.95, 0.95]
+    assert "600" in ax.get_legend().get_texts()[0].get_text()
+    fig.savefig(tmp_path / "success.png")
 
 
 def test_figures_are_not_left_open_in_pyplot():

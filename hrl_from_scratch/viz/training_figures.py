@@ -47,13 +47,31 @@ def running_mean(x, window):
     return (c[t] - c[start]) / (t - start)
 
 
+def scripted_ratio(lengths, start="default", clip=2.0):
+    """The Bayes-optimal scripted policy's mean length ratio (clipped like Figs. 34-35) when
+    each length of `lengths` is equally likely and, within a length, each layout (exact: every
+    layout once). The best a policy that cannot see the packet can do on average; it stays
+    above 1 because it has to search."""
+    from hrl_from_scratch.agents.baselines import oracle_steps, scripted_steps
+    from hrl_from_scratch.envs import all_layouts
+    per_length = []
+    for L in lengths:
+        layouts = all_layouts(check_int("lengths[i]", L, low=2), start)
+        per_length.append(length_ratio(scripted_steps(layouts),
+                                       [oracle_steps(lay) for lay in layouts], clip).mean())
+    return float(np.mean(per_length))
+
+
 def plot_length_ratio(history, title, compare=None, labels=("transferred", "from scratch"),
-                      window=100, clip=2.0):
+                      window=100, clip=2.0, reference=None):
     """Figs. 34-35: episode length over oracle length during training, clipped at `clip`.
 
     Lines: for `history` (and `compare`, e.g. from scratch beside transferred), the raw ratios as
-    faint dots (one per episode) and their running mean; then the optimum, a horizontal line
-    at 1. The oracle length is the shortest delivery knowing where the packet is.
+    faint dots (one per episode) and their running mean over the last `window` episodes, drawn
+    from the `window`-th episode on (before it the mean of a few episodes would jump about);
+    then `reference`, (label, ratio), a dashed line at the best achievable ratio, e.g. the
+    scripted policy's (`scripted_ratio`). The oracle length is the shortest delivery knowing
+    where the packet is, so no policy that has to search reaches 1.
     """
     fig, ax = new_figure()
     runs = [history] if compare is None else [history, compare]
@@ -61,12 +79,38 @@ def plot_length_ratio(history, title, compare=None, labels=("transferred", "from
         x, steps, oracle = _columns(run, ["episodes", "steps", "oracle_steps"])
         ratio = length_ratio(steps, oracle, clip)
         ax.plot(x, ratio, ".", color=color, alpha=0.25, markersize=3)
-        ax.plot(x, running_mean(ratio, window), color=color,
+        ax.plot(x[window - 1:], running_mean(ratio, window)[window - 1:], color=color,
                 label=f"{label}\n(mean of the last {window})")
-    ax.axhline(1.0, color="k", linewidth=0.8, linestyle="--", label="optimal")
+    if reference is not None:
+        name, value = reference
+        ax.axhline(value, color="k", linewidth=1.0, linestyle="--",
+                   label=f"{name}\n({value:.3f})")
+    ax.axhline(1.0, color="0.6", linewidth=0.8, linestyle=":", label="the oracle (1)")
     finish_axes(ax, title, EPISODES_LABEL, f"episode length / oracle length\n(clipped at {clip:g})",
                 legend=False)
     # beside the axes: the faint dots fill the whole plot area
+    ax.legend(fontsize=LEGEND_FONTSIZE, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return fig
+
+
+def plot_success_to_target(runs, title, window=400, target=0.95):
+    """The curve behind "episodes to target": for each run {label: (history, reached)}, the
+    success rate of the last `window` training episodes with a packet (history "episodes" and
+    "success"), from the `window`-th such episode on, the target as a dashed line, and a dot
+    where the run's count of episodes to target (`reached`, None if never) ends."""
+    fig, ax = new_figure()
+    for (label, (run, reached)), color in zip(runs.items(), ("tab:blue", "tab:orange")):
+        x, ok = _columns(run, ["episodes", "success"])
+        rate = running_mean(np.asarray(ok, float), window)
+        ax.plot(x[window - 1:], rate[window - 1:], color=color,
+                label=label + ("" if reached is None else f"\n(target after {reached:,})"))
+        if reached is not None:
+            k = min(np.searchsorted(x, reached, side="right"), len(x)) - 1
+            ax.plot([reached], [rate[k]], "o", color=color, markersize=6)
+    ax.axhline(target, color="k", linewidth=0.8, linestyle="--", label=f"target {target:g}")
+    finish_axes(ax, title, EPISODES_LABEL,
+                f"training success\n(last {window} episodes)", legend=False)
+    ax.set_ylim(-0.02, 1.02)
     ax.legend(fontsize=LEGEND_FONTSIZE, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 

@@ -61,6 +61,21 @@ def test_trace_table_figure_holds_every_cell(tmp_path):
     fig.savefig(tmp_path / "table.png")
 
 
+def test_a_long_trace_wraps_into_blocks_as_wide_as_a_notebook(tmp_path):
+    tr = table5_trace()
+    fig = trace_table_figure(tr, max_columns=6)
+    blocks = [ax.tables[0] for ax in fig.axes]
+    assert len(blocks) == -(-tr.T // 6) and fig.get_size_inches()[0] <= 6.0 + 1e-9
+    heads = [[c.get_text().get_text() for (r, _), c in sorted(b.get_celld().items()) if r == 0]
+             for b in blocks]
+    assert [h for block in heads for h in block] == [f"t={t}" for t in range(tr.T)]
+    rows = dict(trace_rows(tr, action_names=True))
+    assert blocks[1].get_celld()[(3, 0)].get_text().get_text() == rows["Action"][6]
+    fig.savefig(tmp_path / "table5.png")
+    with pytest.raises(ValueError, match="max_columns"):
+        trace_table_figure(tr, max_columns=0)
+
+
 @pytest.mark.parametrize("make, n_events", [(table3_trace, 1), (table5_trace, 0)])
 def test_q_values_one_line_per_action_plus_pickup(make, n_events, tmp_path):
     tr = make()

@@ -6,6 +6,7 @@ a Trace ends with the action that terminated the episode, so the table has one c
 action taken (14 for Table 3's layout).
 """
 
+from hrl_from_scratch.core.validate import check_int
 from hrl_from_scratch.envs.taxi_rules import ACTION_NAMES
 from hrl_from_scratch.viz.style import new_figure
 
@@ -47,17 +48,27 @@ def trace_table(trace, action_names=False):
     )
 
 
-def trace_table_figure(trace, title=None):
-    """Table 3 / Table 5 drawn as a matplotlib table, actions by name, columns are the steps t,
-    with a key to the rows underneath (one Figure, one axes, no plotting)."""
+def trace_table_figure(trace, title=None, max_columns=15):
+    """Table 3 / Table 5 drawn as matplotlib tables, actions by name, columns are the steps t,
+    with a key to the rows underneath. A trace longer than `max_columns` steps is wrapped into
+    blocks of at most that many steps, one under the other, so the figure stays about as wide
+    as a notebook (one Figure, one axes per block, no plotting)."""
+    max_columns = check_int("max_columns", max_columns, low=1)
     rows = trace_rows(trace, action_names=True)
-    fig, ax = new_figure(figsize=(max(6.0, 0.5 * trace.T + 1.5), 0.25 * len(rows) + 1.0))
-    ax.axis("off")
-    table = ax.table(cellText=[cells for _, cells in rows], rowLabels=[r for r, _ in rows],
-                     colLabels=[f"t={t}" for t in range(trace.T)], cellLoc="center",
-                     bbox=[0.0, 0.0, 1.0, 1.0])
-    table.auto_set_font_size(False)
-    table.set_fontsize(8)
-    ax.set_title(title or "Greedy trace (Tables 3 and 5)")
+    starts = list(range(0, trace.T, max_columns))
+    width = min(trace.T, max_columns)
+    fig, axes = new_figure(len(starts), 1, squeeze=False,
+                           figsize=(max(6.0, 0.5 * width + 1.5),
+                                    len(starts) * (0.25 * len(rows) + 0.5) + 0.5))
+    for ax, start in zip(axes[:, 0], starts):
+        stop = min(start + max_columns, trace.T)
+        ax.axis("off")
+        table = ax.table(cellText=[cells[start:stop] for _, cells in rows],
+                         rowLabels=[r for r, _ in rows],
+                         colLabels=[f"t={t}" for t in range(start, stop)], cellLoc="center",
+                         bbox=[0.0, 0.0, (stop - start) / width, 1.0])
+        table.auto_set_font_size(False)
+        table.set_fontsize(8)
+    axes[0, 0].set_title(title or "Greedy trace (Tables 3 and 5)")
     fig.supxlabel(KEY, fontsize=7)  # the key to the rows, under the table
     return fig

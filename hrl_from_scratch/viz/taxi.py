@@ -44,7 +44,7 @@ def plot_track(source, track=None, ax=None, title=None, show_codes=True):
         fig = ax.figure
     for cell in range(length):
         ax.add_patch(Rectangle((cell, 0), 1, 1, facecolor="whitesmoke", edgecolor="grey"))
-        ax.text(cell + 0.5, -0.25, str(cell), ha="center", va="center", fontsize=8)
+        ax.text(cell + 0.5, -0.25, str(cell), ha="center", va="center", fontsize=10)
     for x in (0, length):
         ax.add_patch(Rectangle((x - 0.08, -0.05), 0.16, 1.1, color="black"))
     _draw_base(ax, base)
@@ -56,9 +56,9 @@ def plot_track(source, track=None, ax=None, title=None, show_codes=True):
         codes = observation_code(observe(cells, packet, base, length))
         for cell, code in zip(cells, codes, strict=True):
             bits = "".join(str(int(b)) for b in observe(cell, packet, base, length))
-            ax.text(cell + 0.5, 1.2, f"{code}\n{bits}", ha="center", va="bottom", fontsize=7)
+            ax.text(cell + 0.5, 1.2, f"{code}\n{bits}", ha="center", va="bottom", fontsize=10)
     ax.set_xlim(-0.4, length + 0.4)
-    ax.set_ylim(-0.5, 1.75 if show_codes else 1.2)
+    ax.set_ylim(-0.5, 1.95 if show_codes else 1.2)
     ax.set_aspect("equal")
     ax.axis("off")
     ax.set_title(title if title is not None else _default_title(pos, carrying, packet, base))
@@ -73,7 +73,7 @@ def _legend(ax, show_codes):
     if show_codes:  # the two lines above each cell
         handles.append(Patch(facecolor="none", edgecolor="none",
                              label="above a cell: code\nand bits seen there"))
-    ax.legend(handles=handles, fontsize=LEGEND_FONTSIZE, loc="upper left",
+    ax.legend(handles=handles, fontsize=LEGEND_FONTSIZE + 1, loc="upper left",
               bbox_to_anchor=(1.0, 1.0), frameon=False)
 
 
@@ -86,7 +86,7 @@ def _draw_base(ax, base):
     ax.add_patch(Rectangle((base + 0.1, 0.05), 0.8, 0.55, facecolor=BASE_COLOR, alpha=0.35))
     ax.add_patch(Polygon([(base + 0.05, 0.6), (base + 0.5, 0.92), (base + 0.95, 0.6)],
                          closed=True, facecolor=BASE_COLOR, alpha=0.35))
-    ax.text(base + 0.5, 0.72, "base", ha="center", va="center", fontsize=6)
+    ax.text(base + 0.5, 0.72, "base", ha="center", va="center", fontsize=8)
 
 
 def _draw_packet(ax, x, y, size=0.22):

@@ -62,3 +62,13 @@ def test_bad_config_names_the_argument():
     rng = np.random.default_rng(3)
     with pytest.raises(ValueError, match="k"):
         cd_gradient(RBM(3, 2, rng), np.zeros((2, 3)), 0, rng)
+
+
+def test_train_rbm_monitor_adds_its_numbers_to_every_record():
+    rng = np.random.default_rng(0)
+    data = (rng.random((6, 4)) < 0.5).astype(float)
+    rbm = RBM(4, 3, rng)
+    hist = train_rbm(rbm, data, rng, CDConfig(epochs=4), progress=False,
+                     monitor=lambda m: {"log_likelihood": exact.log_likelihood(m, data)})
+    assert len(hist) == 4 and all("log_likelihood" in r and "free_energy" in r for r in hist)
+    assert hist[-1]["log_likelihood"] == exact.log_likelihood(rbm, data)

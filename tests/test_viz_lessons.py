@@ -74,6 +74,14 @@ def test_cd_bias_and_training_curve():
     history = [{"epoch": e, "free_energy": -e / 10.0} for e in range(0, 50, 5)]
     fig = rbm_figures.plot_training_curve(history, log_likelihood=-2.7, optimum=-2.64)
     assert "-2.700" in fig.axes[0].get_legend().get_texts()[0].get_text()
+    assert "Free energy" in fig.axes[0].get_title()
+    _check_finished(fig)
+    # with the exact log-likelihood recorded, that is the curve, the optimum a line beside it
+    history = [{**r, "log_likelihood": -5 + r["epoch"] / 20} for r in history]
+    fig = rbm_figures.plot_training_curve(history, log_likelihood=-2.8, optimum=-2.64)
+    ax = fig.axes[0]
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), [r["log_likelihood"] for r in history])
+    assert list(ax.lines[1].get_ydata()) == [-2.64, -2.64] and "log-likelihood" in ax.get_title()
     _check_finished(fig)
 
 

@@ -125,12 +125,14 @@ def _bernoulli_cd(W, a, b, v0, k, rng, chain):
                        "b": (sums(p0, 0) - sums(pk, 0)) / n}, v)
 
 
-def train_rbm(rbm, data, rng, config=None, progress=True):
+def train_rbm(rbm, data, rng, config=None, progress=True, monitor=None):
     """Minibatch CD-k / PCD training with momentum and weight decay; returns per-epoch records.
 
     Each record holds the epoch, the mean free energy of the data and the reconstruction error
     (a poor measure of learning, per the guide, but a cheap sign of life); config.record=False
-    skips them (about a quarter of a 10-epoch fit at batch 10). Raises
+    skips them (about a quarter of a 10-epoch fit at batch 10). monitor: None, or a function
+    rbm -> {name: number} whose numbers join each record (for a tiny model, the exact
+    log-likelihood: `lambda m: {"log_likelihood": exact.log_likelihood(m, data)}`). Raises
     FloatingPointError naming the update if a parameter becomes NaN or inf.
     """
     config = CDConfig() if config is None else config
@@ -165,7 +167,8 @@ def train_rbm(rbm, data, rng, config=None, progress=True):
                               or epoch % max(1, config.epochs // 50) == 0):
             recon = rbm.p_v_given_h(rbm.p_h_given_v(data))
             history.append({"epoch": epoch, "free_energy": float(rbm.free_energy(data).mean()),
-                            "recon_error": float(np.mean((data - recon) ** 2))})
+                            "recon_error": float(np.mean((data - recon) ** 2)),
+                            **({} if monitor is None else monitor(rbm))})
     return history
 
 

@@ -23,21 +23,37 @@ def plot_cd_bias(ks, errors):
 
 
 def plot_training_curve(history, log_likelihood=None, optimum=None):
-    """Mean free energy of the training data per epoch (from train_rbm's records); the final
-    exact log-likelihood and its optimum in the legend when given."""
+    """The learning curve of train_rbm's per-epoch records. With records that hold the exact
+    "log_likelihood" (train_rbm's monitor, for a model small enough to enumerate) the curve is
+    that mean log-likelihood per epoch, with `optimum` as a dashed line; otherwise the mean
+    free energy of the data, which is not a probability (it leaves out log Z) and says only
+    that the data's unnormalised probability grows. `log_likelihood`: the final exact value,
+    named in the legend."""
     if not history:
         raise ValueError("history: expected train_rbm's per-epoch records, got none")
     epochs = np.array([r["epoch"] for r in history])
-    F = np.array([r["free_energy"] for r in history])
+    exact = all("log_likelihood" in r for r in history)
     fig, ax = new_figure(figsize=(5.0, 3.2))
-    label = r"mean $F(v)$ of the data"
+    if exact:
+        y = np.array([r["log_likelihood"] for r in history])
+        label, ylabel = "exact mean log-likelihood", r"$\langle \log P(v) \rangle_{data}$ (nats)"
+        title = "Exact log-likelihood of the training data"
+    else:
+        y = np.array([r["free_energy"] for r in history])
+        label, ylabel = r"mean $F(v)$ of the data", r"$\langle F(v) \rangle_{data}$ (nats)"
+        title = "Free energy of the training data"
     if log_likelihood is not None:
-        label += f"\n(final log-likelihood {log_likelihood:.3f}"
-        label += f", optimum {optimum:.3f})" if optimum is not None else ")"
-    ax.plot(epochs, F, label=label)
+        label += f"\n(final {log_likelihood:.3f})" if exact else \
+            f"\n(final log-likelihood {log_likelihood:.3f})"
+    ax.plot(epochs, y, label=label)
+    if optimum is not None:
+        if exact:
+            ax.axhline(optimum, color="k", linestyle="--", linewidth=0.8,
+                       label=f"optimum {optimum:.3f}")
+        else:
+            ax.plot([], [], " ", label=f"optimum log-likelihood {optimum:.3f}")
     integer_ticks(ax, "x")
-    finish_axes(ax, title="Free energy of the training data", xlabel="epoch",
-                ylabel=r"$\langle F(v) \rangle_{data}$ (nats)")
+    finish_axes(ax, title=title, xlabel="epoch", ylabel=ylabel)
     return fig
 
 

@@ -148,5 +148,12 @@ def test_counter_learning_marks_the_curriculum():
          "lengths": np.array([8, 16, 16])}
     fig = mdlstm_figures.plot_counter_learning({"memory": h})
     assert [t.get_text() for t in fig.axes[1].texts] == ["$T=16$", "anneal"]
-    assert len(fig.legends) == 1
+    assert fig.axes[0].get_title().startswith("memory")
+    _check_finished(fig)
+    # two counters: a row each, so the short run has its own axis and is not drawn over
+    short = {**h, "step": np.arange(3), "loss": np.ones(3), "eval_step": np.array([2]),
+             "eval": np.array([1.0]), "stage_start": np.array([0]), "lengths": np.array([8])}
+    fig = mdlstm_figures.plot_counter_learning({"literal": short, "memory": h})
+    assert len(fig.axes) == 4 and fig.axes[2].get_title().startswith("memory")
+    assert fig.axes[0].get_xlim()[1] < 3 < fig.axes[2].get_xlim()[1]
     _check_finished(fig)

@@ -102,31 +102,31 @@ def plot_counter_activations(probs, grids, inputs, targets, title, output_label,
 
 
 def plot_counter_learning(histories):
-    """Fig. 15: training cross-entropy and validation error per update, one line per counter;
+    """Fig. 15: training cross-entropy and validation error per update, one row of two panels
+    per counter (each on its own update axis, so a short run is not hidden under a long one);
     dotted lines where a curriculum moves to longer sequences (history "stage_start",
     "lengths")."""
-    fig, (ax_loss, ax_err) = new_figure(1, 2, figsize=(10.0, 3.6))
-    for name, h in histories.items():
-        line, = ax_loss.semilogy(h["step"], h["loss"], label=name, alpha=0.8)
-        ax_err.plot(h["eval_step"], 1.0 - np.asarray(h["eval"]), "o-", ms=3, label=name,
-                    color=line.get_color())
+    n = len(histories)
+    fig, axes = new_figure(n, 2, figsize=(10.0, 2.6 * n + 0.6), squeeze=False)
+    for row, ((name, h), (ax_loss, ax_err)) in enumerate(zip(histories.items(), axes)):
+        color = f"C{row}"
+        ax_loss.semilogy(h["step"], h["loss"], color=color, alpha=0.9)
+        ax_err.plot(h["eval_step"], 1.0 - np.asarray(h["eval"]), "o-", ms=3, color=color)
         lengths = [int(L) for L in h["lengths"]]
-        for n, (start, L) in enumerate(zip(list(h["stage_start"])[1:], lengths[1:])):
+        for k, (start, L) in enumerate(zip(list(h["stage_start"])[1:], lengths[1:])):
             for ax in (ax_loss, ax_err):
-                ax.axvline(start, color=line.get_color(), ls=":", lw=1)
-            text = "anneal" if L == lengths[n] else f"$T={L}$"   # same length: a lower rate
+                ax.axvline(start, color=color, ls=":", lw=1)
+            text = "anneal" if L == lengths[k] else f"$T={L}$"   # same length: a lower rate
             right = start > 0.8 * max(h["step"])    # near the right edge: write to the left
             ax_err.annotate(text, (start, 1.0), xycoords=("data", "axes fraction"),
-                            xytext=(-2 if right else 2, -10 - 9 * n), textcoords="offset points",
+                            xytext=(-2 if right else 2, -10 - 9 * k), textcoords="offset points",
                             ha="right" if right else "left", fontsize=7,
-                            color=line.get_color())   # staggered: stages can start close by
-    for ax in (ax_loss, ax_err):
-        integer_ticks(ax, "x")
-    finish_axes(ax_loss, title="Training cross-entropy", xlabel="update", ylabel="nats per step",
-                legend=False)
-    finish_axes(ax_err, title="Validation error (dotted: a new curriculum stage)",
-                xlabel="update", ylabel="error rate per step", legend=False)
-    handles, labels = ax_err.get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8)
+                            color=color)   # staggered: stages can start close by
+        for ax in (ax_loss, ax_err):
+            integer_ticks(ax, "x")
+        finish_axes(ax_loss, title=f"{name}: training cross-entropy", xlabel="update",
+                    ylabel="nats per step", legend=False)
+        finish_axes(ax_err, title=f"{name}: validation error (dotted: a new stage)",
+                    xlabel="update", ylabel="error rate per step", legend=False)
     fig.suptitle("Training error over updates (Fig. 15)")
     return fig

@@ -30,6 +30,7 @@ from hrl_from_scratch.core.gradcheck import (
     rel_error,
 )
 from hrl_from_scratch.core.layers import DuelingHead, Linear
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.gradcheck_figures import plot_step_size_error
 from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
@@ -108,6 +109,7 @@ assert best64 < 1e-9 < best32
 
 # %%
 rng = np.random.default_rng(1)
+checked = []
 for module in (Linear(4, 3, rng), DuelingHead(6, 4, rng)):
     randomize_params(module, rng)
     results = check_module(type(module).__name__, module, (rng.normal(size=(5, module.n_in)),),
@@ -115,6 +117,7 @@ for module in (Linear(4, 3, rng), DuelingHead(6, 4, rng)):
     for r in results:
         print(f"{r.case:12s} {r.name:10s} {r.max_rel_error:.2e} {'pass' if r.passed else 'FAIL'}")
     assert all(r.passed for r in results)
+    checked += results
 
 # %% [markdown]
 # ### A wrong backward is caught
@@ -129,7 +132,8 @@ class BuggyLinear(Linear):
 
 buggy = randomize_params(BuggyLinear(4, 3, rng), rng)
 bad = {r.name: r for r in check_module("buggy", buggy, (rng.normal(size=(5, 4)),), TOL_STEP, rng)}
-print({k: f"{r.max_rel_error:.1e}" for k, r in bad.items()})
+for name, r in bad.items():
+    print(f"{name:10s} {r.max_rel_error:.1e} {'pass' if r.passed else 'FAIL'}")
 assert not bad["b"].passed and bad["W"].passed
 
 # %% [markdown]
@@ -152,13 +156,31 @@ plot_step_size_error(epsilons, errors)
 
 # %% [markdown]
 # ## What we found
-# - In float64 the central difference is best at about 2e-11 relative error, near
-#   $\epsilon = 3 \cdot 10^{-6}$ (the default `EPS` is $10^{-6}$); float32 never gets below about
-#   1.5e-5, because its rounding error, divided by $\epsilon$, swamps the difference.
-# - `Linear` and the dueling head agree with central differences to at most 9e-8 (the
-#   dueling head's input; every parameter at most 9e-9), inside the one-step tolerance $10^{-7}$.
-# - A bias gradient averaged instead of summed fails its check at once (relative error 0.67)
-#   while `W` still passes: a check per parameter tells you *which* gradient is wrong.
+
+# %%
+worst = max(checked, key=lambda r: r.max_rel_error)
+worst_param = max(r.max_rel_error for r in checked if not r.name.startswith("input"))
+found = Findings("Measured by this run (HRL_FAST changes nothing in this lesson).")
+found.claim(
+    f"In float64 the central difference is best at {best64:.1e} relative error, near "
+    f"$\\epsilon$ = {eps64:.0e} (the default `EPS` is $10^{{-6}}$); float32 never gets below "
+    f"{best32:.1e}, because its rounding error, divided by $\\epsilon$, swamps the difference.",
+    {"best float64 error": (best64, "<", 1e-9), "best float32 error": (best32, ">", 1e-9)},
+    otherwise=f"This run's best errors are {best64:.1e} (float64) and {best32:.1e} (float32)")
+found.claim(
+    f"`Linear` and the dueling head agree with central differences to at most "
+    f"{worst.max_rel_error:.0e} ({worst.case}'s {worst.name}; every parameter at most "
+    f"{worst_param:.0e}), inside the one-step tolerance $10^{{-7}}$.",
+    {"largest relative error": (worst.max_rel_error, "<", TOL_STEP)},
+    otherwise="A check of `Linear` or the dueling head fails")
+found.claim(
+    f"A bias gradient averaged instead of summed fails its check at once (relative error "
+    f"{bad['b'].max_rel_error:.2f}) while `W` still passes ({bad['W'].max_rel_error:.0e}): a "
+    f"check per parameter tells you *which* gradient is wrong.",
+    {"b's error": (bad["b"].max_rel_error, ">", TOL_STEP),
+     "W's error": (bad["W"].max_rel_error, "<", TOL_STEP)},
+    otherwise="The check per parameter does not single out the wrong bias gradient")
+found.show()
 
 # %% [markdown]
 # ## Exercises

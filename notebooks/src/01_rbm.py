@@ -31,6 +31,7 @@ from hrl_from_scratch.rbm import RBM, exact
 from hrl_from_scratch.rbm.ais import ais_log_z
 from hrl_from_scratch.rbm.cd import CDConfig, cd_gradient, statistics, train_rbm
 from hrl_from_scratch.rbm.datasets import bars_and_stripes
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.rbm_figures import plot_cd_bias, plot_rbm_filters, plot_training_curve
 from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
@@ -99,7 +100,8 @@ errs = []
 for k in ks:
     est = cd_gradient(tiny, np.repeat(data, 3000, 0), k, rng).grads
     errs.append(np.linalg.norm(flat(est) - flat(g)) / np.linalg.norm(flat(g)))
-print("relative error of CD-k:", {k: round(float(e), 3) for k, e in zip(ks, errs)})
+print("relative error of CD-k against the exact gradient:",
+      ", ".join(f"k = {k}: {e:.3f}" for k, e in zip(ks, errs)))
 assert errs[0] > 2 * min(errs[2:])
 
 # %% [markdown]
@@ -107,11 +109,13 @@ assert errs[0] > 2 * min(errs[2:])
 # The 14 patterns of 3 x 3 bars-and-stripes, 16 hidden units, the library's default recipe
 # (`CDConfig()`: CD-5, 3,000 epochs, momentum, weight decay, the rate annealed to zero). The
 # exact log-likelihood can be at most $-\log 14$ (every pattern equally likely, nothing else).
+# The model is small enough to compute it exactly at every recorded epoch (`monitor`).
 
 # %%
 bas = bars_and_stripes(3)
 rbm = RBM(9, 16, np.random.default_rng(0)).init_visible_bias(bas)
-history = train_rbm(rbm, bas, np.random.default_rng(0), CDConfig(), progress=False)
+history = train_rbm(rbm, bas, np.random.default_rng(0), CDConfig(), progress=False,
+                    monitor=lambda m: {"log_likelihood": exact.log_likelihood(m, bas)})
 ll = exact.log_likelihood(rbm, bas)
 print(f"exact mean log-likelihood {ll:.3f} nats (optimum {-np.log(14):.3f})")
 assert ll > -3.0
@@ -134,14 +138,17 @@ assert abs(ais.log_z - exact.log_partition(rbm)) < 0.5
 plot_cd_bias(ks, errs)
 
 # %% [markdown]
-# The training curve: the mean free energy of the data falls as the patterns gain probability.
+# The training curve: the exact mean log-likelihood of the 14 patterns per epoch, against its
+# optimum. (The free energy of the data alone is not a probability: it leaves out $\log Z$,
+# which grows as the model sharpens.)
 
 # %%
 plot_training_curve(history, log_likelihood=ll, optimum=-np.log(14))
 
 # %% [markdown]
 # The filters: column $j$ of $W$ is what hidden unit $h_j$ responds to, drawn in the 3 x 3
-# layout of the image (red: positive weights, blue: negative).
+# layout of the image (red: positive weights, blue: negative). Look for filters that weigh a
+# whole row against a whole column rather than being a single clean bar.
 
 # %%
 plot_rbm_filters(rbm.params["W"], (3, 3), title="Filters of the bars-and-stripes RBM "
@@ -149,13 +156,26 @@ plot_rbm_filters(rbm.params["W"], (3, 3), title="Filters of the bars-and-stripes
 
 # %% [markdown]
 # ## What we found
-# - CD-k's relative error against the exact gradient falls from 0.058 (k = 1) to 0.008-0.012 for
-#   k >= 5, where sampling noise takes over.
-# - The default recipe reaches an exact mean log-likelihood of -2.759 nats on bars-and-stripes,
-#   0.12 nats from the optimum $-\log 14 = -2.639$.
-# - AIS (100 runs, 5,000 temperatures) gives $\log Z$ = 61.04 +- 0.17 against the exact 61.16.
-# - Several filters weigh whole rows against whole columns (for example $h_{15}$: the middle row
-#   against the middle column); none is a single clean bar.
+
+# %%
+found = Findings("Measured by this run (HRL_FAST changes nothing in this lesson).")
+found.claim(
+    f"CD-k's relative error against the exact gradient falls from {errs[0]:.3f} (k = 1) to "
+    f"{min(errs[2:]):.3f}-{max(errs[2:]):.3f} for k >= 5, where sampling noise takes over.",
+    {"CD-1 error over the best k >= 5": (errs[0] / min(errs[2:]), ">", 2)},
+    otherwise=f"CD-1's error ({errs[0]:.3f}) is not clearly above that of k >= 5 in this run")
+found.claim(
+    f"The default recipe reaches an exact mean log-likelihood of {ll:.3f} nats on "
+    f"bars-and-stripes, {-np.log(14) - ll:.2f} nats from the optimum $-\\log 14$ = "
+    f"{-np.log(14):.3f}.",
+    {"log-likelihood": (ll, ">", -3.0)},
+    otherwise=f"The default recipe reaches only {ll:.3f} nats")
+found.claim(
+    f"AIS (100 runs, 5,000 temperatures) gives $\\log Z$ = {ais.log_z:.2f} +- "
+    f"{ais.log_z_std:.2f} against the exact {exact.log_partition(rbm):.2f}.",
+    {"|AIS - exact|": (abs(ais.log_z - exact.log_partition(rbm)), "<", 0.5)},
+    otherwise="AIS misses the exact log Z by more than 0.5")
+found.show()
 
 # %% [markdown]
 # ## Exercises

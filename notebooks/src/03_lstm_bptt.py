@@ -13,7 +13,8 @@
 # (Hochreiter & Schmidhuber 1997; Sec. 3.3.1, Fig. 5 of the dissertation) adds a cell $m$ whose
 # update is additive and gated, so the gradient along the cell path is multiplied only by forget
 # gates, which can stay near 1.
-#
+
+# %% [markdown]
 # **Key equations** (gate order f, i, o, g as in Eq. (9); rows are batch entries, so the text's
 # $U h$ is `h @ U`):
 #
@@ -41,13 +42,15 @@ from hrl_from_scratch.rnn import LSTM, RNN, LSTMCell, LSTMState, gate_slice
 from hrl_from_scratch.rnn.sequence import SequenceLayer
 from hrl_from_scratch.rnn.train import accuracy
 from hrl_from_scratch.tasks.delayed_recall import delayed_recall_batch, train_recall
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.lstm_figures import plot_gradient_reach, plot_recall_curves
 from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
 
 show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
-print("fast mode (HRL_FAST=1): the RNN trains for 100 updates" if FAST else "full run")
+RNN_UPDATES = 400 if FAST else 1500
+print(f"fast mode (HRL_FAST=1): the RNN trains for {RNN_UPDATES} updates" if FAST else "full run")
 
 # %% [markdown]
 # ## The code that implements them
@@ -87,7 +90,7 @@ show_source(SequenceLayer.backward)
 rng = np.random.default_rng(0)
 B, D, H = 3, 4, 5
 cell = LSTMCell(D, H, rng, peepholes=True)
-print({k: v.shape for k, v in cell.params.items()})
+print("parameters:", ", ".join(f"{k} {v.shape}" for k, v in cell.params.items()))
 print("forget-gate bias:", cell.params["b"][gate_slice("f", H)])
 x = rng.normal(size=(B, D))
 state0 = LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H)))
@@ -142,13 +145,14 @@ assert ratio["LSTM (forget bias 1)"][-1] > 1e6 * ratio["tanh RNN"][-1]
 # units, Adam (lr 3e-3), batches of 32, and clipping of the gradient's global norm at 1
 # (`tasks.delayed_recall.train_recall`). Training stops once 200 validation sequences are all
 # recalled; the score is the accuracy on 1,000 other held-out sequences. The LSTM stops by
-# itself long before its budget of 1,500 updates.
+# itself long before its budget of 1,500 updates. The RNN gets 1,500 updates in full mode and
+# 400 in fast mode, still more than twice what the LSTM needs.
 
 # %%
 DELAY = 50
 FULL_RNN = {"updates": 1500, "held_out": 0.262}   # the full run (tools/lstm_targets.py, seed 0)
 test = delayed_recall_batch(np.random.default_rng(20_000), 1000, DELAY)
-budget = {"lstm": 1500, "rnn": 100 if FAST else 1500}
+budget = {"lstm": 1500, "rnn": RNN_UPDATES}
 results, held_out = {}, {}
 for cell_kind in ("lstm", "rnn"):
     model, hist, timing = train_recall(cell_kind, DELAY, seed=0, steps=budget[cell_kind],
@@ -162,6 +166,8 @@ for cell_kind in ("lstm", "rnn"):
           f"held-out accuracy {held_out[cell_kind]:.3f}{note}")
 assert held_out["lstm"] >= 0.99   # the LSTM bridges the 50-step delay
 assert held_out["rnn"] < 0.40     # the RNN stays near chance
+# the RNN had more updates than the LSTM needed
+assert len(results["RNN"]["step"]) > len(results["LSTM"]["step"])
 
 # %% [markdown]
 # ## Results
@@ -171,21 +177,42 @@ assert held_out["rnn"] < 0.40     # the RNN stays near chance
 plot_gradient_reach(delays, ratio)
 
 # %% [markdown]
-# Learning delayed recall (in fast mode the RNN's curve stops after 100 updates):
+# Learning delayed recall (in fast mode the RNN's curve stops after 400 updates):
 
 # %%
 plot_recall_curves(results, DELAY, chance=0.25)
 
 # %% [markdown]
 # ## What we found
-# - The backward step and the BPTT loop agree with central differences to at most 4e-9 (one
-#   step) and 1.2e-8 (six steps), inside the tolerances $10^{-7}$ and $10^{-5}$.
-# - At initialisation the share of the gradient that reaches the first input is similar after
-#   10 steps (RNN 5.5e-2, LSTM 8.0e-2) but after 100 steps the RNN keeps 1.9e-14 and the LSTM
-#   1.9e-6, eight orders of magnitude more.
-# - At a delay of 50, the LSTM recalled all 200 validation sequences after 175 updates and 100.0%
-#   of the 1,000 held-out ones; the RNN, after all 1,500 updates, 26.2% (chance 25%)
-#   (`OMP_NUM_THREADS=1 python tools/lstm_targets.py --only recall`, seed 0).
+
+# %%
+worst_step = max(r.max_rel_error for r in step_rows)
+worst_seq = max(r.max_rel_error for r in seq_rows)
+n_lstm, n_rnn = len(results["LSTM"]["step"]), len(results["RNN"]["step"])
+found = Findings(f"Measured by this run ({f'fast mode: the RNN gets {n_rnn} updates' if FAST else 'full mode'}).")
+found.claim(
+    f"The backward step and the BPTT loop agree with central differences to at most "
+    f"{worst_step:.0e} (one step) and {worst_seq:.1e} (six steps), inside the tolerances "
+    f"$10^{{-7}}$ and $10^{{-5}}$.",
+    {"one step": (worst_step, "<", TOL_STEP), "six steps": (worst_seq, "<", TOL_BPTT)},
+    otherwise="A gradient check of the LSTM fails")
+rnn_r, lstm_r = ratio["tanh RNN"], ratio["LSTM (forget bias 1)"]
+found.claim(
+    f"At initialisation the share of the gradient that reaches the first input is similar "
+    f"after 10 steps (RNN {rnn_r[3]:.1e}, LSTM {lstm_r[3]:.1e}) but after 100 steps the RNN "
+    f"keeps {rnn_r[-1]:.1e} and the LSTM {lstm_r[-1]:.1e}, "
+    f"{np.log10(lstm_r[-1] / rnn_r[-1]):.0f} orders of magnitude more.",
+    {"LSTM over RNN after 100 steps": (lstm_r[-1] / rnn_r[-1], ">", 1e6)},
+    otherwise="The LSTM keeps no clearly larger share of the gradient after 100 steps")
+found.claim(
+    f"At a delay of 50, the LSTM recalled all 200 validation sequences after {n_lstm} updates "
+    f"and {held_out['lstm']:.1%} of the 1,000 held-out ones; the RNN, after {n_rnn} updates "
+    f"({n_rnn / n_lstm:.1f} times as many), {held_out['rnn']:.1%} (chance 25%).",
+    {"LSTM held-out accuracy": (held_out["lstm"], ">=", 0.99),
+     "RNN held-out accuracy": (held_out["rnn"], "<", 0.40),
+     "RNN updates over the LSTM's": (n_rnn / n_lstm, ">", 2)},
+    otherwise="The comparison of the two networks does not show the LSTM's advantage here")
+found.show()
 
 # %% [markdown]
 # ## Exercises

@@ -16,7 +16,8 @@
 # counter whose sublayers have "4 by 4 nodes": for each input number the network predicts the
 # next one, including the rollover. A node here is one LSTM cell with a single unit. Here the grid is also recurrent in time: at every input step all four sublayers
 # sweep the grid, each cell also reading its own state from the previous step.
-#
+
+# %% [markdown]
 # **Key equations** (the *averaged-forget* cell, `rnn/mdlstm_cell.py`): with one forget gate per
 # incoming dimension $k$ (up, left, time) and $N(r, c)$ the number of predecessors that exist,
 #
@@ -37,6 +38,8 @@ import os
 
 import numpy as np
 from IPython.display import display
+
+from hrl_from_scratch.viz.findings import Findings
 
 from hrl_from_scratch.core.gradcheck import TOL_BPTT, check_module, randomize_params
 from hrl_from_scratch.rnn import MDLSTM2D, sweep_reference
@@ -102,6 +105,7 @@ rows = check_module("sweep 3x4", layer, (xg,), TOL_BPTT, rng, eps=1e-5)
 for r in rows:
     print(f"{r.name:10s} {r.max_rel_error:.1e}")
 assert all(r.passed for r in rows)
+sweep_rows = rows
 
 # %% [markdown]
 # ## The two counters
@@ -134,13 +138,16 @@ for variant in ("literal", "memory"):
         model, hist = pre.model, pre.history
         how = (f"loaded '{CHECKPOINTS[variant]}' (made by `{pre.info['command']}`: "
                f"{pre.info['updates']} updates)")
+        updates, cpu = pre.info["updates"], pre.info["cpu_seconds"]
     else:
         model, hist, timing = train_counter(variant, K, seed=0, progress=False,
                                             **target_settings(variant, K))
         how = f"trained here in {len(hist['step'])} updates, {timing['wall']:.1f} s"
+        updates, cpu = len(hist["step"]), timing["cpu"]
     test = counter_batch(np.random.default_rng(30_000), 1000, K, variant=variant)
     res = evaluate(model, test[0], test[1], test[3])
-    runs[variant] = {"model": model, "hist": hist, "test": test, "res": res}
+    runs[variant] = {"model": model, "hist": hist, "test": test, "res": res,
+                     "updates": updates, "cpu": cpu}
     print(f"{variant}: {how}; held-out accuracy {res['accuracy']:.4f} of {res['n_steps']:,} "
           f"steps, at the {res['n_rollovers']:,} rollovers {res['rollover_accuracy']:.4f}")
 
@@ -187,15 +194,30 @@ plot_counter_learning({variant: run["hist"] for variant, run in runs.items()})
 
 # %% [markdown]
 # ## What we found
-# Measured here for K = 8 (the same numbers in both modes: fast mode loads the models that the
-# full run's training produces, seed 0):
-# - the literal counter, at the text's 4 x 4 one-unit cells per sublayer, needed 100 updates
-#   (6.6 s of CPU time when exported) and counts all 32,000 held-out steps right, its 4,000
-#   rollovers included;
-# - the memory counter needed 1,700 updates through its curriculum (152 s of CPU time) and also
-#   counts all 32,000 held-out steps right, its 1,569 rollovers included;
-# - the vectorised sweep gives exactly the loop's bits, and its gradient agrees with central
-#   differences to within $10^{-5}$ on a 3 x 4 grid (largest error about 1e-7).
+
+# %%
+found = Findings("Measured by this run, K = 8, on the shipped counters `modulo_counter` and "
+                 "`modulo_counter_memory` (made by the full run's training, seed 0)" if FAST
+                 else "Measured by this run, K = 8, on the counters it trained (seed 0)")
+where = "when exported" if FAST else "here"
+for variant, what in (("literal", "at the text's 4 x 4 one-unit cells per sublayer"),
+                      ("memory", "through its curriculum")):
+    run, res = runs[variant], runs[variant]["res"]
+    found.claim(
+        f"The {variant} counter, {what}, needed {run['updates']:,} updates ({run['cpu']:.1f} s "
+        f"of CPU time {where}) and counts {res['accuracy']:.1%} of the {res['n_steps']:,} "
+        f"held-out steps right, {res['rollover_accuracy']:.1%} of its "
+        f"{res['n_rollovers']:,} rollovers.",
+        {"accuracy": (res["accuracy"], "==", 1.0),
+         "rollover accuracy": (res["rollover_accuracy"], "==", 1.0)},
+        otherwise=f"The {variant} counter is not exact in this run")
+worst_sweep = max(r.max_rel_error for r in sweep_rows)
+found.claim(
+    f"The vectorised sweep gives exactly the loop's bits, and its gradient agrees with central "
+    f"differences to {worst_sweep:.0e} on a 3 x 4 grid, inside $10^{{-5}}$.",
+    {"largest relative error": (worst_sweep, "<", TOL_BPTT)},
+    otherwise="The sweep's gradient check fails")
+found.show()
 
 # %% [markdown]
 # ## Exercises

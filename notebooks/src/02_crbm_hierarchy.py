@@ -21,7 +21,8 @@
 # some units and letting the rest settle turns the one model into three tools: pin the top
 # label and read the action (a policy), pin a trajectory and read the labels (a recogniser), pin
 # the history and read the next observation (a predictor).
-#
+
+# %% [markdown]
 # **Key equations.**
 # - Dynamic biases: $\hat a = a + uA$, $\hat b = b + uB$ ($A$ autoregressive, $B$ past-to-hidden).
 # - Eq. (5) given the history: $F(v|u) = -\hat a\cdot v - \sum_j \mathrm{softplus}(\hat b_j + (vW)_j)$,
@@ -47,6 +48,7 @@ from hrl_from_scratch.rbm.crbm import CRBM
 from hrl_from_scratch.rbm.crbm_cd import crbm_cd_gradient
 from hrl_from_scratch.rbm.crbm_exact import exact_conditional_gradient
 from hrl_from_scratch.rbm.stack import CRBMStack, StackConfig
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.rbm_figures import plot_crbm_activations, plot_stack_training
 from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
@@ -196,17 +198,36 @@ plot_stack_training(free_energy)
 
 # %% [markdown]
 # ## What we found
-# Measured here (the same numbers in both modes: fast mode loads the stack the full run trains):
-# - With its top label pinned the stack completes four alternating deliveries in all 10
-#   episodes on a track of length 10, and in all 10 on length 20, twice the longest track it
-#   was trained on.
-# - From held-out trajectories it infers the level-2 and level-3 labels right at every step
-#   after the burn-in (1.000, 1.000), and predicts the reward with ROC AUC 1.000.
-# - It predicts 0.918 of the next-observation bits (copying the last observation: 0.844; each
-#   bit's majority: 0.885), exactly the Bayes ceiling of a 3-frame history (0.918): no predictor
-#   that sees what level 1 sees does better. The unpredictable part is where a new packet
-#   appears. The whole past would allow 0.952; `docs/experiments/crbm_next_observation_ceiling.md`
-#   records the ceilings and a stack with a longer history.
+
+# %%
+found = Findings("Measured by this run, on the shipped stack `crbm_stack` (made by the full "
+                 "run's training)" if FAST else "Measured by this run, on the stack it trained")
+ok10, ok20 = runs[10].success.mean(), runs[20].success.mean()
+found.claim(
+    f"With its top label pinned the stack completes four alternating deliveries in "
+    f"{ok10:.0%} of 10 episodes on a track of length 10, and in {ok20:.0%} on length 20, twice "
+    f"the longest track it was trained on.",
+    {"success on length 10": (ok10, ">=", 0.8)},
+    otherwise=f"With its top label pinned the stack succeeds in only {ok10:.0%} of episodes")
+found.claim(
+    f"From held-out trajectories it infers the level-2 and level-3 labels right at "
+    f"{acc2:.3f} and {acc3:.3f} of the steps after the burn-in, and predicts the reward with "
+    f"ROC AUC {np.mean(aucs):.3f}.",
+    {"level-2 label accuracy": (acc2, ">=", 0.9), "reward ROC AUC": (np.mean(aucs), ">=", 0.9)},
+    otherwise="Label inference or reward prediction falls short in this run")
+gap = mean["window"] - mean["crbm"]
+found.claim(
+    f"It predicts {mean['crbm']:.3f} of the next-observation bits (copying the last "
+    f"observation: {mean['copy_previous']:.3f}; each bit's majority: {mean['majority']:.3f}), "
+    f"{gap:.3f} below the Bayes ceiling of a 3-frame history ({mean['window']:.3f}): no "
+    f"predictor that sees what level 1 sees does better. The unpredictable part is where a new "
+    f"packet appears.",
+    {"CRBM over the majority baseline": (mean["crbm"] - mean["majority"], ">", 0),
+     "CRBM over copying": (mean["crbm"] - mean["copy_previous"], ">", 0)},
+    otherwise="The stack does not beat the simple baselines on the next observation")
+found.note("`docs/experiments/crbm_next_observation_ceiling.md` records the ceilings of longer "
+           "histories and a stack with a longer history.")
+found.show()
 
 # %% [markdown]
 # ## Exercises

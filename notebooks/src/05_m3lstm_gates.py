@@ -14,7 +14,8 @@
 # time-driven". The same cell is the HM-LSTM of Chung, Ahn and Bengio (ICLR 2017). A discrete
 # indicator has no gradient, so it is trained with the *straight-through estimator*. The last
 # part of this notebook measures what that estimator gets wrong.
-#
+
+# %% [markdown]
 # **Key equations** (layer $l$, step $t$; $h^0_t = x_t$, $z^0_t = 1$):
 #
 # - Eq. (10): $s = U^l h^l_{t-1} + z^l_{t-1} U^l_{td} h^{l+1}_{t-1} + z^{l-1}_t W^l h^{l-1}_t + b^l$.
@@ -44,6 +45,7 @@ from hrl_from_scratch.rnn.m3lstm_step import cell_update, selectors
 from hrl_from_scratch.rnn.slope import SlopeSchedule, straight_through_backward
 from hrl_from_scratch.tasks import boundary_toy
 from hrl_from_scratch.tasks.boundary_switch_off import loss_and_backward, switch_off_view
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.m3lstm_figures import (
     operations,
     plot_indicator_vs_ends,
@@ -130,14 +132,16 @@ plot_soft_update(grid, M)
 # `hrl-from-scratch gradcheck`. Under HRL_FAST this notebook runs only the soft L = 2 case.
 
 # %%
-names = ["m3lstm_soft_L2"]
+cases = ["m3lstm_soft_L2"]
 if not FAST:
-    names += ["m3lstm_discrete_frozen_L2", "m3lstm_soft_L3_peep", "m3lstm_soft_L3_notop",
+    cases += ["m3lstm_discrete_frozen_L2", "m3lstm_soft_L3_peep", "m3lstm_soft_L3_notop",
               "m3lstm_discrete_frozen_L3_peep_notop"]
-for name in names:
+checked = {}   # every gradient check of the lesson: case -> (worst error, all passed)
+for name in cases:
     rows = run_case(name)
-    print(f"{name:40s} worst rel. error {max(r.max_rel_error for r in rows):.1e}")
-    assert all(r.passed for r in rows)
+    checked[name] = (max(r.max_rel_error for r in rows), all(r.passed for r in rows))
+    print(f"{name:40s} worst rel. error {checked[name][0]:.1e}")
+    assert checked[name][1]
 
 # %% [markdown]
 # ## The straight-through estimator
@@ -168,8 +172,9 @@ plot_straight_through(np.linspace(-2, 2, 401), (1.0, 2.5, 5.0))
 # %%
 for name in ("m3lstm_straight_through", "m3lstm_straight_through_L2"):
     rows = run_case(name)
-    print(f"{name:40s} worst rel. error {max(r.max_rel_error for r in rows):.1e}")
-    assert all(r.passed for r in rows)
+    checked[name] = (max(r.max_rel_error for r in rows), all(r.passed for r in rows))
+    print(f"{name:40s} worst rel. error {checked[name][0]:.1e}")
+    assert checked[name][1]
 
 # %% [markdown]
 # ## The boundary toy
@@ -256,9 +261,10 @@ plot_operations(ops2, o.z, xticklabels=symbols, ends=np.flatnonzero(ends), arrow
 # %%
 word_ends = {(w[0], len(w) - 1) for w in boundary_toy.WORDS}  # (0, 2) and (2, 3)
 where = boundary_toy.firing_by_position(toy_model, slope)
-print("fraction of steps where z^1 fires, by (word's first symbol, position in the word):")
-print(", ".join(f"{k}{'*' if k in word_ends else ''} {v:.2f}" for k, v in where.items())
-      + "   (*: the word ends)")
+print("fraction of steps where z^1 fires, by word (A or B) and position in the word:")
+for (a, k), v in where.items():
+    print(f"  {'A' if a == 0 else 'B'}, position {k}{' (the end)' if (a, k) in word_ends else ''}"
+          f": {v:.2f}")
 
 # %% [markdown]
 # ## What the straight-through estimator gets wrong
@@ -305,29 +311,61 @@ for key, (fired, true, predicted, saved) in view.items():
           f"{true:+11.4f}  {predicted:+16.4f}  {saved:10.4f}")
 plot_switch_off(view, word_ends, names)
 
+# %%
+true = np.array([v[1] for v in view.values()])
+predicted = np.array([v[2] for v in view.values()])
+wrong = [names[k] for k, v in view.items() if np.sign(v[2]) != np.sign(v[1])]
+shrink = np.abs(true) / np.abs(predicted)
+switch = Findings("What the measurement shows, on this run's model:")
+switch.claim(
+    f"Switching off any class of firings raises the loss by {true.min():.2f}-{true.max():.2f} "
+    f"nats per symbol: layer 2 relies on every update it gets.",
+    {"smallest true change": (true.min(), ">", 0)},
+    otherwise="Switching off some class of firings does not raise the loss")
+switch.claim(
+    f"The estimator predicts changes {shrink.min():.0f} to {shrink.max():.0f} times smaller. "
+    + (f"For {len(wrong)} of the {len(view)} classes ({'; '.join(wrong)}) it predicts the wrong "
+       f"sign: it says the loss would *fall* if they stopped firing, so its gradient pushes the "
+       f"indicator off, the same way as the firing cost." if wrong else
+       "Its sign is right for every class."),
+    {"smallest true / predicted": (shrink.min(), ">", 1)},
+    otherwise="The estimator's predictions are not smaller than the true changes here")
+switch.show()
+
 # %% [markdown]
-# Switching off any class of firings raises the loss by 0.17-0.51 nats per symbol: layer 2
-# relies on every update it gets. The estimator predicts changes 3 to 30 times smaller. For two
-# of the four classes it predicts the wrong sign: it says the loss would *fall* if B's first
-# symbol or B's end stopped firing. There its gradient pushes the indicator off, in the same
-# direction as the firing cost, although switching off costs 0.41 nats. The derivative of the
-# product form at $z = 1$ is a first-order view of a jump from UPDATE to COPY. At a model whose
-# layer 2 depends on each update it receives, that view is nearly blind. The estimator is
-# biased, and this is how far.
+# The derivative of the product form at $z = 1$ is a first-order view of a jump from UPDATE to
+# COPY. At a model whose layer 2 depends on each update it receives, that view is nearly blind:
+# the estimator is biased, and the table above says how far.
 
 # %% [markdown]
 # ## What we found
-# - The cell's three operations hold exactly (COPY is bit-identical), and every backward pass,
-#   the straight-through rule included, passes its gradient check.
-# - On the boundary toy the 2-layer model needs its second layer: loss 0.214 against 0.307 for
-#   a lone 3-unit layer (seed 0). But $z^1$ matches the word ends with F1 0.554 only (median
-#   0.200 over seeds 0-2, far from the 0.9 target).
-# - Switching a class of firings off costs 0.17-0.51 nats per symbol. The straight-through
-#   estimator predicts 3-30 times less, with the wrong sign for two of four classes. The same
-#   blindness shows on a toy built so that only the ends pay (10-700 times, wrong sign at three
-#   of four ends).
-# - Every search behind these numbers is in `docs/experiments/boundary_toy_searches.md` and
-#   `docs/experiments/straight_through_oracle.md`.
+
+# %%
+found = Findings("Measured by this run, on the shipped models `boundary_toy`, "
+                 "`boundary_toy_soft` and `boundary_toy_lstm` (made by the full run's training)"
+                 if FAST else "Measured by this run, on the models it trained")
+found.claim(
+    f"The cell's three operations hold exactly (COPY is bit-identical), and every backward "
+    f"pass checked here ({len(checked)} cases, the straight-through rule included) passes its "
+    f"gradient check (worst relative error {max(w for w, _ in checked.values()):.0e}).",
+    {"cases failing": (sum(not ok for _, ok in checked.values()), "==", 0)},
+    otherwise="A gradient check of the M3LSTM fails")
+found.claim(
+    f"On the boundary toy the 2-layer model needs its second layer: next-symbol loss "
+    f"{loss:.3f} against {lone_loss:.3f} for a lone 3-unit layer (seed 0). But $z^1$ matches "
+    f"the word ends with F1 {f1:.3f} only.",
+    {"loss below the lone layer's": (lone_loss - loss, ">", 0)},
+    otherwise="The second layer does not lower the loss in this run")
+found.note(f"Switching a class of firings off costs {true.min():.2f}-{true.max():.2f} nats per "
+           f"symbol; the straight-through estimator predicts {shrink.min():.0f}-"
+           f"{shrink.max():.0f} times less, with the wrong sign for {len(wrong)} of "
+           f"{len(view)} classes.")
+found.note("Not measured by this notebook: over training seeds 0-2 the F1 has median 0.200 "
+           "(target 0.9; `python tools/m3lstm_targets.py`), and on a toy built so that only "
+           "the ends pay the estimator is 10-700 times off, with the wrong sign at three of "
+           "four ends (`python tools/boundary_oracle.py --switch-off --seeds 10 12`; "
+           "`docs/experiments/straight_through_oracle.md`).")
+found.show()
 
 # %% [markdown]
 # ## Exercises

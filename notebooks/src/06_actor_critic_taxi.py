@@ -1,16 +1,18 @@
 # %% [markdown]
 # # 06 The M3LSTM actor-critic on the sparse taxi (Algorithm 1)
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 2 minutes on one core (94 s of CPU). It trains
-# the `default` agent exactly as `hrl-from-scratch demo` does (72,000 episodes). Fast mode
-# (`HRL_FAST=1`): a few seconds. It loads the shipped checkpoint of that same training run
-# (seed 0) and its training history, so the tables, figures and numbers below are the trained
-# agent's in both modes.
+# **Running time.** Full mode (without `HRL_FAST`): about 2 minutes on one core (94 s of CPU). It
+# trains the `default` agent exactly as `hrl-from-scratch demo` does (72,000 episodes). Fast mode
+# (`HRL_FAST=1`): a few seconds. It loads the shipped agent `taxi_agent`, the checkpoint of that
+# same training run (seed 0) made on the machine that exported it, with its training history.
+# Every number below is printed by the run in front of you, so a full run states its own agent's
+# numbers; the shipped agent is named as such.
 
 # %%
 import os
 
 import numpy as np
+from IPython.display import Markdown, display
 
 from hrl_from_scratch.agents import (
     agent_cases,  # noqa: F401  (registers the gradcheck cases)
@@ -27,6 +29,7 @@ from hrl_from_scratch.core.gradcheck import run_case
 from hrl_from_scratch.demo import FULL, phase_history, table_traces
 from hrl_from_scratch.envs.taxi_rules import DROP, TABLE2_LAYOUT, TABLE4_LAYOUT
 from hrl_from_scratch.pretrained import load
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.agent_figures import (
     plot_discrete_indicators,
     plot_indicators,
@@ -37,7 +40,11 @@ from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
 from hrl_from_scratch.viz.tables import trace_table, trace_table_figure
 from hrl_from_scratch.viz.taxi import plot_track
-from hrl_from_scratch.viz.training_figures import plot_critic_error, plot_length_ratio
+from hrl_from_scratch.viz.training_figures import (
+    plot_critic_error,
+    plot_length_ratio,
+    scripted_ratio,
+)
 
 show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
@@ -65,26 +72,50 @@ fig
 # - Eq. (12), the dueling critic: $Q(s, a) = V(s) + A(s, a) - \mathrm{mean}_{a'} A(s, a')$. The
 #   mean is subtracted because otherwise $V$ and $A$ cannot be identified from $Q$.
 # - Eq. (13), the compositional critic: the state value is a sum of one part per layer,
-#   $V(s) = \sum_l V_l(s)$, each read from its own layer's hidden state, and read so that every
-#   reward is counted once. $V_1$ predicts the discounted reward up to the end of the current
-#   layer-1 segment, $V_l$ the reward from there to the end of the current layer-$l$ segment,
-#   and the top layer's $V_L$ the rest of the episode. A layer's segment closes at step $t$
-#   when $z^l_t = 1$ (by Eq. (7) the layer then flushes at $t + 1$). The parts' targets add up
-#   to the return that $Q = \sum_l V_l + A - \mathrm{mean}_{a'} A$ is regressed on. The
-#   `default` preset uses this critic (`segment_value_grads` below).
+#   $V(s) = \sum_l V_l(s)$, each read from its own layer's hidden state (the telescoping
+#   reading below says what each part predicts). The `default` preset uses this critic.
 # - Algorithm 1 line 11: $r' = r + c \cdot \mathrm{error}(s' - S(s, a))$, the predictor's
 #   novelty. The default keeps $c = 0$.
 # - Lines 13-14, in reverse: $q^*(t) = r(t) + \gamma \max_a Q(s_{t+1}, a)$. The default preset
-#   departs to the $\lambda$-return of GAE, $A_t = \delta_t + \gamma\lambda A_{t+1}$,
-#   $\delta_t = r_t + \gamma V_{t+1} - V_t$ with $V = \sum_a \pi(a) Q(s, a)$, and the target
-#   $q^*_t = A_t + V_t$.
+#   departs to the $\lambda$-return computed by GAE (below), with $V = \sum_a \pi(a) Q(s, a)$.
 # - Lines 15-17: the critic's loss is $\frac12 (q^*_t - Q(s_t, a_t))^2$. The actor's loss
 #   (default) is $-A_t \log\pi(a_t) - \beta H(\pi)$; the literal line 16 is the cross-entropy
 #   against $\arg\max_a A$. The predictor's loss is the cross-entropy of the next bits plus
 #   $\frac12 (\hat r - r)^2$.
-#
+
+# %% [markdown]
+# **The $\lambda$-return and GAE.** The one-step target $r_t + \gamma V_{t+1}$ leans on the
+# critic's own guess $V_{t+1}$ (biased while the critic is wrong); the full return
+# $\sum_k \gamma^k r_{t+k}$ uses only rewards (unbiased, but noisy). The $\lambda$-return
+# mixes them: $G^\lambda_t = r_t + \gamma\,[(1 - \lambda) V_{t+1} + \lambda G^\lambda_{t+1}]$,
+# so $\lambda = 0$ is the one-step target and $\lambda = 1$ the full return. Generalised
+# advantage estimation (GAE) computes the same thing in reverse from the one-step errors
+# $\delta_t = r_t + \gamma V_{t+1} - V_t$: $A_t = \delta_t + \gamma\lambda A_{t+1}$, and then
+# $G^\lambda_t = A_t + V_t$. $A_t$ is the actor's advantage, $q^*_t = A_t + V_t$ the critic's
+# target.
+
+# %% [markdown]
+# **The telescoping reading of Eq. (13).** Let $e_l(t)$ be the step at which the layer-$l$
+# segment holding $t$ closes (a layer's segment closes at $t$ when $z^l_t = 1$), and
+# $C^l_t = \sum_{u=t}^{e_l(t)} \gamma^{u-t} r_u$ the discounted reward up to there, with
+# $C^0_t = 0$. Part $l$ is trained on $y^l_t = C^l_t - C^{l-1}_t$, the reward between the end of
+# the layer-$(l-1)$ segment and the end of the layer-$l$ segment; the top part gets the rest,
+# $y^L_t = q^*_t - C^{L-1}_t$. Summed over the layers the differences cancel pairwise (they
+# telescope): $\sum_l y^l_t = q^*_t$, so every reward is counted once and the parts add up to
+# the return that $Q$ is regressed on.
+
+# %% [markdown]
+# **The oracle MDP.** The agent sees 4 bits; an oracle sees the whole state (cart cell, packet
+# cell or "on the cart", base cell). On that fully observed, deterministic MDP value iteration
+# solves Eq. (11) exactly: $Q^*(s, a) = R(s, a) + \gamma \max_{a'} Q^*(s', a')$, with no
+# successor after a delivery. $Q^*$ is the yardstick of Fig. 33. The agent cannot reach it
+# while it does not know where the packet is: its critic can only be right on average over
+# the places the packet might be.
+
+# %% [markdown]
 # ## Algorithm 1, line by line
 # The dissertation's pseudocode (Sec. 3.4.3), quoted, with the code that implements each line.
+# Lines 1-12 set up and collect the episodes:
 #
 # | line | Algorithm 1 | implemented by |
 # |---|---|---|
@@ -100,6 +131,12 @@ fig
 # | 10 | $s'', r = S(s, a)$ predictor | `actor_critic.predictor_step` |
 # | 11 | $r' = r + c \cdot \mathrm{error}(s - s')$ | `r_prime = ro.rewards + c.intrinsic_c * err` in `Trainer.update` |
 # | 12 | If goal, break, record trajectory $(s_0, [a])$ | `collect` stops when every track is done; `TrajectoryStore.record` |
+
+# %% [markdown]
+# Lines 13-19 learn from them:
+#
+# | line | Algorithm 1 | implemented by |
+# |---|---|---|
 # | 13 | For reverse steps | the reversed loops of `agents/targets.py` |
 # | 14 | $q(s,a,t)^* = r(t) + \gamma \max(q(s,a,t+1))$ | `targets.max_q_targets` (literal), `targets.lambda_returns` (default) |
 # | 15 | $\mathrm{error}(q, t) = q(s,a,t)^* - Q(s,a,t)$ | `losses.critic_loss` |
@@ -131,12 +168,22 @@ show_source(losses.policy_gradient_loss)
 show_source(losses.predictor_loss)
 
 # %% [markdown]
-# Eq. (13): the compositional critic, the telescoping targets of its parts, and the regression
-# of each layer's value on its part:
+# Eq. (13): the compositional critic sums one value per layer.
 
 # %%
 show_source(CompositionalCritic.forward)
+
+# %% [markdown]
+# The telescoping targets of its parts, $y^l_t = C^l_t - C^{l-1}_t$ and
+# $y^L_t = q^*_t - C^{L-1}_t$:
+
+# %%
 show_source(targets.telescoping_targets)
+
+# %% [markdown]
+# Each layer's value $V_l$ is regressed on its part $y^l$:
+
+# %%
 show_source(segment_value_grads)
 
 # %% [markdown]
@@ -161,7 +208,8 @@ for name in ("dissertation", "default"):
 # %%
 worst = {name: max(r.max_rel_error for r in run_case(name))
          for name in ("agent_m3lstm_dueling_pg", "agent_predictor_m3lstm")}
-print({k: f"{v:.1e}" for k, v in worst.items()})
+for name, err in worst.items():
+    print(f"{name:26s} worst relative error {err:.1e}")
 assert all(v < 1e-5 for v in worst.values())
 
 # %% [markdown]
@@ -174,7 +222,8 @@ config, NOTE = Config.preset("default"), ""
 if FAST:
     shipped = load("taxi_agent")
     trainer, history = shipped.model, shipped.history
-    print("loaded the shipped agent, made by:", shipped.info["command"])
+    WHO = "the shipped agent `taxi_agent` (training seed 0)"
+    print("loaded the shipped agent, made by:", shipped.info["training_command"])
     changed = sorted(k for k, v in config.to_dict().items() if trainer.config.to_dict()[k] != v)
     if changed:  # the package's checkpoint predates a change of the default preset
         NOTE = f"  [fast mode: the shipped agent's preset differs from today's in {changed}]"
@@ -183,8 +232,11 @@ else:
     trainer = Trainer(config, Schedule.curriculum(FULL["first"], 6, 15), seed=0)
     trainer.train(FULL["total"])
     history = trainer.history
+    WHO = "the agent this run trained (training seed 0)"
 assert trainer.config == config and trainer.episodes == FULL["total"]
-print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer.recent()}{NOTE}")
+recent_success, recent_ratio = trainer.recent()
+print(f"{trainer.episodes:,} episodes; over the last 200: success {recent_success:.3f}, length "
+      f"over oracle length {recent_ratio:.3f}{NOTE}")
 
 # %% [markdown]
 # ## Results: Table 3 and Table 5
@@ -196,7 +248,7 @@ print(f"{trainer.episodes} episodes, last 200: success and length ratio {trainer
 # %%
 t3, t5 = table_traces(trainer)
 print(trace_table(t3, action_names=True))
-print(f"success {t3.success}, {t3.T} steps (optimal 14){NOTE}")
+print(f"{'delivered' if t3.success else 'not delivered'} in {t3.T} steps (optimal 14){NOTE}")
 assert t3.layout == TABLE2_LAYOUT and t3.z.shape == (t3.T, 2)
 assert t3.success
 trace_table_figure(t3, "Table 3: greedy trace on Table 2's layout")
@@ -217,10 +269,32 @@ trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 plot_q_values(t3)
 
 # %%
+pick = int(np.argmax(t3.has_packet)) - 1            # the step whose action picked the packet
+q_taken = t3.Q[np.arange(t3.T), t3.actions]
+spread = t3.Q[:pick].max(axis=1) - t3.Q[:pick].min(axis=1)
+display(Markdown(
+    f"**Reading Fig. 26.** Before the pickup (steps 0-{pick - 1}) the four actions' values lie "
+    f"within {spread.max():.2f} of each other and stay near {q_taken[:pick].mean():.2f}: "
+    f"searching, the critic cannot tell where the packet is. Once the packet is on the cart, "
+    f"the taken action's $Q$ rises step by step, from {q_taken[pick + 1]:.2f} to "
+    f"{q_taken[-1]:.2f} at the drop, as the delivery comes closer."))
+
+# %%
 plot_indicators(t3)
 
 # %%
 plot_predictor(t3)
+
+# %%
+seen = t3.observations[1:, 1]
+p_seen = t3.p_next_obs[:-1, 1]
+display(Markdown(
+    f"**Reading Fig. 28.** While searching, the predictor gives the packet at most "
+    f"{p_seen[:pick].max():.2f} probability of appearing at the next step, and "
+    f"{p_seen[pick - 1]:.2f} just before it appears: it has learnt that the packet can be "
+    f"anywhere, not where it is. Its reward prediction stays near the step penalty "
+    f"({np.median(t3.p_reward[:-1]):.2f} median) and rises to {t3.p_reward[-1]:.2f} at the "
+    f"drop, against the {t3.rewards[-1]:.2f} received."))
 
 # %%
 plot_discrete_indicators(t3)
@@ -229,7 +303,9 @@ plot_discrete_indicators(t3)
 # ## Results: training curves (Figs. 32-34)
 # The critic's error over training, against its own targets and against $Q^*$ of the oracle
 # MDP (value iteration), and the length ratio during the first phase. Notebook 07 shows the
-# second phase (Fig. 35).
+# second phase (Fig. 35). In Fig. 34 the dashed line is the Bayes-optimal scripted policy's
+# ratio on length 6, the best a policy that has to search can do on average; the oracle's
+# 1 is out of reach.
 
 # %%
 plot_critic_error({"episodes": history["update_episodes"],
@@ -237,9 +313,22 @@ plot_critic_error({"episodes": history["update_episodes"],
                    "q_error_qstar": history["q_error_qstar"]})
 
 # %%
+ep_u = np.asarray(history["update_episodes"])
+err_t, err_q = np.asarray(history["q_error_targets"]), np.asarray(history["q_error_qstar"])
+last = ep_u > ep_u[-1] - 5000
+display(Markdown(
+    f"**Reading Figs. 32-33.** The error against $Q^*$ peaks at {err_q.max():.2f} (episode "
+    f"{int(ep_u[np.argmax(err_q)]):,}), while the first deliveries are learnt and the values move "
+    f"fast, and falls to {err_q[last].mean():.2f} over the last 5,000 episodes. Against its "
+    f"own reverse targets the critic ends at {err_t[last].mean():.2f}. The targets are "
+    f"noisy samples of the return, and $Q^*$ knows where the packet is, so neither error can "
+    f"reach 0."))
+
+# %%
 plot_length_ratio(phase_history(history, 0, FULL["first"]),
                   "Fig. 34: length over oracle length on length 6",
-                  labels=("default agent", ""), window=400)
+                  labels=("default agent", ""), window=400,
+                  reference=("scripted policy\n(Bayes-optimal)", scripted_ratio([6])))
 
 # %% [markdown]
 # ## Results: greedy evaluation on fresh episodes
@@ -267,21 +356,61 @@ print(f"best indicator: layer {best + 1}, F1 {fmt(report['best_f1'])} against th
 for layer, (score, align) in enumerate(zip(prf, report["boundary_alignment"])):
     print(f"  layer {layer + 1}: precision {fmt(score['precision'])}, recall "
           f"{fmt(score['recall'])}, F1 {fmt(score['f1'])}; alignment {fmt(align)}")
-print("best single hidden unit on the alignment measure:", report["best_unit_alignment"])
+unit = report["best_unit_alignment"]
+if unit is not None:
+    print(f"best single hidden unit on the alignment measure: unit {unit['unit']}, alignment "
+          f"{unit['alignment']:.3f}")
 assert report["success_rate"] == 1.0
 
 # %% [markdown]
 # ## What we found
-# - The `default` agent (training seed 0) delivers in all 1,000 length-10 episodes, at 12.30
-#   steps on average against the scripted policy's 11.87 (1.036 x).
-# - Its Table 3 trace is the optimum: right x6, pick, left x6, drop, 14 steps. Both indicators
-#   reach 1.00 at the pick.
-# - The layer-2 indicator marks the pickup: F1 0.834 (precision 0.715, recall 1.000). Layer 1
-#   fires at the pickup too (recall 1.000) but also at many other steps (precision 0.191).
-#   Trained with seeds 1 and 2, the best layer's F1 is 1.000 on both.
-# - Table 5 shows what the agent has not learnt: on a track without a packet it turns at the
-#   right edge, then presses drop at the left edge until the episode ends (21 drops).
-# - Runs on other seeds and recipes: `docs/experiments/subgoal_discovery.md`.
+
+# %%
+ratio = report["mean_steps"] / report["mean_scripted_steps"]
+found = Findings(f"Measured by this run, on {WHO}.")
+found.claim(
+    f"It delivers in {report['success_rate']:.1%} of the 1,000 length-10 episodes, at "
+    f"{report['mean_steps']:.2f} steps on average against the scripted policy's "
+    f"{report['mean_scripted_steps']:.2f} ({ratio:.3f} x).",
+    {"success": (report["success_rate"], ">=", 0.99), "steps / scripted": (ratio, "<=", 1.05)},
+    otherwise="It does not solve the length-10 taxi at the scripted policy's pace")
+optimal = [int(a) for a in t3.actions] == [1] * 6 + [2] + [0] * 6 + [3]
+found.claim(
+    f"Its Table 3 trace is the optimum: right x6, pick, left x6, drop, {t3.T} steps. The "
+    f"indicators reach {t3.z[pick, 0]:.2f} and {t3.z[pick, 1]:.2f} at the pick.",
+    {"the optimal 14-step trace": (optimal, "==", True)},
+    otherwise=f"Its Table 3 trace is not the optimum ({t3.T} steps against 14)")
+best_score = prf[best]
+found.claim(
+    f"The layer-{best + 1} indicator marks the pickup best: F1 {fmt(best_score['f1'])} "
+    f"(precision {fmt(best_score['precision'])}, recall {fmt(best_score['recall'])}). "
+    + " ".join(f"Layer {l + 1}: precision {fmt(sc['precision'])}, recall {fmt(sc['recall'])}."
+               for l, sc in enumerate(prf) if l != best),
+    {"best F1": (report["best_f1"], ">=", 0.8)},
+    otherwise="No indicator marks the pickup well in this run")
+drops = int(np.sum(t5.actions == DROP))
+found.note(f"Table 5 shows what the agent has not learnt: on a track without a packet it turns "
+           f"at steps {', '.join(map(str, t5.edge_turn_steps.tolist())) or 'none'} and presses "
+           f"drop {drops} times before the episode ends.")
+found.show()
+
+# %% [markdown]
+# **Other training seeds and other machines.** Not measured by this notebook: the demo's training
+# with seeds 0-2 (`hrl-from-scratch train --schedule 6:16000,6-15 --episodes 72000 --seed S`,
+# then `hrl-from-scratch evaluate ... --length 10 --episodes 1000 --seed 12345`, as listed in
+# `docs/reproducing.md`):
+#
+# | training seed | success | mean steps / scripted | best layer: precision / recall / F1 |
+# |---|---|---|---|
+# | 0 | 1.000 | 1.036 | layer 2: 0.715 / 1.000 / 0.834 |
+# | 1 | 1.000 | 1.036 | layer 2: 1.000 / 1.000 / 1.000 |
+# | 2 | 1.000 | 1.000 | layer 1: 1.000 / 1.000 / 1.000 |
+#
+# Seed 0 on another CPU can differ in detail: floating-point results differ in the last bit
+# between CPUs and BLAS builds, and 72,000 episodes of training amplify that. Measured: a full
+# run on another machine gave histories that differ at entry 2 by 2.2e-16, and in the end Table
+# 5 with 18 drops instead of 21 and layer-2 precision 0.792 and F1 0.884 instead of 0.715 and
+# 0.834.
 
 # %% [markdown]
 # ## Exercises

@@ -3,9 +3,10 @@
 #
 # **Running time.** Full mode (without `HRL_FAST`): about 4 minutes on one core (198 s of CPU).
 # It runs the transfer experiment on seed 0 (a length-6 phase, the move to lengths 6-15, and the
-# same from scratch), then trains the demo's agent and a flat LSTM baseline. Fast mode (`HRL_FAST=1`): under a minute. It loads the shipped
-# checkpoints and training histories of the same runs instead of training them, and labels
-# every number that then differs from the full run.
+# same from scratch), then trains the demo's agent and a flat LSTM baseline. Fast mode
+# (`HRL_FAST=1`): under a minute. It loads the shipped checkpoints and training histories of the
+# same runs (seed 0, made on the machine that exported them) instead of training them. Every
+# number below is printed by the run in front of you, and names the shipped model it comes from.
 
 # %%
 import copy
@@ -21,9 +22,14 @@ from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.agents.transfer import episodes_to_success
 from hrl_from_scratch.demo import FULL, phase_history
 from hrl_from_scratch.pretrained import load
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
-from hrl_from_scratch.viz.training_figures import plot_length_ratio
+from hrl_from_scratch.viz.training_figures import (
+    plot_length_ratio,
+    plot_success_to_target,
+    scripted_ratio,
+)
 
 show_figures_inline()
 FAST = bool(os.environ.get("HRL_FAST"))
@@ -41,7 +47,8 @@ FAST = bool(os.environ.get("HRL_FAST"))
 # of notebook 06. It counts the episodes needed to reach 95% training success on random lengths
 # 6-15, starting from the length-6 model and starting from scratch. Then it asks whether the
 # hierarchy is what made it work, using a flat LSTM of the same size.
-#
+
+# %% [markdown]
 # ## Key definitions
 # - A **schedule** is a list of phases $(n_k, L^{min}_k, L^{max}_k)$. Each batch of $B$ episodes
 #   draws its track lengths uniformly from the phase it falls in. The `default` curriculum is
@@ -51,8 +58,9 @@ FAST = bool(os.environ.get("HRL_FAST"))
 #   update of $B$ episodes. The exploration of that moment stays on. Episodes are counted over
 #   all $B$ agents, as the dissertation counts them.
 # - **Length ratio** (Figs. 34-35): episode length over the oracle's shortest length (the
-#   oracle knows where the packet is), clipped at 2. A ratio of 1 is optimal. The
-#   Bayes-optimal policy that does not know where the packet is searches, so it stays above 1.
+#   oracle knows where the packet is), clipped at 2. The oracle's ratio is 1. The Bayes-optimal
+#   policy that does not know where the packet is (the scripted policy) has to search, so its
+#   ratio stays above 1; the figures draw it as the reference.
 
 # %% [markdown]
 # ## The code
@@ -71,8 +79,9 @@ schedule = Schedule.curriculum(FULL["first"], 6, 15)
 rng = np.random.default_rng(0)
 assert set(schedule.lengths(0, 100, rng)) == {6}
 assert set(schedule.lengths(FULL["first"], 1000, rng)) == set(range(6, 16))
-print(schedule, "first batch:", schedule.lengths(0, 8, rng),
-      " after 16,000 episodes:", schedule.lengths(20_000, 8, rng))
+print(f"schedule {schedule}; lengths of a first batch: "
+      f"{' '.join(map(str, schedule.lengths(0, 8, rng)))}; after 16,000 episodes: "
+      f"{' '.join(map(str, schedule.lengths(20_000, 8, rng)))}")
 
 
 def episodes_to_target(history, batch, start=0, end=np.inf, target=0.95, window=400):
@@ -128,8 +137,12 @@ else:
     scratch = Trainer(config, Schedule.fixed(6, 15), seed=0)
     fresh = episodes_to_success(scratch, 60_000)
     history, scratch_history = moved.history, scratch.history
-print(f"length-6 phase: {first} episodes to 95%; then on lengths 6-15: transferred "
-      f"{transferred}, from scratch {fresh} (None: not reached in 60,000){NOTE}")
+def count(n):
+    return "not reached within 60,000" if n is None else f"{n:,}"
+
+
+print(f"length-6 phase: {count(first)} episodes to 95%; then on lengths 6-15: transferred "
+      f"{count(transferred)}, from scratch {count(fresh)}{NOTE}")
 # the stored histories give the same counts
 assert episodes_to_target(history, B, end=switch) == first
 assert episodes_to_target(history, B, start=switch) == transferred
@@ -141,18 +154,39 @@ assert episodes_to_target(scratch_history, B) == fresh
 # %%
 plot_length_ratio(phase_history(history, 0, switch),
                   "Fig. 34: length over oracle length, first phase (length 6)",
-                  labels=("default agent, length 6", ""), window=400)
+                  labels=("default agent, length 6", ""), window=400,
+                  reference=("scripted policy\n(Bayes-optimal)", scripted_ratio([6])))
 
 # %% [markdown]
-# ## Results: Fig. 35, lengths 6-15, transferred beside from scratch
-# Both curves start at episode 0 of their 6-15 training.
+# ## Results: episodes to 95% on lengths 6-15, transferred beside from scratch
+# The claim is about how many episodes each arm needs, so first the curve behind that count:
+# the training success rate over the last 400 episodes, the stopping rule's own measure, from
+# episode 0 of each arm's 6-15 training. A dot marks where each arm's count ends.
 
 # %%
-after = phase_history(history, switch, np.inf)
-after["episodes"] = after["episodes"] - switch
+def after_switch(h, start):
+    """The per-episode entries of history h after episode `start`, counted from there."""
+    ep = np.asarray(h["episodes"])
+    keep = ep > start
+    return {"episodes": ep[keep] - start, "success": np.asarray(h["success"])[keep],
+            "steps": np.asarray(h["steps"])[keep],
+            "oracle_steps": np.asarray(h["oracle_steps"])[keep]}
+
+
+after, fresh_run = after_switch(history, switch), after_switch(scratch_history, 0)
+plot_success_to_target({"transferred from length 6": (after, transferred),
+                        "from scratch": (fresh_run, fresh)},
+                       "Episodes to 95% training success on lengths 6-15", window=400)
+
+# %% [markdown]
+# Fig. 35 as the dissertation draws it, the length ratio over the same episodes; the dashed
+# line is the scripted policy's ratio on lengths 6-15, each length equally likely.
+
+# %%
 plot_length_ratio(after, "Fig. 35: lengths 6-15, the length-6 model against from scratch",
-                  compare=phase_history(scratch_history, 0, np.inf),
-                  labels=("transferred from length 6", "from scratch"), window=400)
+                  compare=fresh_run, labels=("transferred from length 6", "from scratch"),
+                  window=400, reference=("scripted policy\n(Bayes-optimal)",
+                                         scripted_ratio(range(6, 16))))
 
 # %% [markdown]
 # ## What the length-6 model already knows
@@ -161,8 +195,10 @@ plot_length_ratio(after, "Fig. 35: lengths 6-15, the length-6 model against from
 # README uses).
 
 # %%
+on_10 = {}
 for name, run in (("length-6 parent", parent), ("after lengths 6-15", moved)):
-    rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
+    on_10[name] = rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000,
+                                       seed=12345)
     print(f"{name:20s} success {rep['success_rate']:.3f}  mean steps {rep['mean_steps']:.2f} "
           f"(scripted {rep['mean_scripted_steps']:.2f}){NOTE}")
 
@@ -172,41 +208,94 @@ for name, run in (("length-6 parent", parent), ("after lengths 6-15", moved)):
 # the previous action and reward as inputs. Both are trained with the same recipe on the demo's
 # curriculum (16,000 episodes on length 6, then lengths 6-15 to 72,000). The flat network has
 # no indicator. Its closest number is the best single hidden unit on the same pickup-alignment
-# measure (`best_unit_alignment`). Fast mode loads the demo's agent and trains the flat network
-# for a few updates only.
+# measure (`best_unit_alignment`). Fast mode loads the demo's agent (`taxi_agent`) and the
+# shipped flat network (`taxi_flat_lstm`), both made by exactly this training.
 
 # %%
+flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
 if FAST:
-    m3 = load("taxi_agent").model
+    m3, flat = load("taxi_agent").model, load("taxi_flat_lstm").model
+    assert flat.config == flat_config and flat.episodes == FULL["total"]
+    print("loaded the shipped `taxi_agent` and `taxi_flat_lstm`, made by:",
+          load("taxi_flat_lstm").info["training_command"])
 else:
     m3 = Trainer(config, schedule, seed=0).train(FULL["total"], progress=False)
-flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
-flat = Trainer(flat_config, schedule, seed=0).train(128 if FAST else FULL["total"],
-                                                    progress=False)
-flat_note = "  [fast mode: 128 episodes, not 72,000]" if FAST else ""
-for name, run, note in (("M3LSTM 2 x 8", m3, NOTE), ("flat LSTM 15", flat, flat_note)):
+    flat = Trainer(flat_config, schedule, seed=0).train(FULL["total"], progress=False)
+baseline = {}
+for name, run in (("M3LSTM 2 x 8", m3), ("flat LSTM 15", flat)):
     rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
     n_weights = sum(v.size for v in flat_params(run.agent.parts).values())
-    print(f"{name:14s} {n_weights:5d} weights  success {rep['success_rate']:.3f}  steps / "
-          f"scripted {rep['mean_steps'] / rep['mean_scripted_steps']:.3f}  best unit "
-          f"{rep['best_unit_alignment']}{note}")
+    unit = rep["best_unit_alignment"]
+    baseline[name] = {"weights": n_weights, "success": rep["success_rate"],
+                      "ratio": rep["mean_steps"] / rep["mean_scripted_steps"],
+                      "unit": None if unit is None else unit["alignment"]}
+    b = baseline[name]
+    print(f"{name:14s} {n_weights:5d} weights  success {b['success']:.3f}  steps / scripted "
+          f"{b['ratio']:.3f}  best unit's alignment "
+          f"{'-' if b['unit'] is None else format(b['unit'], '.3f')}")
 
 # %% [markdown]
 # ## What we found
-# - The curriculum transfers. On seed 0 the length-6 phase takes 21,632 episodes; after it the
-#   agent reaches 95% on lengths 6-15 in 4,544 episodes, against 29,856 from scratch. Over
-#   seeds 0-2 (`tools/transfer_experiment.py --seeds 0 1 2 --first-budget 40000 --budget
-#   60000`) the medians are 1,536 against 27,744 (0.055 of the episodes).
-# - The length-6 model already generalises in part: on length 10 it delivers in 0.853 of the
-#   episodes (15.2 steps on average). After the 6-15 phase it delivers in all of them, at 12.56
-#   steps against the scripted policy's 11.87.
-# - The flat LSTM of 15 units (1,689 weights against the M3LSTM's 1,621) also solves the taxi
-#   on seed 0: success 1.000 at 1.018 x the scripted steps, against the M3LSTM's 1.036 x, and
-#   one of its units peaks within a step of the pickup in every episode, as one of the
-#   M3LSTM's does. The hierarchy adds a named signal, one designated indicator per layer that
-#   marks the pickup (notebook 06), not a better policy.
-# - Every run behind these numbers, and the recipe variants tried for the indicators, are in
-#   `docs/experiments/curriculum_transfer_variants.md`.
+
+# %%
+found = Findings("Measured by this run, on the shipped runs `taxi_agent_length6`, "
+                 "`taxi_transfer`, `taxi_scratch`, `taxi_agent` and `taxi_flat_lstm` (seed 0)"
+                 if FAST else "Measured by this run (training seed 0)")
+faster = (fresh if fresh is not None else np.inf) / transferred if transferred else 0.0
+found.claim(
+    f"The curriculum transfers. The length-6 phase takes {count(first)} episodes; after it the "
+    f"agent reaches 95% on lengths 6-15 in {count(transferred)} episodes, against "
+    f"{count(fresh)} from scratch.",
+    {"transferred arm reached 95%": (transferred is not None, "==", True),
+     "from scratch over transferred": (faster, ">", 1)},
+    otherwise=f"The curriculum does not speed up training on lengths 6-15 in this run "
+              f"(transferred {count(transferred)}, from scratch {count(fresh)})")
+parent_10, moved_10 = on_10["length-6 parent"], on_10["after lengths 6-15"]
+found.claim(
+    f"The length-6 model already generalises in part: on length 10 it delivers in "
+    f"{parent_10['success_rate']:.3f} of the episodes ({parent_10['mean_steps']:.1f} steps on "
+    f"average). After the 6-15 phase it delivers in {moved_10['success_rate']:.3f}, at "
+    f"{moved_10['mean_steps']:.2f} steps against the scripted policy's "
+    f"{moved_10['mean_scripted_steps']:.2f}.",
+    {"success after the 6-15 phase": (moved_10["success_rate"], ">=", 0.95),
+     "gain over the parent": (moved_10["success_rate"] - parent_10["success_rate"], ">=", 0)},
+    otherwise="The 6-15 phase does not bring the agent to 95% on length 10 in this run")
+h, f = baseline["M3LSTM 2 x 8"], baseline["flat LSTM 15"]
+
+
+def fmt(v):
+    return "-" if v is None else f"{v:.3f}"   # None: no episode to score
+
+
+found.claim(
+    f"The flat LSTM of 15 units ({f['weights']:,} weights against the M3LSTM's "
+    f"{h['weights']:,}) also solves the taxi: success {f['success']:.3f} at {f['ratio']:.3f} x "
+    f"the scripted steps, against the M3LSTM's {h['success']:.3f} at {h['ratio']:.3f} x; its "
+    f"best unit peaks within a step of the pickup in {fmt(f['unit'])} of the episodes (the "
+    f"M3LSTM's: {fmt(h['unit'])}). The hierarchy adds a named signal, one designated indicator "
+    f"per layer that marks the pickup (notebook 06), not a better policy.",
+    {"flat success": (f["success"], ">=", 0.99), "flat steps / scripted": (f["ratio"], "<=", 1.05)},
+    otherwise=f"The flat LSTM does not solve the taxi in this run (success {f['success']:.3f})")
+found.show()
+
+# %% [markdown]
+# **Other training seeds and other machines.** Not measured by this notebook: episodes to 95%
+# for seeds 0-2, measured with `python tools/transfer_experiment.py --seeds 0 1 2
+# --first-budget 40000 --budget 60000` (`docs/reproducing.md`):
+#
+# | training seed | length-6 phase | then lengths 6-15, transferred | lengths 6-15 from scratch |
+# |---|---|---|---|
+# | 0 | 21,632 | 4,544 | 29,856 |
+# | 1 | 20,960 | 1,536 | 27,744 |
+# | 2 | 19,200 | 1,408 | 26,496 |
+# | median | | 1,536 | 27,744 (0.055 of the episodes) |
+#
+# A run of seed 0 on another CPU can differ in detail: floating-point results differ in the
+# last bit between CPUs and BLAS builds, and tens of thousands of training episodes amplify
+# that. Measured with the demo's agent: a full run on another machine gave training histories
+# that differ at entry 2 by 2.2e-16, and in the end Table 5 with 18 drops instead of 21 and a
+# layer-2 indicator F1 of 0.884 instead of 0.834 (notebook 06). The runs behind these numbers
+# are in `docs/experiments/curriculum_transfer_variants.md`.
 
 # %% [markdown]
 # ## Exercises

@@ -83,8 +83,7 @@ assert np.allclose(exact.poe_probability(tiny, V), np.exp(-tiny.free_energy(V) -
 # %% [markdown]
 # ### CD as an approximation of the exact gradient
 # 3,000 chains per data vector average away most of the sampling noise; what remains is CD-k's
-# bias (plus a noise floor near 0.01). CD-1 is clearly biased; by $k = 5$ the bias is below the
-# noise.
+# bias (plus a small floor of sampling noise). How fast does the bias fall as $k$ grows?
 
 # %%
 data = (rng.random((8, 5)) < 0.5).astype(float)

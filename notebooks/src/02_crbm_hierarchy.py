@@ -219,7 +219,8 @@ gap = mean["window"] - mean["crbm"]
 found.claim(
     f"It predicts {mean['crbm']:.3f} of the next-observation bits (copying the last "
     f"observation: {mean['copy_previous']:.3f}; each bit's majority: {mean['majority']:.3f}), "
-    f"{gap:.3f} below the Bayes ceiling of a 3-frame history ({mean['window']:.3f}): no "
+    f"{'at' if gap < 5e-4 else f'{gap:.3f} below'} the Bayes ceiling of a 3-frame history "
+    f"({mean['window']:.3f}): no "
     f"predictor that sees what level 1 sees does better. The unpredictable part is where a new "
     f"packet appears.",
     {"CRBM over the majority baseline": (mean["crbm"] - mean["majority"], ">", 0),

@@ -27,6 +27,8 @@ What `model` is, by name:
                            6-15 phase starts; Fig. 35)
     taxi_scratch           a Trainer: the same budget on lengths 6-15 from scratch (Fig. 35's
                            comparison)
+    taxi_flat_lstm         a Trainer: notebook 07's flat baseline, the demo's recipe and curriculum
+                           (seed 0, 72,000 episodes) with one LSTM layer of 15 units
     crbm_stack             a CRBMStack (rbm/stack.py); history: the free energy per epoch and level
     modulo_counter         the literal counter, a SequenceClassifier over an MDLSTMSequence
                            (tasks/modulo_counter.py); history: the train_counter history

@@ -39,8 +39,6 @@ import os
 import numpy as np
 from IPython.display import display
 
-from hrl_from_scratch.viz.findings import Findings
-
 from hrl_from_scratch.core.gradcheck import TOL_BPTT, check_module, randomize_params
 from hrl_from_scratch.rnn import MDLSTM2D, sweep_reference
 from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
@@ -50,6 +48,7 @@ from hrl_from_scratch.tasks.modulo_counter import (
     target_settings,
     train_counter,
 )
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.mdlstm_figures import (
     counter_activations,
     plot_counter_activations,

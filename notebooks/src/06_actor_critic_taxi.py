@@ -29,13 +29,13 @@ from hrl_from_scratch.core.gradcheck import run_case
 from hrl_from_scratch.demo import FULL, phase_history, table_traces
 from hrl_from_scratch.envs.taxi_rules import DROP, TABLE2_LAYOUT, TABLE4_LAYOUT
 from hrl_from_scratch.pretrained import load
-from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.agent_figures import (
     plot_discrete_indicators,
     plot_indicators,
     plot_predictor,
     plot_q_values,
 )
+from hrl_from_scratch.viz.findings import Findings
 from hrl_from_scratch.viz.source import show_source
 from hrl_from_scratch.viz.style import show_figures_inline
 from hrl_from_scratch.viz.tables import trace_table, trace_table_figure

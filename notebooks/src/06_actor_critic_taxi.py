@@ -254,8 +254,8 @@ assert t3.success
 trace_table_figure(t3, "Table 3: greedy trace on Table 2's layout")
 
 # %%
-print(f"edge turns at steps {t5.edge_turn_steps.tolist()}, "
-      f"drops {int(np.sum(t5.actions == DROP))}{NOTE}")
+print(f"edge turns at steps {', '.join(map(str, t5.edge_turn_steps.tolist())) or 'none'}; "
+      f"drops: {int(np.sum(t5.actions == DROP))}{NOTE}")
 assert t5.layout == TABLE4_LAYOUT
 trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 

@@ -206,7 +206,7 @@ found.claim(
     otherwise="The LSTM keeps no clearly larger share of the gradient after 100 steps")
 found.claim(
     f"At a delay of 50, the LSTM recalled all 200 validation sequences after {n_lstm} updates "
-    f"and {held_out['lstm']:.1%} of the 1,000 held-out ones; the RNN, after {n_rnn} updates "
+    f"and {held_out['lstm']:.1%} of the 1,000 held-out ones; the RNN, after {n_rnn:,} updates "
     f"({n_rnn / n_lstm:.1f} times as many), {held_out['rnn']:.1%} (chance 25%).",
     {"LSTM held-out accuracy": (held_out["lstm"], ">=", 0.99),
      "RNN held-out accuracy": (held_out["rnn"], "<", 0.40),

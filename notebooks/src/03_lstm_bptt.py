@@ -85,6 +85,8 @@ plot_lstm_step_graph()
 #    $\delta g = \delta m\, i$. Through the nonlinearities:
 #    $\delta s_f = \delta m\, m_{t-1} f (1-f)$, $\delta s_i = \delta m\, g\, i(1-i)$,
 #    $\delta s_g = \delta m\, i (1 - g^2)$.
+
+# %% [markdown]
 # 5. $m_{t-1}$ has three arrows out: into $m_t$ (times $f$) and the peepholes into $\hat s_f$
 #    and $\hat s_i$. So $\delta m_{t-1} = \delta m\, f + \delta s_f\, p_f + \delta s_i\, p_i$.
 # 6. Each peephole weight is used once per batch row: $\partial L/\partial p_f = \sum_{rows}

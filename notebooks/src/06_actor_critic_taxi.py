@@ -416,10 +416,10 @@ found.show()
 # | 2 | 1.000 | 1.000 | layer 1: 1.000 / 1.000 / 1.000 |
 #
 # Seed 0 on another CPU can differ in detail: floating-point results differ in the last bit
-# between CPUs and BLAS builds, and 72,000 episodes of training amplify that. Measured: a full
-# run on another machine gave histories that differ at entry 2 by 2.2e-16, and in the end Table
-# 5 with 18 drops instead of 21 and layer-2 precision 0.792 and F1 0.884 instead of 0.715 and
-# 0.834.
+# between CPUs and BLAS builds, and 72,000 episodes of training amplify that. Measured: the
+# shipped agent (Table 5 with 21 drops, layer-2 precision 0.715 and F1 0.834) and a full run of
+# the same training on another machine (18 drops, precision 0.792, F1 0.884) have training
+# histories that first differ at entry 2, by 2.2e-16.
 
 # %% [markdown]
 # ## Exercises

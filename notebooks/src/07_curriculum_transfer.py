@@ -292,10 +292,11 @@ found.show()
 #
 # A run of seed 0 on another CPU can differ in detail: floating-point results differ in the
 # last bit between CPUs and BLAS builds, and tens of thousands of training episodes amplify
-# that. Measured with the demo's agent: a full run on another machine gave training histories
-# that differ at entry 2 by 2.2e-16, and in the end Table 5 with 18 drops instead of 21 and a
-# layer-2 indicator F1 of 0.884 instead of 0.834 (notebook 06). The runs behind these numbers
-# are in `docs/experiments/curriculum_transfer_variants.md`.
+# that. Measured with the demo's agent: the shipped `taxi_agent` and a full run of the same
+# training on another machine have training histories that first differ at entry 2, by
+# 2.2e-16, and end with Table 5 at 21 and 18 drops and a layer-2 indicator F1 of 0.834 and
+# 0.884 (notebook 06). The runs behind these numbers are in
+# `docs/experiments/curriculum_transfer_variants.md`.
 
 # %% [markdown]
 # ## Exercises

@@ -1,9 +1,12 @@
 # %% [markdown]
 # # 00 Gradient checking
 #
-# *Running time in full mode: a few seconds (measured: the notebook kernel's CPU time, 2.0 s, with
-# `OMP_NUM_THREADS=1`; a busy machine takes longer). `HRL_FAST=1` changes nothing in this
-# lesson: every number below is the full run's.*
+# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
+# other jobs: full mode (without `HRL_FAST`) 2 s with one thread (`OMP_NUM_THREADS=1`), 2 s with
+# the default threading; fast mode (`HRL_FAST=1`) 2 s with one thread, 2 s with the default
+# threading. The wall-clock time is about the CPU time on an idle machine, longer on a busy one.
+# `HRL_FAST=1` changes nothing in this lesson. Every number below is printed by the run in front
+# of you.
 #
 # **Background.** Every network in this project has a backward pass written by hand. A hand-written
 # backward pass is a derivation, and derivations have typos. The cheapest proof that a backward

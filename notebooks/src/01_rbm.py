@@ -1,9 +1,12 @@
 # %% [markdown]
 # # 01 Restricted Boltzmann machines
 #
-# *Running time in full mode: about 5 s (measured: the notebook kernel's CPU time, 4.6 s, with
-# `OMP_NUM_THREADS=1`; a busy machine takes longer). `HRL_FAST=1` changes nothing in this
-# lesson: every number below is the full run's.*
+# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
+# other jobs: full mode (without `HRL_FAST`) 7 s with one thread (`OMP_NUM_THREADS=1`), 8 s with
+# the default threading; fast mode (`HRL_FAST=1`) 6 s with one thread, 9 s with the default
+# threading. The wall-clock time is about the CPU time on an idle machine, longer on a busy one.
+# `HRL_FAST=1` changes nothing in this lesson. Every number below is printed by the run in front
+# of you.
 #
 # **Background.** An RBM (Sec. 3.1.1.1) is a product of experts: each binary hidden unit is one
 # expert, and the bipartite graph makes the hidden units independent given the visibles, and the

@@ -1,13 +1,16 @@
 # %% [markdown]
 # # 02 A CRBM hierarchy for the cart-delivery domain (Sec. 3.2)
 #
-# *Running time in full mode, which trains the stack: about 4 minutes (measured: the notebook
-# kernel's CPU time, 249 s, with `OMP_NUM_THREADS=1`; a busy machine takes longer). With
-# `HRL_FAST=1` (about 35 s) the stack is not trained here but loaded from the package's
-# pretrained checkpoint `crbm_stack`, made by the same training (`python
-# tools/export_pretrained.py crbm_stack`); every number and figure is then the trained stack's
-# own.*
-#
+# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
+# other jobs: full mode (without `HRL_FAST`) 284 s (about 5 min) with one thread
+# (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 55 s with one thread, 140 s (about 2 min) with
+# the default threading. Full mode with the default threading was not measured. The wall-clock
+# time is about the CPU time on an idle machine, longer on a busy one. Fast mode loads the stack
+# from the shipped checkpoint `crbm_stack` (made by the same training, `python
+# tools/export_pretrained.py crbm_stack`) instead of training it. Every number below is printed
+# by the run in front of you.
+
+# %% [markdown]
 # **Background.** A conditional RBM (Taylor, Hinton & Roweis 2006; Sec. 3.1.1.2) is an RBM whose
 # biases depend on a history $u$, the last $n$ visible frames. Three CRBMs are stacked (Fig. 2):
 # level 1 sees the cart's 3 observation bits, the action, the level-1 policy label and the

@@ -1,9 +1,12 @@
 # %% [markdown]
 # # 03 LSTM and backpropagation through time
 #
-# *Running time in full mode: about 10 s (measured: the notebook kernel's CPU time, 9.3 s, with
-# `OMP_NUM_THREADS=1`; a busy machine takes longer). With `HRL_FAST=1` (4.6 s) the RNN gets 100
-# updates instead of 1,500; the numbers that differ say so.*
+# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
+# other jobs: full mode (without `HRL_FAST`) 12 s with one thread (`OMP_NUM_THREADS=1`), 30 s
+# with the default threading; fast mode (`HRL_FAST=1`) 8 s with one thread, 24 s with the
+# default threading. The wall-clock time is about the CPU time on an idle machine, longer on a
+# busy one. Fast mode gives the RNN 400 updates instead of 1,500, still more than twice what the
+# LSTM needs. Every number below is printed by the run in front of you.
 #
 # **Background.** A recurrent network reuses one set of weights at every step of a sequence.
 # Training it by gradient descent means backpropagating through the unrolled computation

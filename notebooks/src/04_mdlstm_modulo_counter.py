@@ -1,12 +1,13 @@
 # %% [markdown]
 # # 04 The multidimensional multidirectional LSTM and the modulo counter
 #
-# *Running time in full mode, which trains both counters: about 2 minutes (measured: the
-# notebook kernel's CPU time, 128 s, with `OMP_NUM_THREADS=1`; a busy machine takes longer).
-# With `HRL_FAST=1` (about 5 s) the two counters are not trained here but loaded from the
-# package's pretrained checkpoints, made by the same training (`python
-# tools/export_pretrained.py modulo_counter` and `modulo_counter_memory`); every number and
-# figure is then the trained models' own.*
+# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
+# other jobs: full mode (without `HRL_FAST`) 181 s (about 3 min) with one thread
+# (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 8 s with one thread, 8 s with the default
+# threading. Full mode with the default threading was not measured. The wall-clock time is about
+# the CPU time on an idle machine, longer on a busy one. Fast mode loads the two counters from
+# the shipped checkpoints `modulo_counter` and `modulo_counter_memory` (made by the same
+# training) instead of training them. Every number below is printed by the run in front of you.
 #
 # **Background.** A multidimensional LSTM (Graves, Fernandez & Schmidhuber 2007; Sec. 3.3.1,
 # Fig. 7) replaces the time axis by a grid: the cell at $(r, c)$ reads its input and the states

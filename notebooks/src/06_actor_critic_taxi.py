@@ -1,12 +1,14 @@
 # %% [markdown]
 # # 06 The M3LSTM actor-critic on the sparse taxi (Algorithm 1)
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 2 minutes on one core (94 s of CPU). It
-# trains the `default` agent exactly as `hrl-from-scratch demo` does (72,000 episodes). Fast mode
-# (`HRL_FAST=1`): a few seconds. It loads the shipped agent `taxi_agent`, the checkpoint of that
-# same training run (seed 0) made on the machine that exported it, with its training history.
-# Every number below is printed by the run in front of you, so a full run states its own agent's
-# numbers; the shipped agent is named as such.
+# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
+# other jobs: full mode (without `HRL_FAST`) 132 s (about 2 min) with one thread
+# (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 10 s with one thread, 10 s with the default
+# threading. Full mode with the default threading was not measured. The wall-clock time is about
+# the CPU time on an idle machine, longer on a busy one. Full mode trains the `default` agent
+# exactly as `hrl-from-scratch demo` does (72,000 episodes); fast mode loads the shipped agent
+# `taxi_agent`, that training run (seed 0) as made on the machine that exported it, with its
+# training history. Every number below is printed by the run in front of you.
 
 # %%
 import os

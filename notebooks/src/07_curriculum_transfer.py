@@ -1,12 +1,15 @@
 # %% [markdown]
 # # 07 Curriculum and transfer: length 6 first, then lengths 6-15
 #
-# **Running time.** Full mode (without `HRL_FAST`): about 4 minutes on one core (198 s of CPU).
-# It runs the transfer experiment on seed 0 (a length-6 phase, the move to lengths 6-15, and the
-# same from scratch), then trains the demo's agent and a flat LSTM baseline. Fast mode
-# (`HRL_FAST=1`): under a minute. It loads the shipped checkpoints and training histories of the
-# same runs (seed 0, made on the machine that exported them) instead of training them. Every
-# number below is printed by the run in front of you, and names the shipped model it comes from.
+# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
+# other jobs: full mode (without `HRL_FAST`) 287 s (about 5 min) with one thread
+# (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 7 s with one thread, 7 s with the default
+# threading. Full mode with the default threading was not measured. The wall-clock time is about
+# the CPU time on an idle machine, longer on a busy one. Full mode runs the transfer experiment
+# on seed 0 (a length-6 phase, the move to lengths 6-15, and the same from scratch), then trains
+# the demo's agent and a flat LSTM baseline; fast mode loads the shipped checkpoints and
+# training histories of the same runs (seed 0, made on the machine that exported them). Every
+# number below is printed by the run in front of you.
 
 # %%
 import copy

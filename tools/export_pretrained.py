@@ -13,7 +13,8 @@ gives them is refused, and tests/test_pretrained.py re-checks the shipped files.
 taxi_agent_length6 and taxi_transfer come from one run of the transferred arm of the transfer
 experiment (agents/transfer.py, seed 0, the budgets of tools/transfer_experiment.py); exporting
 either writes both. taxi_scratch is its from-scratch arm (an independent Trainer, so it runs on
-its own).
+its own). taxi_flat_lstm is notebook 07's flat baseline: the demo's training with one LSTM
+layer of 15 units.
 """
 
 import argparse

@@ -4,9 +4,9 @@
 # **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
 # other jobs: full mode (without `HRL_FAST`) 2 s with one thread (`OMP_NUM_THREADS=1`), 2 s with
 # the default threading; fast mode (`HRL_FAST=1`) 2 s with one thread, 2 s with the default
-# threading. The wall-clock time is about the CPU time on an idle machine, longer on a busy one.
-# `HRL_FAST=1` changes nothing in this lesson. Every number below is printed by the run in front
-# of you.
+# threading. On an idle machine a one-thread run takes about its CPU time in wall-clock time;
+# the default threading spreads its CPU time over both cores. `HRL_FAST=1` changes nothing in
+# this lesson. Every number below is printed by the run in front of you.
 #
 # **Background.** Every network in this project has a backward pass written by hand. A hand-written
 # backward pass is a derivation, and derivations have typos. The cheapest proof that a backward

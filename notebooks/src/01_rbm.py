@@ -4,9 +4,9 @@
 # **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
 # other jobs: full mode (without `HRL_FAST`) 7 s with one thread (`OMP_NUM_THREADS=1`), 8 s with
 # the default threading; fast mode (`HRL_FAST=1`) 6 s with one thread, 9 s with the default
-# threading. The wall-clock time is about the CPU time on an idle machine, longer on a busy one.
-# `HRL_FAST=1` changes nothing in this lesson. Every number below is printed by the run in front
-# of you.
+# threading. On an idle machine a one-thread run takes about its CPU time in wall-clock time;
+# the default threading spreads its CPU time over both cores. `HRL_FAST=1` changes nothing in
+# this lesson. Every number below is printed by the run in front of you.
 #
 # **Background.** An RBM (Sec. 3.1.1.1) is a product of experts: each binary hidden unit is one
 # expert, and the bipartite graph makes the hidden units independent given the visibles, and the
@@ -14,7 +14,8 @@
 # $Z$, a sum over every joint state; contrastive divergence replaces the model expectation in the
 # gradient by a short Gibbs chain started at the data. An RBM with 16 hidden units is small
 # enough to enumerate, so in this lesson every approximation can be held against the exact value.
-#
+
+# %% [markdown]
 # **Key equations.**
 # - Energy (Bernoulli units): $E(v,h) = -a\cdot v - b\cdot h - v^\top W h$.
 # - Eq. (5): $F(v) = -\log \sum_h e^{-E(v,h)} = -a\cdot v - \sum_j \mathrm{softplus}(b_j + (vW)_j)$

@@ -4,11 +4,11 @@
 # **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
 # other jobs: full mode (without `HRL_FAST`) 284 s (about 5 min) with one thread
 # (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 55 s with one thread, 140 s (about 2 min) with
-# the default threading. Full mode with the default threading was not measured. The wall-clock
-# time is about the CPU time on an idle machine, longer on a busy one. Fast mode loads the stack
-# from the shipped checkpoint `crbm_stack` (made by the same training, `python
-# tools/export_pretrained.py crbm_stack`) instead of training it. Every number below is printed
-# by the run in front of you.
+# the default threading. Full mode with the default threading was not measured. On an idle
+# machine a one-thread run takes about its CPU time in wall-clock time; the default threading
+# spreads its CPU time over both cores. Fast mode loads the stack from the shipped checkpoint
+# `crbm_stack` (made by the same training, `python tools/export_pretrained.py crbm_stack`)
+# instead of training it. Every number below is printed by the run in front of you.
 
 # %% [markdown]
 # **Background.** A conditional RBM (Taylor, Hinton & Roweis 2006; Sec. 3.1.1.2) is an RBM whose

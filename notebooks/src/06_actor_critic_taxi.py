@@ -4,11 +4,12 @@
 # **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
 # other jobs: full mode (without `HRL_FAST`) 132 s (about 2 min) with one thread
 # (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 10 s with one thread, 10 s with the default
-# threading. Full mode with the default threading was not measured. The wall-clock time is about
-# the CPU time on an idle machine, longer on a busy one. Full mode trains the `default` agent
-# exactly as `hrl-from-scratch demo` does (72,000 episodes); fast mode loads the shipped agent
-# `taxi_agent`, that training run (seed 0) as made on the machine that exported it, with its
-# training history. Every number below is printed by the run in front of you.
+# threading. Full mode with the default threading was not measured. On an idle machine a
+# one-thread run takes about its CPU time in wall-clock time; the default threading spreads its
+# CPU time over both cores. Full mode trains the `default` agent exactly as `hrl-from-scratch
+# demo` does (72,000 episodes); fast mode loads the shipped agent `taxi_agent`, that training
+# run (seed 0) as made on the machine that exported it, with its training history. Every number
+# below is printed by the run in front of you.
 
 # %%
 import os

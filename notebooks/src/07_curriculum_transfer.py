@@ -4,12 +4,13 @@
 # **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
 # other jobs: full mode (without `HRL_FAST`) 287 s (about 5 min) with one thread
 # (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 7 s with one thread, 7 s with the default
-# threading. Full mode with the default threading was not measured. The wall-clock time is about
-# the CPU time on an idle machine, longer on a busy one. Full mode runs the transfer experiment
-# on seed 0 (a length-6 phase, the move to lengths 6-15, and the same from scratch), then trains
-# the demo's agent and a flat LSTM baseline; fast mode loads the shipped checkpoints and
-# training histories of the same runs (seed 0, made on the machine that exported them). Every
-# number below is printed by the run in front of you.
+# threading. Full mode with the default threading was not measured. On an idle machine a
+# one-thread run takes about its CPU time in wall-clock time; the default threading spreads its
+# CPU time over both cores. Full mode runs the transfer experiment on seed 0 (a length-6 phase,
+# the move to lengths 6-15, and the same from scratch), then trains the demo's agent and a flat
+# LSTM baseline; fast mode loads the shipped checkpoints and training histories of the same runs
+# (seed 0, made on the machine that exported them). Every number below is printed by the run in
+# front of you.
 
 # %%
 import copy

@@ -182,14 +182,14 @@ worst_param = max(r.max_rel_error for r in checked if not r.name.startswith("inp
 found = Findings("Measured by this run (HRL_FAST changes nothing in this lesson).")
 found.claim(
     f"In float64 the central difference is best at {best64:.1e} relative error, near "
-    f"$\\epsilon$ = {eps64:.0e} (the default `EPS` is $10^{{-6}}$); float32 never gets below "
-    f"{best32:.1e}, because its rounding error, divided by $\\epsilon$, swamps the difference.",
+    f"eps = {eps64:.0e} (the default `EPS` is 1e-6); float32 never gets below "
+    f"{best32:.1e}, because its rounding error, divided by eps, swamps the difference.",
     {"best float64 error": (best64, "<", 1e-9), "best float32 error": (best32, ">", 1e-9)},
     otherwise=f"This run's best errors are {best64:.1e} (float64) and {best32:.1e} (float32)")
 found.claim(
     f"`Linear` and the dueling head agree with central differences to at most "
     f"{worst.max_rel_error:.0e} ({worst.case}'s {worst.name}; every parameter at most "
-    f"{worst_param:.0e}), inside the one-step tolerance $10^{{-7}}$.",
+    f"{worst_param:.0e}), inside the one-step tolerance 1e-7.",
     {"largest relative error": (worst.max_rel_error, "<", TOL_STEP)},
     otherwise="A check of `Linear` or the dueling head fails")
 found.claim(

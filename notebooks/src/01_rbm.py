@@ -184,12 +184,12 @@ found.claim(
     otherwise=f"CD-1's error ({errs[0]:.3f}) is not clearly above that of k >= 5 in this run")
 found.claim(
     f"The default recipe reaches an exact mean log-likelihood of {ll:.3f} nats on "
-    f"bars-and-stripes, {-np.log(14) - ll:.2f} nats from the optimum $-\\log 14$ = "
+    f"bars-and-stripes, {-np.log(14) - ll:.2f} nats from the optimum -log 14 = "
     f"{-np.log(14):.3f}.",
     {"log-likelihood": (ll, ">", -3.0)},
     otherwise=f"The default recipe reaches only {ll:.3f} nats")
 found.claim(
-    f"AIS (100 runs, 5,000 temperatures) gives $\\log Z$ = {ais.log_z:.2f} +- "
+    f"AIS (100 runs, 5,000 temperatures) gives log Z = {ais.log_z:.2f} +- "
     f"{ais.log_z_std:.2f} against the exact {exact.log_partition(rbm):.2f}.",
     {"|AIS - exact|": (abs(ais.log_z - exact.log_partition(rbm)), "<", 0.5)},
     otherwise="AIS misses the exact log Z by more than 0.5")

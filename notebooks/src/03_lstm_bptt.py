@@ -229,7 +229,7 @@ found = Findings(f"Measured by this run ({f'fast mode: the RNN gets {n_rnn} upda
 found.claim(
     f"The backward step and the BPTT loop agree with central differences to at most "
     f"{worst_step:.0e} (one step) and {worst_seq:.1e} (six steps), inside the tolerances "
-    f"$10^{{-7}}$ and $10^{{-5}}$.",
+    f"1e-7 and 1e-5.",
     {"one step": (worst_step, "<", TOL_STEP), "six steps": (worst_seq, "<", TOL_BPTT)},
     otherwise="A gradient check of the LSTM fails")
 rnn_r, lstm_r = ratio["tanh RNN"], ratio["LSTM (forget bias 1)"]

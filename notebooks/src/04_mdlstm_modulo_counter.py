@@ -228,7 +228,7 @@ for variant, what in (("literal", "at the text's 4 x 4 one-unit cells per sublay
 worst_sweep = max(r.max_rel_error for r in sweep_rows)
 found.claim(
     f"The vectorised sweep gives exactly the loop's bits, and its gradient agrees with central "
-    f"differences to {worst_sweep:.0e} on a 3 x 4 grid, inside $10^{{-5}}$.",
+    f"differences to {worst_sweep:.0e} on a 3 x 4 grid, inside 1e-5.",
     {"largest relative error": (worst_sweep, "<", TOL_BPTT)},
     otherwise="The sweep's gradient check fails")
 found.show()

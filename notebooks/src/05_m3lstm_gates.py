@@ -370,7 +370,7 @@ found.claim(
     otherwise="A gradient check of the M3LSTM fails")
 found.claim(
     f"On the boundary toy the 2-layer model needs its second layer: next-symbol loss "
-    f"{loss:.3f} against {lone_loss:.3f} for a lone 3-unit layer (seed 0). But $z^1$ matches "
+    f"{loss:.3f} against {lone_loss:.3f} for a lone 3-unit layer (seed 0). But z¹ matches "
     f"the word ends with F1 {f1:.3f} only.",
     {"loss below the lone layer's": (lone_loss - loss, ">", 0)},
     otherwise="The second layer does not lower the loss in this run")

@@ -288,7 +288,7 @@ display(Markdown(
     f"**Reading Fig. 26.** Before the pickup (steps 0-{pick - 1}) the four actions' values lie "
     f"within {spread.max():.2f} of each other and stay near {q_taken[:pick].mean():.2f}: "
     f"searching, the critic cannot tell where the packet is. Once the packet is on the cart, "
-    f"the taken action's $Q$ rises step by step, from {q_taken[pick + 1]:.2f} to "
+    f"the taken action's Q rises step by step, from {q_taken[pick + 1]:.2f} to "
     f"{q_taken[-1]:.2f} at the drop, as the delivery comes closer."))
 
 # %%
@@ -329,11 +329,11 @@ ep_u = np.asarray(history["update_episodes"])
 err_t, err_q = np.asarray(history["q_error_targets"]), np.asarray(history["q_error_qstar"])
 last = ep_u > ep_u[-1] - 5000
 display(Markdown(
-    f"**Reading Figs. 32-33.** The error against $Q^*$ peaks at {err_q.max():.2f} (episode "
+    f"**Reading Figs. 32-33.** The error against Q* peaks at {err_q.max():.2f} (episode "
     f"{int(ep_u[np.argmax(err_q)]):,}), while the first deliveries are learnt and the values move "
     f"fast, and falls to {err_q[last].mean():.2f} over the last 5,000 episodes. Against its "
     f"own reverse targets the critic ends at {err_t[last].mean():.2f}. The targets are "
-    f"noisy samples of the return, and $Q^*$ knows where the packet is, so neither error can "
+    f"noisy samples of the return, and Q* knows where the packet is, so neither error can "
     f"reach 0."))
 
 # %%

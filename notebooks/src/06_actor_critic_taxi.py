@@ -443,7 +443,7 @@ found.show()
 # %%
 from hrl_from_scratch.agents.baselines import scripted_steps  # for exercise 4
 
-print("scripted steps on Table 2's layout:", scripted_steps([TABLE2_LAYOUT]))
+print("scripted steps on Table 2's layout:", scripted_steps([TABLE2_LAYOUT])[0])
 
 # %% [markdown]
 # ### Write it yourself: the dueling head's backward

@@ -12,20 +12,6 @@ import pytest
 from hrl_from_scratch.cli import main
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    """Training or evaluating would be work: make it fail loudly instead of running."""
-    import hrl_from_scratch.demo  # noqa: F401  (imported first: it binds evaluate_agent)
-    from hrl_from_scratch.agents import evaluate, trainer
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("work started before the arguments were refused")
-
-    monkeypatch.setattr(trainer.Trainer, "train", refuse)
-    monkeypatch.setattr(evaluate, "evaluate_agent", refuse)
-    monkeypatch.setattr("hrl_from_scratch.demo.run_demo", refuse)
-
-
 def _png(p):
     path = p / "picture.png"
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(100))

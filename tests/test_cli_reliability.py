@@ -22,17 +22,6 @@ TINY = ["--length", "6", "--agents", "4", "--hidden", "2,2", "--no-progress"]
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
 
 
-@pytest.fixture
-def no_work(monkeypatch):
-    """A mistake must be refused before any training or evaluation starts."""
-    import hrl_from_scratch.demo  # noqa: F401  (imported first: it binds evaluate_agent)
-    from hrl_from_scratch.agents import evaluate, trainer
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("work started before the arguments were refused")
-
-    monkeypatch.setattr(trainer.Trainer, "train", refuse)
-    monkeypatch.setattr(evaluate, "evaluate_agent", refuse)
 
 
 def _cli(*argv):

@@ -5,7 +5,7 @@ live in hrl_from_scratch.fast."""
 
 from hrl_from_scratch.rnn.lstm import GATES, LSTM, LSTMCell, LSTMState, gate_slice
 from hrl_from_scratch.rnn.m3lstm import M3LSTM, M3Output, M3State
-from hrl_from_scratch.rnn.mdlstm import MDLSTM2D, MDLSTMSequence, sweep_reference
+from hrl_from_scratch.rnn.mdlstm import MDLSTM2D, MDLSTMSequence
 from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
 from hrl_from_scratch.rnn.rnn_cell import RNN, RNNCell, RNNState
 from hrl_from_scratch.rnn.stacked import BidirectionalLSTM, StackedLSTM
@@ -13,5 +13,5 @@ from hrl_from_scratch.rnn.stacked import BidirectionalLSTM, StackedLSTM
 __all__ = [
     "GATES", "LSTM", "LSTMCell", "LSTMState", "gate_slice", "RNN", "RNNCell", "RNNState",
     "StackedLSTM", "BidirectionalLSTM", "MDLSTMCell", "MDLSTM2D", "MDLSTMSequence",
-    "sweep_reference", "M3LSTM", "M3Output", "M3State",
+    "M3LSTM", "M3Output", "M3State",
 ]

@@ -7,17 +7,10 @@ bottom-right. A cell reads the input at its position and the states of its two n
 come before it in its sublayer's sweep; optionally (temporal=True) also its own state from the
 previous input step. The sublayers' hidden outputs are summed into the layer's output.
 
-Vectorisation: a sublayer's cells on one anti-diagonal of its sweep are independent, so a sweep
-is R + C - 1 steps. Each sublayer's grid is reflected so that its sweep starts at (0, 0); then
-the k-th anti-diagonal holds the same positions for all four sublayers, and the cell runs them
-all in one batched call. Inside the sweep the grid is stored *skewed*: cell (r, c) of the
-reflected grid sits at [k, r] with k = r + c, so anti-diagonal k is the contiguous block
-[k, r0:r1], its up-neighbours are [k - 1, r0 - 1:r1 - 1] and its left-neighbours
-[k - 1, r0:r1] (one row of zero padding in front of each axis makes off-grid neighbours zero).
-Every read and write of the sweep is then a slice; the only gathers are the conversions between
-grid and skewed layout, once per call. sweep_reference() below is the plain double loop over
-rows and columns, in original coordinates, one sublayer at a time; the tests check that both
-agree exactly.
+This file is the readable reference: forward visits the cells one at a time, row by row from
+each sublayer's corner, and backward visits them in the reverse order. fast/mdlstm.py's
+FastMDLSTM2D computes the same sweep one anti-diagonal at a time for all sublayers at once (what
+training uses); tests/test_fast_mdlstm.py holds the two together.
 """
 
 import numpy as np
@@ -25,7 +18,7 @@ import numpy as np
 from hrl_from_scratch.core.module import Module
 from hrl_from_scratch.core.validate import check_array, check_int
 from hrl_from_scratch.rnn.lstm import LSTMState
-from hrl_from_scratch.rnn.mdlstm_cell import _T, MDLSTMCell
+from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
 
 # the corner each sublayer starts from, as (flip rows, flip columns) of the top-left sweep
 DIRECTIONS = {"tl": (False, False), "tr": (False, True), "bl": (True, False), "br": (True, True)}
@@ -53,26 +46,22 @@ def predecessor_counts(R, C, temporal):
     return np.maximum((r > 0).astype(int) + (c > 0) + int(temporal), 1)
 
 
-def skew_index(R, C, directions):
-    """Where each cell lives in the skewed layout: arrays (d, k, j) over sublayers d and, for
-    each d in the same row-major order, every original cell (r, c); (r', c') is (r, c) reflected
-    for sublayer d, k = r' + c' its anti-diagonal and j = r' its row."""
-    r, c = (a.ravel() for a in np.meshgrid(np.arange(R), np.arange(C), indexing="ij"))
-    d, k, j = [], [], []
-    for n, name in enumerate(directions):
-        flip_r, flip_c = DIRECTIONS[name]
-        r2 = R - 1 - r if flip_r else r
-        c2 = C - 1 - c if flip_c else c
-        d.append(np.full(r.size, n))
-        k.append(r2 + c2)
-        j.append(r2)
-    return np.concatenate(d), np.concatenate(k), np.concatenate(j)
+def sweep_order(R, C, direction):
+    """The cells (r, c) of an R x C grid in `direction`'s sweep order: row by row from its
+    corner, so that every cell comes after its up and left predecessors."""
+    flip_r, flip_c = DIRECTIONS[direction]
+    rows = range(R - 1, -1, -1) if flip_r else range(R)
+    cols = range(C - 1, -1, -1) if flip_c else range(C)
+    return [(r, c) for r in rows for c in cols]
 
 
-def _block(A, k, r0, r1):
-    """Rows r0:r1 of skewed diagonal k, as (n_dir, n * B, F) (a view: cells major, batch minor)."""
-    a = A[:, k, r0:r1]
-    return a.reshape(a.shape[0], -1, a.shape[-1])
+def predecessors(r, c, R, C, direction):
+    """{"up": (r', c') or None, "left": ...}: the neighbours cell (r, c) reads in `direction`'s
+    sweep ("up" is the one a row nearer the corner, "left" a column nearer); None off the grid."""
+    flip_r, flip_c = DIRECTIONS[direction]
+    up, left = (r + 1 if flip_r else r - 1, c), (r, c + 1 if flip_c else c - 1)
+    return {dim: pos if 0 <= pos[0] < R and 0 <= pos[1] < C else None
+            for dim, pos in (("up", up), ("left", left))}
 
 
 class MDLSTM2D(Module):
@@ -96,10 +85,6 @@ class MDLSTM2D(Module):
         dims = ("up", "left", "time") if temporal else ("up", "left")
         self.cell = MDLSTMCell(input_size, hidden_size, rng, dims, len(directions), forget_bias)
         self.input_size, self.hidden_size = self.cell.input_size, self.cell.hidden_size
-        R, C = self.grid
-        inv_n = 1.0 / predecessor_counts(R, C, self.temporal)
-        self._diagonals = [(rs[0], rs[-1] + 1, inv_n[rs, cs]) for rs, cs in anti_diagonals(R, C)]
-        self._skew = skew_index(R, C, self.directions)
 
     @property
     def params(self):
@@ -121,151 +106,89 @@ class MDLSTM2D(Module):
             check_array("state_prev.h", state_prev.h, shape=want)
             check_array("state_prev.m", state_prev.m, shape=want)
 
-    def _to_skew(self, g, pad):
-        """(n_dir, B, R, C, F) grid -> skewed (n_dir, K + pad, R + pad, B, F), K = R + C - 1."""
-        nd, B, R, C, F = g.shape
-        d, k, j = self._skew
-        S = np.zeros((nd, R + C - 1 + pad, R + pad, B, F), g.dtype)
-        S[d, k + pad, j + pad] = g.transpose(0, 2, 3, 1, 4).reshape(nd * R * C, B, F)
-        return S
-
-    def _from_skew(self, S, pad):
-        """Inverse of _to_skew: skewed -> (n_dir, B, R, C, F) grid."""
-        (R, C), (nd, B, F) = self.grid, (S.shape[0],) + S.shape[3:]
-        d, k, j = self._skew
-        return S[d, k + pad, j + pad].reshape(nd, R, C, B, F).transpose(0, 3, 1, 2, 4)
-
-    def forward(self, x, state_prev=None):
-        return self._forward(x, state_prev)
-
-    def _forward(self, x, state_prev=None, shared=False):
-        """shared=True: x is (B, D), the same input at every cell (MDLSTMSequence's 3-D input);
-        then x W + b is one (B, D) product per sublayer instead of one per cell, and backward's
-        dW, db and dx come from the gradient summed over the cells, dx of shape (B, D)."""
-        self._check(x, state_prev, shared)
-        nd, (R, C), H, B = len(self.directions), self.grid, self.hidden_size, x.shape[0]
-        p = self.params
-        dt = p["W"].dtype                # x is cast once, here, to the parameters' dtype
-        x = x.astype(dt, copy=False)
-        if shared:
-            xW = x @ p["W"] + p["b"][:, None, :]                               # (nd, B, G)
-        else:
-            X = self._to_skew(np.broadcast_to(x, (nd,) + x.shape), 0)
-        if self.temporal and state_prev is not None:
-            P = LSTMState(self._to_skew(state_prev.h, 0), self._to_skew(state_prev.m, 0))
-        # skewed grids padded by one: diagonal k, row r lives at [k + 1, r + 1]
-        Hs, Ms = np.zeros((nd, R + C, R + 1, B, H), dt), np.zeros((nd, R + C, R + 1, B, H), dt)
-        caches = []
-        for k, (r0, r1, inv_n) in enumerate(self._diagonals):
-            n = r1 - r0
-            preds = {"up": LSTMState(_block(Hs, k, r0, r1), _block(Ms, k, r0, r1)),
-                     "left": LSTMState(_block(Hs, k, r0 + 1, r1 + 1),
-                                       _block(Ms, k, r0 + 1, r1 + 1))}
-            if self.temporal:      # None without a previous state: zero, its products skipped
-                preds["time"] = (None if state_prev is None else
-                                 LSTMState(_block(P.h, k, r0, r1), _block(P.m, k, r0, r1)))
-            if shared:
-                s_in = np.broadcast_to(xW[:, None], (nd, n) + xW.shape[1:]).reshape(nd, n * B, -1)
-                x_k = None
-            else:
-                x_k = _block(X, k, r0, r1)
-                s_in = x_k @ p["W"] + p["b"][:, None, :]
-            state, c = self.cell.recurrent_step_forward(
-                s_in, preds, np.repeat(inv_n, B)[:, None].astype(dt))
-            Hs[:, k + 1, r0 + 1:r1 + 1] = state.h.reshape(nd, n, B, H)
-            Ms[:, k + 1, r0 + 1:r1 + 1] = state.m.reshape(nd, n, B, H)
-            caches.append((x_k, c))
-        state = LSTMState(self._from_skew(Hs, 1), self._from_skew(Ms, 1))
-        x_shared = x if shared else None
-        return (state.h.sum(axis=0), state), (caches, B, state_prev is not None, dt, x_shared)
-
-    def backward(self, dout, cache):
-        """((dy, dstate), cache) -> ((dx, dstate_prev), grads); dstate may be None."""
+    def _check_dout(self, dout, B):
+        """The upstream gradient (dy, dstate), either may be None, checked like any dout."""
         dy, dstate = dout
-        caches, B, given, dt, x_shared = cache
-        nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size
+        nd, (R, C), H = len(self.directions), self.grid, self.hidden_size
         if dy is not None:
             check_array("dy", dy, shape=(B, R, C, H))
         if dstate is not None:
             check_array("dstate.h", dstate.h, shape=(nd, B, R, C, H))
             check_array("dstate.m", dstate.m, shape=(nd, B, R, C, H))
-        dh_grid = np.zeros((nd, B, R, C, H), dt)
-        if dy is not None:
-            dh_grid = dh_grid + dy
-        if dstate is not None:
-            dh_grid = dh_grid + dstate.h
-        dHs = self._to_skew(dh_grid, 1)
-        dMs = (self._to_skew(dstate.m.astype(dt), 1) if dstate is not None else
-               np.zeros((nd, R + C, R + 1, B, H), dt))
-        dX = None if x_shared is not None else np.zeros((nd, R + C - 1, R, B, D), dt)
-        ds_sum = np.zeros((nd, B, self.params["b"].shape[1]), dt)   # d s_in summed over cells
-        dP = (LSTMState(*(np.zeros((nd, R + C - 1, R, B, H), dt) for _ in range(2))) if given
-              else None)   # the gradient of state_prev (only when one was given)
-        grads = self.cell.zero_grads()
-        for k in reversed(range(len(caches))):
-            r0, r1, _ = self._diagonals[k]
-            n = r1 - r0
-            dstate_k = LSTMState(_block(dHs, k + 1, r0 + 1, r1 + 1),
-                                 _block(dMs, k + 1, r0 + 1, r1 + 1))
-            x_k, c = caches[k]
-            ds, dpreds, g = self.cell.recurrent_step_backward(dstate_k, c)
-            for name in g:
-                grads[name] += g[name]
-            if x_k is None:
-                ds_sum += ds.reshape(nd, n, B, -1).sum(axis=1)
-            else:
-                grads["W"] += _T(x_k) @ ds
-                grads["b"] += ds.sum(axis=1)
-                dX[:, k, r0:r1] = (ds @ _T(self.params["W"])).reshape(nd, n, B, D)
-            for A, a in ((dHs, dpreds["up"].h), (dMs, dpreds["up"].m)):
-                A[:, k, r0:r1] += a.reshape(nd, n, B, H)
-            for A, a in ((dHs, dpreds["left"].h), (dMs, dpreds["left"].m)):
-                A[:, k, r0 + 1:r1 + 1] += a.reshape(nd, n, B, H)
-            if given:
-                dP.h[:, k, r0:r1] = dpreds["time"].h.reshape(nd, n, B, H)
-                dP.m[:, k, r0:r1] = dpreds["time"].m.reshape(nd, n, B, H)
-        if x_shared is not None:
-            grads["W"] += _T(x_shared) @ ds_sum
-            grads["b"] += ds_sum.sum(axis=1)
-            dx = (ds_sum @ _T(self.params["W"])).sum(axis=0)                    # (B, D)
-        else:
-            dx = self._from_skew(dX, 0).sum(axis=0)
-        dprev = LSTMState(self._from_skew(dP.h, 0), self._from_skew(dP.m, 0)) if given else None
-        return (dx, dprev), grads
+        return dy, dstate
 
-
-def sweep_reference(layer, x, state_prev=None):
-    """The same forward pass as MDLSTM2D.forward, as a readable loop: for each sublayer, visit the
-    cells row by row from its corner, each reading its already-computed neighbours (zeros off the
-    grid). Returns (y, state) like the layer. Slow; for the tests and for reading."""
-    layer._check(x, state_prev)
-    (R, C), H, B = layer.grid, layer.hidden_size, x.shape[0]
-    nd = len(layer.directions)
-    h, m = np.zeros((nd, B, R, C, H)), np.zeros((nd, B, R, C, H))
-    zero = np.zeros((1, B, H))
-    for d, name in enumerate(layer.directions):
-        cell = layer.cell.direction(d)
-        flip_r, flip_c = DIRECTIONS[name]
-        dr, dc = (1 if flip_r else -1), (1 if flip_c else -1)   # offset to each predecessor
-        rows = range(R - 1, -1, -1) if flip_r else range(R)
-        cols = range(C - 1, -1, -1) if flip_c else range(C)
-        for r in rows:
-            for c in cols:
-                preds, n = {}, 0
-                for dim, (pr, pc) in (("up", (r + dr, c)), ("left", (r, c + dc))):
-                    inside = 0 <= pr < R and 0 <= pc < C
-                    n += inside
-                    preds[dim] = (LSTMState(h[d:d + 1, :, pr, pc], m[d:d + 1, :, pr, pc])
-                                  if inside else LSTMState(zero, zero))
-                if layer.temporal:
+    def forward(self, x, state_prev=None):
+        """Sec. 3.3.2 (Figs. 9, 10): for each sublayer d and each cell (r, c) in d's sweep order,
+            (h, m)[d, r, c] = cell_d(x[r, c], {up: (h, m)[d, up(r, c)], left: (h, m)[d, left(r, c)],
+                                               time: state_prev[d, r, c]}, 1 / N(r, c)),
+            y = sum_d h[d],
+        a predecessor off the grid (or a missing state_prev) being zero and not counted in N.
+        x and state_prev are copied in, cast to the parameters' dtype: the cache holds no array of
+        the caller's."""
+        self._check(x, state_prev)
+        nd, (R, C), H, B = len(self.directions), self.grid, self.hidden_size, x.shape[0]
+        dt = self.params["W"].dtype
+        x = np.array(x, dt)
+        prev = (None if state_prev is None else
+                LSTMState(np.array(state_prev.h, dt), np.array(state_prev.m, dt)))
+        zero = LSTMState(np.zeros((1, B, H), dt), np.zeros((1, B, H), dt))
+        states, caches = {}, {}
+        for d, name in enumerate(self.directions):
+            cell = self.cell.direction(d)           # views of sublayer d's weights
+            for r, c in sweep_order(R, C, name):
+                around = predecessors(r, c, R, C, name)
+                preds = {dim: zero if pos is None else states[(d,) + pos]
+                         for dim, pos in around.items()}
+                n = sum(pos is not None for pos in around.values())
+                if self.temporal:
                     n += 1
-                    preds["time"] = (LSTMState(zero, zero) if state_prev is None else
-                                     LSTMState(state_prev.h[d:d + 1, :, r, c],
-                                               state_prev.m[d:d + 1, :, r, c]))
-                inv_n = np.full((B, 1), 1.0 / max(n, 1))
-                st, _ = cell.step_forward(x[None, :, r, c], preds, inv_n)
-                h[d, :, r, c], m[d, :, r, c] = st.h[0], st.m[0]
-    return h.sum(axis=0), LSTMState(h, m)
+                    preds["time"] = zero if prev is None else LSTMState(
+                        prev.h[d:d + 1, :, r, c], prev.m[d:d + 1, :, r, c])
+                inv_n = np.full((B, 1), 1.0 / max(n, 1), dt)
+                states[d, r, c], caches[d, r, c] = cell.step_forward(x[None, :, r, c], preds,
+                                                                     inv_n)
+        h, m = np.empty((nd, B, R, C, H), dt), np.empty((nd, B, R, C, H), dt)
+        for (d, r, c), st in states.items():
+            h[d, :, r, c], m[d, :, r, c] = st.h[0], st.m[0]
+        return (h.sum(axis=0), LSTMState(h, m)), (caches, B, prev is not None, dt)
+
+    def backward(self, dout, cache):
+        """((dy, dstate), cache) -> ((dx, dstate_prev), grads); dy or dstate may be None (zero).
+
+        Backpropagation through the sweeps: each sublayer's cells in the reverse of its sweep
+        order, so that a cell's total gradient dh = dy + dstate.h + (what its successors passed
+        back), dm likewise, is complete when it is visited; MDLSTMCell.step_backward then gives
+        its dx, its parameters' gradients and the gradients it passes to its predecessors, which
+        are added to theirs (a predecessor off the grid takes none). dstate_prev is the gradient
+        of state_prev (None when none was given)."""
+        caches, B, given, dt = cache
+        dy, dstate = self._check_dout(dout, B)
+        nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size
+        dh, dm = np.zeros((nd, B, R, C, H), dt), np.zeros((nd, B, R, C, H), dt)
+        if dy is not None:
+            dh += dy
+        if dstate is not None:
+            dh += dstate.h
+            dm += dstate.m
+        dx = np.zeros((B, R, C, D), dt)
+        dprev = LSTMState(np.zeros_like(dh), np.zeros_like(dm)) if given else None
+        grads = self.cell.zero_grads()
+        for d, name in enumerate(self.directions):
+            cell = self.cell.direction(d)
+            for r, c in reversed(sweep_order(R, C, name)):
+                dstate_rc = LSTMState(dh[d:d + 1, :, r, c], dm[d:d + 1, :, r, c])
+                dx_rc, dpreds, g = cell.step_backward(dstate_rc, caches[d, r, c])
+                dx[:, r, c] += dx_rc[0]
+                for k in grads:
+                    grads[k][d] += g[k][0]
+                for dim, pos in predecessors(r, c, R, C, name).items():
+                    if pos is not None:
+                        dh[d, :, pos[0], pos[1]] += dpreds[dim].h[0]
+                        dm[d, :, pos[0], pos[1]] += dpreds[dim].m[0]
+                if given:
+                    dprev.h[d, :, r, c], dprev.m[d, :, r, c] = dpreds["time"].h[0], \
+                        dpreds["time"].m[0]
+        return (dx, dprev), grads
 
 
 class MDLSTMSequence(Module):
@@ -278,9 +201,12 @@ class MDLSTMSequence(Module):
     backward((dys, dfinal), cache) -> ((dx, dstate0), grads).
     """
 
+    _layer_class = MDLSTM2D     # the sweep of one input step (fast/mdlstm.py swaps in its twin)
+
     def __init__(self, input_size, hidden_size, grid, rng, directions=tuple(DIRECTIONS),
                  forget_bias=1.0):
-        self.layer = MDLSTM2D(input_size, hidden_size, grid, rng, directions, True, forget_bias)
+        self.layer = self._layer_class(input_size, hidden_size, grid, rng, directions, True,
+                                       forget_bias)
         self.input_size, self.hidden_size, self.grid = input_size, hidden_size, self.layer.grid
         self.output_size = self.grid[0] * self.grid[1] * hidden_size
 
@@ -299,6 +225,18 @@ class MDLSTMSequence(Module):
             return check_array("x", x, shape=(None, None, self.input_size)), True
         return check_array("x", x, shape=(None, None, R, C, self.input_size)), False
 
+    def _sweep(self, x_t, state, shared):
+        """One input step: the layer's sweep of x_t (B, R, C, D), or of x_t (B, D) given to every
+        cell when shared."""
+        if shared:
+            x_t = np.broadcast_to(x_t[:, None, None], (x_t.shape[0],) + self.grid + x_t.shape[1:])
+        return self.layer.forward(x_t, state)
+
+    def _sweep_backward(self, dout, cache, shared):
+        """Backward of _sweep: a shared input's gradient is the sum over the cells."""
+        (dx, dstate), grads = self.layer.backward(dout, cache)
+        return (dx.sum(axis=(1, 2)) if shared else dx, dstate), grads
+
     def forward(self, x, state0=None, return_states=False):
         """return_states=True also returns the per-step grid states (for Fig. 14) in the cache."""
         xs, shared = self._grid_input(x)
@@ -314,25 +252,25 @@ class MDLSTMSequence(Module):
         ys = np.empty((T, B, self.output_size), np.result_type(xs, self.params["W"]))
         state, caches, states = state0, [], []
         for t in range(T):
-            (y, state), c = self.layer._forward(xs[t], state, shared)
+            (y, state), c = self._sweep(xs[t], state, shared)
             ys[t] = y.reshape(B, -1)
             caches.append(c)
             if return_states:
                 states.append(state)
-        return (ys, state), (caches, xs.shape[2:], state0 is not None, states)
+        return (ys, state), (caches, xs.shape[1:], state0 is not None, states, shared)
 
     def backward(self, dout, cache):
         dys, dstate = dout
-        caches, x_tail, given, _ = cache
-        (R, C), H = self.grid, self.hidden_size
-        T, B = len(caches), caches[0][1]
+        caches, x_tail, given, _, shared = cache
+        (R, C), H, B = self.grid, self.hidden_size, x_tail[0]
+        T = len(caches)
         grads = self.layer.zero_grads()
         if dys is not None:
             check_array("dys", dys, shape=(T, B, self.output_size))
-        dx = np.empty((T, B) + x_tail, caches[0][3])
+        dx = np.empty((T,) + x_tail, self.params["W"].dtype)
         for t in reversed(range(T)):
             dy = None if dys is None else dys[t].reshape(B, R, C, H)
-            (dx[t], dstate), g = self.layer.backward((dy, dstate), caches[t])
+            (dx[t], dstate), g = self._sweep_backward((dy, dstate), caches[t], shared)
             for k in grads:
                 grads[k] += g[k]
         return (dx, dstate if given else None), grads

@@ -29,7 +29,8 @@ import numpy as np
 from hrl_from_scratch.core.optim import Adam
 from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int, check_rng
-from hrl_from_scratch.rnn.mdlstm import DIRECTIONS, MDLSTMSequence
+from hrl_from_scratch.fast.mdlstm import FastMDLSTMSequence
+from hrl_from_scratch.rnn.mdlstm import DIRECTIONS
 from hrl_from_scratch.rnn.train import SequenceClassifier, fit
 
 VARIANTS = ("literal", "memory")
@@ -62,7 +63,8 @@ def counter_batch(rng, batch_size, K=8, length=None, variant="literal", p_tick=0
 
 def counter_model(K=8, variant="literal", rng=None, hidden_size=1, grid=(4, 4),
                   directions=tuple(DIRECTIONS)):
-    """SequenceClassifier(MDLSTMSequence on a 4 x 4 grid, four sublayers) -> K logits per step;
+    """SequenceClassifier(MDLSTMSequence on a 4 x 4 grid, four sublayers) -> K logits per step,
+    built as its fast twin (fast/mdlstm.py: same parameters, same results up to rounding);
     hidden_size units per cell (1: the text's 4 x 4 nodes per sublayer); directions: the
     sublayers' starting corners, a subset of "tl", "tr", "bl", "br" (default all four).
 
@@ -71,8 +73,8 @@ def counter_model(K=8, variant="literal", rng=None, hidden_size=1, grid=(4, 4),
     check_rng("rng", rng)
     check_choice("variant", variant, set(VARIANTS))
     D = check_int("K", K, low=2) if variant == "literal" else 1
-    return SequenceClassifier(MDLSTMSequence(D, hidden_size, grid, rng, tuple(directions)), K,
-                              rng)
+    return SequenceClassifier(FastMDLSTMSequence(D, hidden_size, grid, rng, tuple(directions)),
+                              K, rng)
 
 
 def evaluate(model, x, targets, rollover, chunk=250):

@@ -135,12 +135,12 @@ def b_mdlstm_cell(d, rng):
     return cell, (_normal(rng, 4, M, d["D"]), preds, inv_n), 1e-5
 
 
-def b_mdlstm2d(d, rng):
+def b_mdlstm2d(d, rng, cls=None):
     from hrl_from_scratch.rnn.mdlstm import DIRECTIONS, MDLSTM2D
 
     temporal = d["K"] == 3
     directions = tuple(DIRECTIONS) if d["A"] != 1 else ("br",)
-    layer = MDLSTM2D(d["D"], d["H"], (d["R"], d["C"]), rng, directions=directions,
+    layer = (cls or MDLSTM2D)(d["D"], d["H"], (d["R"], d["C"]), rng, directions=directions,
                      temporal=temporal)
     x = _normal(rng, d["B"], d["R"], d["C"], d["D"])
     if not temporal:
@@ -149,13 +149,25 @@ def b_mdlstm2d(d, rng):
     return layer, (x, state), 1e-5
 
 
-def b_mdlstm_sequence(d, rng):
+def b_fast_mdlstm2d(d, rng):
+    from hrl_from_scratch.fast.mdlstm import FastMDLSTM2D
+
+    return b_mdlstm2d(d, rng, FastMDLSTM2D)
+
+
+def b_mdlstm_sequence(d, rng, cls=None):
     from hrl_from_scratch.rnn.mdlstm import MDLSTMSequence
 
     R, C = min(d["R"], 2), min(d["C"], 2)     # a grid per time step: kept small for speed
-    layer = MDLSTMSequence(d["D"], d["H"], (R, C), rng)
+    layer = (cls or MDLSTMSequence)(d["D"], d["H"], (R, C), rng)
     state = _lstm_state(rng, 4, d["B"], R, C, d["H"])
     return layer, (_normal(rng, d["T"], d["B"], d["D"]), state), 1e-5
+
+
+def b_fast_mdlstm_sequence(d, rng):
+    from hrl_from_scratch.fast.mdlstm import FastMDLSTMSequence
+
+    return b_mdlstm_sequence(d, rng, FastMDLSTMSequence)
 
 
 def b_rbm(d, rng):
@@ -247,6 +259,8 @@ BUILDERS = {
     "hrl_from_scratch.rnn.mdlstm_cell.MDLSTMCell": b_mdlstm_cell,
     "hrl_from_scratch.rnn.mdlstm.MDLSTM2D": b_mdlstm2d,
     "hrl_from_scratch.rnn.mdlstm.MDLSTMSequence": b_mdlstm_sequence,
+    "hrl_from_scratch.fast.mdlstm.FastMDLSTM2D": b_fast_mdlstm2d,
+    "hrl_from_scratch.fast.mdlstm.FastMDLSTMSequence": b_fast_mdlstm_sequence,
     "hrl_from_scratch.rbm.rbm.RBM": b_rbm,
     "hrl_from_scratch.rbm.crbm.CRBM": b_crbm,
     "hrl_from_scratch.agents.networks.CompositionalCritic": b_critic,

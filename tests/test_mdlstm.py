@@ -9,9 +9,14 @@ from hrl_from_scratch.rnn import (
     MDLSTMCell,
     MDLSTMSequence,
     gate_slice,
-    sweep_reference,
 )
-from hrl_from_scratch.rnn.mdlstm import anti_diagonals, predecessor_counts
+from hrl_from_scratch.fast import FastMDLSTM2D
+from hrl_from_scratch.rnn.mdlstm import (
+    anti_diagonals,
+    predecessor_counts,
+    predecessors,
+    sweep_order,
+)
 
 B, D, H = 2, 3, 2
 
@@ -19,15 +24,19 @@ B, D, H = 2, 3, 2
 @pytest.mark.parametrize("grid", [(3, 4), (4, 3), (1, 5), (4, 4)])
 @pytest.mark.parametrize("temporal", [False, True])
 def test_vectorised_sweep_equals_loop_reference_exactly(grid, temporal):
+    """The forward of the anti-diagonal twin gives the reference loop's bits (the same products
+    per cell; only backward sums in another order, tests/test_fast_mdlstm.py)."""
     rng = np.random.default_rng(grid[0] * 10 + grid[1])
-    layer = randomize_params(MDLSTM2D(D, H, grid, rng, temporal=temporal), rng)
+    ref = randomize_params(MDLSTM2D(D, H, grid, rng, temporal=temporal), rng)
+    layer = FastMDLSTM2D(D, H, grid, rng, temporal=temporal)
+    layer.params = {k: v.copy() for k, v in ref.params.items()}
     x = rng.normal(size=(B,) + grid + (D,))
     prev = None
     if temporal:
         shape = (4, B) + grid + (H,)
         prev = LSTMState(rng.normal(size=shape), rng.normal(size=shape))
     (y, state), _ = layer.forward(x, prev)
-    y_ref, state_ref = sweep_reference(layer, x, prev)
+    (y_ref, state_ref), _ = ref.forward(x, prev)
     np.testing.assert_array_equal(y, y_ref)
     np.testing.assert_array_equal(state.h, state_ref.h)
     np.testing.assert_array_equal(state.m, state_ref.m)
@@ -41,6 +50,20 @@ def test_anti_diagonals_cover_the_grid_once_in_causal_order():
         seen[rs, cs] += 1
     assert np.all(seen == 1)
     np.testing.assert_array_equal(predecessor_counts(2, 2, False), [[1, 1], [1, 2]])
+
+
+@pytest.mark.parametrize("direction", ["tl", "tr", "bl", "br"])
+def test_sweep_order_visits_every_cell_once_after_its_predecessors(direction):
+    R, C = 3, 4
+    order = sweep_order(R, C, direction)
+    assert sorted(order) == [(r, c) for r in range(R) for c in range(C)]
+    place = {cell: n for n, cell in enumerate(order)}
+    start = order[0]
+    assert all(p is None for p in predecessors(*start, R, C, direction).values())
+    for cell in order:
+        for pos in predecessors(*cell, R, C, direction).values():
+            if pos is not None:
+                assert place[pos] < place[cell] and abs(pos[0] - cell[0]) + abs(pos[1] - cell[1]) == 1
 
 
 @pytest.mark.parametrize("direction, corner", [("tl", (0, 0)), ("tr", (0, 3)), ("bl", (2, 0)),

@@ -39,7 +39,8 @@ import numpy as np
 from IPython.display import display
 
 from hrl_from_scratch.core.gradcheck import TOL_BPTT, check_module, randomize_params
-from hrl_from_scratch.rnn import MDLSTM2D, sweep_reference
+from hrl_from_scratch.fast import FastMDLSTM2D
+from hrl_from_scratch.rnn import MDLSTM2D
 from hrl_from_scratch.rnn.mdlstm_cell import MDLSTMCell
 from hrl_from_scratch.tasks.modulo_counter import (
     counter_batch,
@@ -92,24 +93,28 @@ show_source(MDLSTMCell.recurrent_step_forward)
 # exist (off the grid) passes nothing back. You write this step in the exercise at the end.
 
 # %% [markdown]
-# The sweep as a reader would write it: for each sublayer, visit the cells row by row from its
-# corner, each reading the neighbours it has already computed. The layer itself computes the same
-# thing one anti-diagonal at a time; this loop is the reference it is tested against.
+# The sweep as a reader would write it, `MDLSTM2D.forward`: for each sublayer, visit the cells
+# row by row from its corner, each reading the neighbours it has already computed. Its backward
+# visits the same cells in reverse. Training uses the twin `FastMDLSTM2D` (`fast/mdlstm.py`),
+# which computes the same thing one anti-diagonal at a time; this loop is the reference it is
+# tested against.
 
 # %%
-show_source(sweep_reference)
+show_source(MDLSTM2D.forward)
 
 # %% [markdown]
 # ## Checks: exact agreement with the loop reference, and gradients
-# The vectorised sweep must give the same bits as `sweep_reference`. Then the gradient of a whole
+# The vectorised sweep must give the same bits as the loop. Then the gradient of a whole
 # four-direction sweep on a non-square 3 x 4 grid is checked by central differences.
 
 # %%
 rng = np.random.default_rng(0)
 layer = randomize_params(MDLSTM2D(3, 2, (3, 4), rng), rng)
+fast_layer = FastMDLSTM2D(3, 2, (3, 4), rng)
+fast_layer.params = {k: v.copy() for k, v in layer.params.items()}
 xg = rng.normal(size=(2, 3, 4, 3))
-(y, state), _ = layer.forward(xg)
-y_ref, state_ref = sweep_reference(layer, xg)
+(y, state), _ = fast_layer.forward(xg)
+(y_ref, state_ref), _ = layer.forward(xg)
 assert np.array_equal(y, y_ref) and np.array_equal(state.m, state_ref.m)
 rows = check_module("sweep 3x4", layer, (xg,), TOL_BPTT, rng, eps=1e-5)
 for r in rows:
@@ -207,7 +212,7 @@ plot_counter_learning({variant: run["hist"] for variant, run in runs.items()})
 #   rollovers included;
 # - the memory counter needed 1,700 updates through its curriculum (152 s of CPU time) and also
 #   counts all 32,000 held-out steps right, its 1,569 rollovers included;
-# - the vectorised sweep gives exactly the loop's bits, and its gradient agrees with central
+# - the vectorised sweep gives exactly the loop's bits, and the loop's gradient agrees with central
 #   differences to within $10^{-5}$ on a 3 x 4 grid (largest error about 1e-7).
 
 # %% [markdown]
@@ -259,7 +264,7 @@ check_mdlstm_direction_backward(my_mdlstm_step_backward)
 # ### Solution
 # Try the exercise first. The library's answer is `MDLSTMCell.step_backward`. It calls
 # `recurrent_step_backward` for everything but $W$, $b$ and $dx$. `MDLSTM2D.backward` runs the
-# same step over the anti-diagonals of the sweep in reverse. Open both below.
+# same step over the cells of the sweep in reverse. Open both below.
 
 # %%
 from hrl_from_scratch.viz.source import show_solution

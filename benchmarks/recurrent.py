@@ -22,7 +22,8 @@ from benchmarks import torch_twins
 from hrl_from_scratch.core.gradcheck import randomize_params
 from hrl_from_scratch.fast.lstm import FastLSTM
 from hrl_from_scratch.fast.m3lstm import FastM3LSTM
-from hrl_from_scratch.rnn.mdlstm import DIRECTIONS, MDLSTMSequence
+from hrl_from_scratch.fast.mdlstm import FastMDLSTMSequence
+from hrl_from_scratch.rnn.mdlstm import DIRECTIONS
 
 MDLSTM_LARGE_T = 1  # 8 x 8 grid x 4 sublayers x 128 units: one step is 15 batched diagonal steps
 
@@ -122,7 +123,7 @@ def m3lstm_pair(size, dtype, torch=None, gating="soft", seed=0):
 def mdlstm_pair(size, dtype, torch=None, seed=0):
     """(ours, theirs) for the grid recurrent in time (MDLSTMSequence), 4 sublayers."""
     rng = np.random.default_rng(seed)
-    net = randomize_params(MDLSTMSequence(size.H, size.H, size.grid, rng), rng).astype(dtype)
+    net = randomize_params(FastMDLSTMSequence(size.H, size.H, size.grid, rng), rng).astype(dtype)
     R_, C_ = size.grid
     x, R = _data(rng, size, dtype, size.H, (size.T, size.B, R_ * C_ * size.H))
 

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from hrl_from_scratch.core.gradcheck import randomize_params
+from hrl_from_scratch.fast import FastMDLSTM2D
 from hrl_from_scratch.rnn import (
     LSTM,
     MDLSTM2D,
@@ -10,7 +11,6 @@ from hrl_from_scratch.rnn import (
     MDLSTMSequence,
     gate_slice,
 )
-from hrl_from_scratch.fast import FastMDLSTM2D
 from hrl_from_scratch.rnn.mdlstm import (
     anti_diagonals,
     predecessor_counts,
@@ -63,7 +63,8 @@ def test_sweep_order_visits_every_cell_once_after_its_predecessors(direction):
     for cell in order:
         for pos in predecessors(*cell, R, C, direction).values():
             if pos is not None:
-                assert place[pos] < place[cell] and abs(pos[0] - cell[0]) + abs(pos[1] - cell[1]) == 1
+                assert place[pos] < place[cell]
+                assert abs(pos[0] - cell[0]) + abs(pos[1] - cell[1]) == 1
 
 
 @pytest.mark.parametrize("direction, corner", [("tl", (0, 0)), ("tr", (0, 3)), ("bl", (2, 0)),

@@ -70,7 +70,11 @@ EQUATIONS = [
 class AlgorithmLine:
     line: str
     statement: str
-    target: str
+    target: str            # one dotted path, or several joined by ", " when a line lives in two
+
+    @property
+    def targets(self):
+        return tuple(self.target.split(", "))
 
     @property
     def latex(self):
@@ -114,7 +118,8 @@ ALGORITHM_1 = [
     AlgorithmLine("18", "gradient descent on Q, A, S with the errors above",
                   "hrl_from_scratch.core.optim:Adam.step"),
     AlgorithmLine("19", "adjust the exploration noise and the replay mixing",
-                  "hrl_from_scratch.agents.trainer:Trainer.exploration"),
+                  "hrl_from_scratch.agents.trainer:Trainer.exploration, "
+                  "hrl_from_scratch.agents.trainer:Trainer.update"),
 ]
 
 

@@ -95,6 +95,8 @@ class MDLSTM2D(Module):
         self.cell.params = value
 
     def _check(self, x, state_prev, shared=False):
+        """x (B, R, C, D), or (B, D) with shared=True (one vector for every cell, as the fast
+        twin's sequence passes it), and state_prev, before any work starts."""
         R, C = self.grid
         check_array("x", x, shape=(None, self.input_size) if shared else
                     (None, R, C, self.input_size))
@@ -186,8 +188,8 @@ class MDLSTM2D(Module):
                         dh[d, :, pos[0], pos[1]] += dpreds[dim].h[0]
                         dm[d, :, pos[0], pos[1]] += dpreds[dim].m[0]
                 if given:
-                    dprev.h[d, :, r, c], dprev.m[d, :, r, c] = dpreds["time"].h[0], \
-                        dpreds["time"].m[0]
+                    dprev.h[d, :, r, c] = dpreds["time"].h[0]
+                    dprev.m[d, :, r, c] = dpreds["time"].m[0]
         return (dx, dprev), grads
 
 

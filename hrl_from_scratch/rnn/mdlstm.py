@@ -155,14 +155,16 @@ class MDLSTM2D(Module):
         return (h.sum(axis=0), LSTMState(h, m)), (caches, B, prev is not None, dt)
 
     def backward(self, dout, cache):
-        """((dy, dstate), cache) -> ((dx, dstate_prev), grads); dy or dstate may be None (zero).
+        """Sec. 3.3.2, backpropagation through the sweeps: each sublayer's cells in the reverse of
+        its sweep order, so that a cell's total gradient
+            dh[d, r, c] = dy[r, c] + dstate.h[d, r, c] + sum over its successors of dh_k,
+            dm[d, r, c] = dstate.m[d, r, c] + sum over its successors of dm_k
+        is complete when it is visited; MDLSTMCell.step_backward then gives its dx, its
+        parameters' gradients and the (dh_k, dm_k) it passes to each predecessor k (one off the
+        grid takes none).
 
-        Backpropagation through the sweeps: each sublayer's cells in the reverse of its sweep
-        order, so that a cell's total gradient dh = dy + dstate.h + (what its successors passed
-        back), dm likewise, is complete when it is visited; MDLSTMCell.step_backward then gives
-        its dx, its parameters' gradients and the gradients it passes to its predecessors, which
-        are added to theirs (a predecessor off the grid takes none). dstate_prev is the gradient
-        of state_prev (None when none was given)."""
+        ((dy, dstate), cache) -> ((dx, dstate_prev), grads); dy or dstate may be None (zero);
+        dstate_prev is the gradient of state_prev (None when none was given)."""
         caches, B, given, dt = cache
         dy, dstate = self._check_dout(dout, B)
         nd, (R, C), H, D = len(self.directions), self.grid, self.hidden_size, self.input_size

@@ -13,7 +13,8 @@ gives them is refused, and tests/test_pretrained.py re-checks the shipped files.
 taxi_agent_length6 and taxi_transfer come from one run of the transferred arm of the transfer
 experiment (agents/transfer.py, seed 0, the budgets of tools/transfer_experiment.py); exporting
 either writes both. taxi_scratch is its from-scratch arm (an independent Trainer, so it runs on
-its own).
+its own). taxi_flat_lstm is notebook 07's flat baseline: the demo's training with one LSTM
+layer of 15 units.
 """
 
 import argparse
@@ -69,6 +70,22 @@ def taxi_agent(checkpoint=None):
             "stated": {"success_L10": ["==", 1.0], "steps_ratio_L10": ["~", 1.036, 0.0005],
                        "best_f1_L10": ["~", 0.834, 0.0005]}}
     return {"taxi_agent": (*kinds.pack_trainer(tr), tr.history, info)}
+
+
+def taxi_flat_lstm():
+    """Notebook 07's flat baseline: the demo's recipe and curriculum (seed 0, 72,000 episodes)
+    with one LSTM layer of 15 units in place of the 2 x 8 M3LSTM."""
+    from hrl_from_scratch.agents.trainer import Trainer
+    config, schedule, budget = _demo_recipe()
+    config = config.replace(arch="lstm", hidden_sizes=(15,))
+    tr, t = _timed(lambda: Trainer(config, schedule, seed=0).train(budget["total"],
+                                                                  progress=False))
+    info = {"command": ("hrl-from-scratch train --arch lstm --hidden 15 --schedule "
+                        "6:16000,6-15 --episodes 72000 --seed 0"), **t, "seed": 0,
+            "eval_lengths": [10], "eval_episodes": 1000, "eval_seed": checks.EVAL_SEED,
+            "first_episodes": budget["first"],
+            "stated": {"success_L10": ["==", 1.0], "steps_ratio_L10": ["<=", 1.05]}}
+    return {"taxi_flat_lstm": (*kinds.pack_trainer(tr), tr.history, info)}
 
 
 def _transfer_common(first_budget, budget, seed):
@@ -198,6 +215,7 @@ RECIPES = {
     "taxi_agent": taxi_agent,
     **{n: taxi_transfer_run for n in TRANSFER},
     "taxi_scratch": taxi_scratch,
+    "taxi_flat_lstm": taxi_flat_lstm,
     "crbm_stack": crbm_stack,
     "modulo_counter": lambda: modulo_counter("literal"),
     "modulo_counter_memory": lambda: modulo_counter("memory"),

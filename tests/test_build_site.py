@@ -65,6 +65,8 @@ def test_the_equation_page_has_every_entry_as_math_with_its_links():
         assert f"{{py:obj}}`{build_site.python_name(eq.target)} " in page
     for a in ALGORITHM_1:
         assert f"(algorithm-1-line-{a.line})=" in page and f"$$\n{a.latex}\n$$" in page
+        for target in a.targets:   # a line that lives in two functions links to both
+            assert build_site.source_href(target) in page
 
 
 def test_source_href_and_python_name():

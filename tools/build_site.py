@@ -160,17 +160,23 @@ def source_href(target, prefix=""):
     return f"{prefix}_modules/{module.replace('.', '/')}.html#{qualname}"
 
 
-def equation_entry(title, anchor, latex, statement, target, reading=None):
+def implemented_by(target):
+    """'{py:obj}`name <name>` (its source)' for one dotted target."""
+    name = python_name(target)
+    return (f"{{py:obj}}`{name} <{name}>` "
+            f'(<a class="source-link" href="{source_href(target)}">its source</a>)')
+
+
+def equation_entry(title, anchor, latex, statement, targets, reading=None):
+    """One entry of the index; `targets` holds the functions that implement it (none: not yet)."""
     lines = [f"({anchor})=", f"## {title}", "", "$$", latex, "$$", "",
              f"As the index states it: `{statement}`", ""]
     if reading:
         lines += [f"How the code reads it: {reading}.", ""]
-    if target is None:
+    if not targets:
         lines += ["Not implemented yet.", ""]
     else:
-        name = python_name(target)
-        lines += [f"Implemented by {{py:obj}}`{name} <{name}>` "
-                  f'(<a class="source-link" href="{source_href(target)}">its source</a>).', ""]
+        lines += ["Implemented by " + " and ".join(implemented_by(t) for t in targets) + ".", ""]
     return lines
 
 
@@ -183,12 +189,12 @@ def equations_page():
              "`hrl-from-scratch equations` prints the same index in the terminal.", ""]
     for eq in EQUATIONS:
         lines += equation_entry(f"Eq. ({eq.number})", f"eq-{eq.number}", eq.latex, eq.statement,
-                                eq.target, eq.reading)
+                                (eq.target,) if eq.target else (), eq.reading)
     lines += ["(algorithm-1)=", "# Algorithm 1, line by line", "",
               "The training loop of Sec. 3.4.3 (the text's wording shortened).", ""]
     for a in ALGORITHM_1:
         lines += equation_entry(f"Line {a.line}", f"algorithm-1-line-{a.line}", a.latex,
-                                a.statement, a.target)
+                                a.statement, a.targets)
     return "\n".join(lines)
 
 

@@ -293,8 +293,10 @@ def test_every_equation_is_rendered_and_links_to_its_code(site, browser, serve):
         assert anchor in found["ids"], anchor
     sources = [h for h in found["links"] if h.startswith("_modules/")]
     functions = [h for h in found["links"] if h.startswith("api/") and "#hrl_from_scratch." in h]
-    assert len(sources) == len(EQUATIONS) + len(ALGORITHM_1)
-    assert len(functions) == len(EQUATIONS) + len(ALGORITHM_1)
+    # one link of each kind per implementing function (Algorithm 1 line 19 lives in two)
+    n_targets = sum(1 for e in EQUATIONS if e.target) + sum(len(a.targets) for a in ALGORITHM_1)
+    assert len(sources) == n_targets
+    assert len(functions) == n_targets
 
 
 # ------------------------------------------------------------------------------ the checks fail

@@ -158,7 +158,7 @@ class TorchAgent:
         torch, tr, c = _torch(), self.trainer, self.config
         B, rng = c.num_agents, tr.rng
         lengths = tr.schedule.lengths(tr.episodes, B, rng)
-        layouts = [sample_layout(rng, int(L), p_no_packet=c.p_no_packet) for L in lengths]
+        layouts = [sample_layout(rng, int(L), c.start, c.p_no_packet) for L in lengths]
         eps = tr.exploration()
         follow = tr.store.choose(layouts, decayed(c.replay_start, tr.episodes,
                                                   c.replay_decay_episodes), rng)

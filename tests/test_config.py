@@ -8,6 +8,7 @@ import math
 import pytest
 
 from hrl_from_scratch.agents.config import (
+    CHOICES,
     FLOAT_RANGES,
     INT_RANGES,
     PRESETS,
@@ -31,14 +32,14 @@ def test_dissertation_preset_holds_the_texts_values():
         ("noisy_argmax_q", "max_q", "argmax_advantage", "dueling")
     assert c.target_every > 1 and c.replay_max_size > 0 and c.intrinsic_c > 0
     assert c.lr_end == 0.0 and c.slope_end <= c.slope and c.z_penalty == 0.0
+    assert c.start == "random" and c.noop_penalty == 0.0
 
 
 def test_every_field_is_set_by_a_preset_or_used_by_the_training():
     names = {f.name for f in dataclasses.fields(Config)}
     assert not names & set(REMOVED)
-    checked = set(INT_RANGES) | set(FLOAT_RANGES) | {
-        "arch", "hidden_sizes", "gating", "critic", "critic_target", "actor_loss",
-        "action_choice", "peepholes", "prev_action_input", "prev_reward_input"}
+    checked = set(INT_RANGES) | set(FLOAT_RANGES) | set(CHOICES) | {
+        "hidden_sizes", "peepholes", "prev_action_input", "prev_reward_input"}
     assert names == checked      # every field has its check
 
 

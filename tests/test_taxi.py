@@ -243,3 +243,18 @@ def test_gymnasium_env_checker_and_make():
     for a in (RIGHT, RIGHT, PICK, LEFT):
         assert np.array_equal(env.step(a)[0], ours.step(a)[0])
     assert isinstance(env.render(), str)
+
+
+def test_no_effect_marks_exactly_the_actions_that_leave_the_world_unchanged():
+    from hrl_from_scratch.envs.taxi_rules import DROP, LEFT, PICK, RIGHT, no_effect, transition
+    rng = np.random.default_rng(0)
+    n = 2000
+    length = rng.integers(4, 16, n)
+    pos = rng.integers(0, length)
+    carrying = rng.random(n) < 0.5
+    packet = np.where(carrying, -1, rng.integers(0, length))
+    base = rng.integers(0, length)
+    action = rng.choice([LEFT, RIGHT, PICK, DROP], n)
+    new = transition(pos, carrying, packet, base, length, action)
+    unchanged = (new[0] == pos) & (new[1] == carrying) & (new[2] == packet)
+    np.testing.assert_array_equal(no_effect(pos, carrying, packet, length, action), unchanged)

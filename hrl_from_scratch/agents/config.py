@@ -23,6 +23,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 from hrl_from_scratch.core.validate import check_choice, check_float, check_int
+from hrl_from_scratch.envs.taxi_rules import STARTS
 
 ARCHS = ("m3lstm", "lstm")
 ACTOR_LOSSES = ("policy_gradient", "argmax_advantage")
@@ -72,7 +73,7 @@ def _check_sizes(sizes, arch):
 # Fields that existed up to an earlier version, with the value the code now always uses; an older
 # checkpoint that stored one of them loads if it holds that value (docs/experiments/
 # removed_config_fields.md says what each did).
-REMOVED = {"top_indicator": True, "start": "default", "history_every": 1}
+REMOVED = {"top_indicator": True, "history_every": 1}
 
 
 @dataclass
@@ -110,6 +111,9 @@ class Config:
     delivery_reward: float = 1.0
     max_steps_factor: int = 4          # an episode ends after max_steps_factor * length steps
     intrinsic_c: float = 0.0           # r' = r + c * error (line 11); 0 turns it off
+    # Departure: r' also loses noop_penalty for every action that changes nothing (pick where no
+    # packet lies, drop with nothing carried, a move into an edge); 0 turns it off.
+    noop_penalty: float = 0.0
     # Departure: "lambda_return" (GAE) bootstrapped from the online network; "max_q": line 14
     critic_target: str = "lambda_return"
     gae_lambda: float = 0.95
@@ -141,6 +145,9 @@ class Config:
     replay_max_size: int = 0           # line 2's maximum size (0: no limit; the text gives none)
     # ---- world (line 4)
     p_no_packet: float = 0.1           # Departure: a tenth of the training tracks hold no packet
+    # "random": line 4, base and cart independently towards the beginning of the track (cells
+    # 1 .. length // 3); "default" (Departure): the cart starts on the base
+    start: str = "default"
     # ---- trainer
     checkpoint_every: int = 50         # updates between checkpoints
 
@@ -216,7 +223,7 @@ class Config:
 
 CHOICES = {"arch": ARCHS, "gating": ("soft", "discrete"), "critic": CRITICS,
            "critic_target": CRITIC_TARGETS, "actor_loss": ACTOR_LOSSES,
-           "action_choice": ACTION_CHOICES}
+           "action_choice": ACTION_CHOICES, "start": STARTS}
 
 # (low, high) of every integer field
 INT_RANGES = {
@@ -243,6 +250,7 @@ FLOAT_RANGES = {
     "step_penalty": (-1e3, 1e3, False),
     "delivery_reward": (-1e3, 1e3, False),
     "intrinsic_c": (0.0, 1e3, False),
+    "noop_penalty": (0.0, 1e3, False),
     "gae_lambda": (0.0, 1.0, False),
     "entropy_coef": (0.0, 1e3, False),
     "value_coef": (0.0, 1e3, False),
@@ -265,6 +273,7 @@ DISSERTATION = dict(
     intrinsic_c=0.05, critic_target="max_q", target_every=10,
     actor_loss="argmax_advantage", entropy_coef=0.0, lr=1e-3, lr_end=0.0, num_agents=8,
     action_choice="noisy_argmax_q", eps_start=0.5, eps_end=0.0, eps_decay_episodes=50_000,
-    replay_decay_episodes=20_000, replay_max_size=1000, p_no_packet=0.0)
+    replay_decay_episodes=20_000, replay_max_size=1000, p_no_packet=0.0,
+    start="random")
 
 PRESETS = {"default": {}, "dissertation": DISSERTATION}

@@ -34,12 +34,20 @@ from hrl_from_scratch.core.io import (
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
 from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_int
-from hrl_from_scratch.envs.taxi_rules import sample_layout
+from hrl_from_scratch.envs.taxi_rules import no_effect, sample_layout
 from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 EPISODE_KEYS = ("episodes", "steps", "oracle_steps", "success", "length")
 UPDATE_KEYS = ("update_episodes", "q_error_targets", "q_error_qstar", "eps", "loss_critic",
                "loss_actor", "loss_predictor", "entropy", "grad_norm")
+
+
+def wasted(ro):
+    """(T, B) 1 where the running track's action changed nothing (taxi_rules.no_effect)."""
+    lengths = np.array([lay.length for lay in ro.layouts])
+    o = ro.oracle
+    return (no_effect(o["pos"], o["carrying"], o["packet"], lengths, ro.actions)
+            & ro.mask).astype(float)
 
 
 def build_networks(config, seed, reference=False):
@@ -117,13 +125,13 @@ class Trainer:
         c, rng, k = self.config, self.rng, self.updates
         B = c.num_agents
         lengths = self.schedule.lengths(self.episodes, B, rng)
-        layouts = [sample_layout(rng, int(L), p_no_packet=c.p_no_packet) for L in lengths]  # line 4
+        layouts = [sample_layout(rng, int(L), c.start, c.p_no_packet) for L in lengths]  # line 4
         eps = self.exploration()
         ratio = decayed(c.replay_start, self.episodes, c.replay_decay_episodes)
         follow = self.store.choose(layouts, ratio, rng)                                 # line 8
         ro = collect(self.agent, c, layouts, rng, eps=eps, follow=follow)             # 5-12
         l_p, g_p, err = predictor_step(self.predictor, ro)                            # 10, 17
-        r_prime = ro.rewards + c.intrinsic_c * err                                     # line 11
+        r_prime = ro.rewards + c.intrinsic_c * err - c.noop_penalty * wasted(ro)       # line 11
         target = None
         if self.target is not None:
             target = (self.target, self._features(self.target, ro.x))

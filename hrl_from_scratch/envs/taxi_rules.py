@@ -125,6 +125,15 @@ def transition(pos, carrying, packet, base, length, action):
     return new_pos, new_carrying, new_packet, delivered
 
 
+def no_effect(pos, carrying, packet, length, action):
+    """True where the action leaves the world as it was: pick where no packet lies (or while
+    carrying), drop with nothing carried, a move into an edge."""
+    into_edge = ((action == LEFT) & (pos == 0)) | ((action == RIGHT) & (pos == length - 1))
+    idle_pick = (action == PICK) & (carrying | (packet != pos))
+    idle_drop = (action == DROP) & ~carrying
+    return into_edge | idle_pick | idle_drop
+
+
 def render_line(pos, carrying, packet, base, length):
     """The one-line picture of Table 2: '|' for the edges, one token per cell, B base,
     P packet on the ground, C the cart (C+ when carrying), '.' an empty cell.

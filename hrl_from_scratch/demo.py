@@ -15,6 +15,12 @@ import numpy as np
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent, greedy_traces
+from hrl_from_scratch.agents.patrol import (
+    packet_free_layouts,
+    patrol_rows,
+    patrol_summary,
+    patrol_table,
+)
 from hrl_from_scratch.agents.trainer import Trainer, checkpoint_path
 from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.envs.taxi_rules import TABLE2_LAYOUT, TABLE4_LAYOUT
@@ -100,6 +106,12 @@ def run_demo(out, fast=False, seed=0, progress=True, eval_episodes=None):
     print(trace_table(t5))
     drops = int(np.sum(t5.actions == 3))
     print(f"edge turns at steps {t5.edge_turn_steps.tolist()}, drops: {drops}\n")
+    rows = patrol_rows(trainer.agent, trainer.predictor, config,
+                       packet_free_layouts(range(6, 16), "start"))
+    print("Table 5 on every packet-free layout of lengths 6-15 (base and cart on the start "
+          "cells): the layouts where the greedy agent patrols (turns at both edges, presses "
+          "neither pick nor drop)")
+    print(patrol_table(rows) + "\n")
     paths = write_figures(trainer, out, budget["first"], (t3, t5))
     n_eval = (50 if fast else 1000) if eval_episodes is None else eval_episodes
     report = evaluate_agent(trainer.agent, trainer.predictor, config, 10, n_eval, seed + 1)
@@ -108,7 +120,9 @@ def run_demo(out, fast=False, seed=0, progress=True, eval_episodes=None):
             "best_unit_alignment")
     summary = {k: report[k] for k in keys}
     summary.update(episodes=trainer.episodes, seconds=round(time.time() - t0, 1),
-                   eval_episodes=n_eval, eval_length=10, eval_seed=seed + 1)
+                   eval_episodes=n_eval, eval_length=10, eval_seed=seed + 1,
+                   patrol={k: v for k, v in patrol_summary(rows).items()
+                           if k in ("layouts", "patrol", "with_drop", "with_pick")})
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=2)
     print("greedy evaluation on length 10 (" + str(n_eval) + " fresh episodes): "

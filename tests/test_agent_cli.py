@@ -67,6 +67,9 @@ def test_fast_demo_writes_figures(tmp_path, capsys):
                 "fig35_length_ratio_transfer"):
         assert f"{fig}.png" in names, fig
     assert "checkpoint.npz" in names and "summary.json" in names
+    assert "| all | 112 |" in text          # Table 5 on every packet-free start layout
+    patrol = json.load(open(out / "summary.json"))["patrol"]
+    assert patrol["layouts"] == 112 and 0 <= patrol["patrol"] <= 112
 
 
 @pytest.mark.parametrize("extra, agents", [([], 32), (["--preset", "default"], 32),

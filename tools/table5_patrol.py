@@ -18,6 +18,7 @@ from hrl_from_scratch.agents.patrol import (
     packet_free_layouts,
     patrol_rows,
     patrol_summary,
+    patrol_table,
 )
 from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.envs.taxi_rules import TABLE4_LAYOUT
@@ -50,17 +51,8 @@ def main(argv=None):
     print("Table 4's layout (length 10, base 7, cart 1): "
           + ", ".join(f"{k} {table4[k]}" for k in keys) + f", patrols {table4['patrols']}")
     print(f"\n{args.which} packet-free layouts: per length")
-    print("| length | layouts | patrol | with drop | with pick | no left turn | no right turn "
-          "| stays 3+ steps |")
-    print("|---|---|---|---|---|---|---|---|")
-    for L in lengths:
-        s = patrol_summary([r for r in rows if r["length"] == L])
-        print(f"| {L} | {s['layouts']} | {s['patrol']} | {s['with_drop']} | {s['with_pick']} "
-              f"| {s['no_left_turn']} | {s['no_right_turn']} | {s['stays_3']} |")
+    print(patrol_table(rows))
     total = patrol_summary(rows)
-    print(f"| all | {total['layouts']} | {total['patrol']} | {total['with_drop']} | "
-          f"{total['with_pick']} | {total['no_left_turn']} | {total['no_right_turn']} | "
-          f"{total['stays_3']} |")
     print(f"drops pressed in all: {total['drops']} ({total['drops_on_base']} on the base, "
           f"{total['drops_on_edge']} on an edge), picks: {total['picks']} "
           f"({total['picks_on_base']} on the base)")

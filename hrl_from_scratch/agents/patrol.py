@@ -7,6 +7,7 @@ neither pick nor drop and turns at both edges.
 
     rows = patrol_rows(agent, predictor, config, packet_free_layouts(range(6, 16)))
     summary = patrol_summary(rows)
+    print(patrol_table(rows))
 """
 
 import numpy as np
@@ -85,3 +86,17 @@ def patrol_summary(rows):
             "drops_on_edge": sum(r["drops_on_edge"] for r in rows),
             "picks_on_base": sum(r["picks_on_base"] for r in rows),
             "picks": sum(r["picks"] for r in rows)}
+
+
+def patrol_table(rows):
+    """A markdown table of patrol_summary per track length and over all rows."""
+    lines = ["| length | layouts | patrol | with drop | with pick | no left turn | no right turn "
+             "| stays 3+ steps |", "|---|---|---|---|---|---|---|---|"]
+    groups = [(L, [r for r in rows if r["length"] == L])
+              for L in sorted({r["length"] for r in rows})]
+    for name, group in groups + [("all", rows)]:
+        s = patrol_summary(group)
+        lines.append(f"| {name} | {s['layouts']} | {s['patrol']} | {s['with_drop']} | "
+                     f"{s['with_pick']} | {s['no_left_turn']} | {s['no_right_turn']} | "
+                     f"{s['stays_3']} |")
+    return "\n".join(lines)

@@ -24,7 +24,7 @@ from hrl_from_scratch.agents.actor_critic import predictor_inputs
 from hrl_from_scratch.agents.replay import decayed
 from hrl_from_scratch.agents.rollout import choose, make_input
 from hrl_from_scratch.agents.targets import lambda_returns, telescoping_targets
-from hrl_from_scratch.agents.trainer import Trainer
+from hrl_from_scratch.agents.trainer import Trainer, wasted
 from hrl_from_scratch.envs.taxi_rules import sample_layout
 from hrl_from_scratch.envs.vector import VectorTaxi
 
@@ -78,7 +78,9 @@ class TorchAgent:
         env.max_steps = c.max_steps_factor * env.lengths
         obs, info = env.reset(seed=0, options={"layouts": layouts})
         prev_a, prev_r, state = np.full(B, -1), np.zeros(B), None
-        xs, rec = [], {k: [] for k in ("actions", "rewards", "obs_next", "term", "end", "mask")}
+        keys = ("actions", "rewards", "obs_next", "term", "end", "mask", "pos", "carrying",
+                "packet")
+        xs, rec = [], {k: [] for k in keys}
         W, b = self.p["actor/W"], self.p["actor/b"]
         with torch.no_grad():
             while True:
@@ -94,14 +96,16 @@ class TorchAgent:
                     if plan is not None and t < len(plan):
                         a[i] = plan[t]
                 mask = ~info["done"]
+                before = (info["pos"], info["carrying"], info["packet"])
                 obs, r, term, trunc, info = env.step(a)
-                for k, v in zip(rec, (a, r, obs, term, term | trunc, mask)):
+                for k, v in zip(rec, (a, r, obs, term, term | trunc, mask, *before)):
                     rec[k].append(v)
                 prev_a, prev_r = a, r
         ro = {k: np.stack(v) for k, v in rec.items()}
         ro["x"] = np.stack(xs)
         ro["term"], ro["end"] = ro["term"].astype(float), ro["end"].astype(float)
         ro["steps"], ro["delivered"] = info["elapsed"].copy(), ro["term"].any(axis=0)
+        ro["layouts"] = list(layouts)
         return ro
 
     def losses(self, ro, z_penalty=None):
@@ -122,7 +126,8 @@ class TorchAgent:
             logit, obs_next, reduction="none").sum(-1)
         l_pred = (mask * (bce + 0.5 * (r_hat - r) ** 2)).sum() / n
         err = torch.where(mask > 0, ((obs_next - torch.sigmoid(logit)) ** 2).sum(-1), 0.0)
-        r_prime = ro["rewards"] + c.intrinsic_c * err.detach().numpy()
+        r_prime = (ro["rewards"] + c.intrinsic_c * err.detach().numpy()
+                   - c.noop_penalty * wasted(ro, ro["actions"], ro["mask"], ro["layouts"]))
         # the base over the episode, the compositional critic (Eqs. 12, 13) and the actor
         feats, z, _ = self.base(self.p, torch.from_numpy(ro["x"]))
         V_l = torch.cat([h @ self.p[f"critic/w_V{k}"] + self.p[f"critic/b_V{k}"] for k, h in

@@ -8,7 +8,7 @@ from hrl_from_scratch.agents.actor_critic import losses_and_grads
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.networks import ActorCritic
 from hrl_from_scratch.agents.rollout import collect, make_input
-from hrl_from_scratch.envs.taxi_rules import Layout
+from hrl_from_scratch.envs.taxi_rules import Layout, sample_layout
 
 CFG = Config.preset("default", hidden_sizes=(4, 4), num_agents=3)
 LAYOUTS = [Layout(6, 1, 1, 3), Layout(6, 2, 2, 5), Layout(6, 1, 1, 0)]
@@ -69,3 +69,20 @@ def test_steps_after_the_end_carry_no_gradient():
             total[k] += g[k] * one.mask.sum()
     for k in total:
         np.testing.assert_allclose(g_all[k] * n_all, total[k], rtol=1e-9, atol=1e-12)
+
+
+def test_wasted_marks_the_idle_actions_of_running_tracks_only():
+    from hrl_from_scratch.agents.trainer import wasted
+    from hrl_from_scratch.envs.taxi_rules import no_effect
+
+    config = Config(hidden_sizes=(3, 2))
+    agent = ActorCritic(config, np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    layouts = [sample_layout(rng, L, "random", 0.3) for L in (5, 6, 9, 12)]
+    ro = collect(agent, config, layouts, rng, eps=1.0)
+    idle = wasted(ro.oracle, ro.actions, ro.mask, ro.layouts)
+    lengths = np.array([lay.length for lay in layouts])
+    o = ro.oracle
+    expect = no_effect(o["pos"], o["carrying"], o["packet"], lengths, ro.actions)
+    assert idle.any() and not idle[~ro.mask].any()
+    np.testing.assert_array_equal(idle[ro.mask], expect[ro.mask])

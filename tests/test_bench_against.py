@@ -11,6 +11,7 @@ from hrl_from_scratch.agents.actor_critic import gradients, predictor_step
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.rollout import collect
+from hrl_from_scratch.agents.trainer import wasted
 from hrl_from_scratch.envs.taxi_rules import sample_layout
 
 
@@ -22,16 +23,19 @@ def test_torch_twin_has_the_libraries_gradients(z_penalty):
     from benchmarks.torch_agent import TorchAgent
 
     config = Config.preset("default", num_agents=6, hidden_sizes=(4, 3), intrinsic_c=0.05,
-                           z_penalty=z_penalty)
+                           noop_penalty=0.05, z_penalty=z_penalty)
     twin = TorchAgent(config, Schedule.fixed(7), seed=3)
     agent, predictor = twin.trainer.agent, twin.trainer.predictor
     rng = np.random.default_rng(5)
     layouts = [sample_layout(rng, 7, "default", 0.2) for _ in range(6)]
     ro = collect(agent, config, layouts, rng, eps=0.3)
     l_p, g_p, err = predictor_step(predictor, ro)
-    losses, g, _ = gradients(agent, ro, config, ro.rewards + config.intrinsic_c * err)
-    fields = ("x", "actions", "rewards", "obs_next", "term", "end", "mask")
-    loss, l_pred = twin.losses({k: getattr(ro, k) for k in fields})
+    idle = wasted(ro.oracle, ro.actions, ro.mask, ro.layouts)
+    assert idle.any()
+    r_prime = ro.rewards + config.intrinsic_c * err - config.noop_penalty * idle
+    losses, g, _ = gradients(agent, ro, config, r_prime)
+    fields = ("x", "actions", "rewards", "obs_next", "term", "end", "mask", "layouts")
+    loss, l_pred = twin.losses({**{k: getattr(ro, k) for k in fields}, **ro.oracle})
     (loss + l_pred).backward()
     assert float(loss.detach()) == pytest.approx(sum(losses.values()), abs=1e-12)
     assert float(l_pred.detach()) == pytest.approx(l_p, abs=1e-12)

@@ -42,12 +42,12 @@ UPDATE_KEYS = ("update_episodes", "q_error_targets", "q_error_qstar", "eps", "lo
                "loss_actor", "loss_predictor", "entropy", "grad_norm")
 
 
-def wasted(ro):
-    """(T, B) 1 where the running track's action changed nothing (taxi_rules.no_effect)."""
-    lengths = np.array([lay.length for lay in ro.layouts])
-    o = ro.oracle
-    return (no_effect(o["pos"], o["carrying"], o["packet"], lengths, ro.actions)
-            & ro.mask).astype(float)
+def wasted(oracle, actions, mask, layouts):
+    """(T, B) 1 where a running track's action changed nothing (taxi_rules.no_effect); oracle
+    holds the (T, B) pos, carrying and packet when each action was chosen."""
+    lengths = np.array([lay.length for lay in layouts])
+    idle = no_effect(oracle["pos"], oracle["carrying"], oracle["packet"], lengths, actions)
+    return (idle & mask).astype(float)
 
 
 def build_networks(config, seed, reference=False):
@@ -131,7 +131,8 @@ class Trainer:
         follow = self.store.choose(layouts, ratio, rng)                                 # line 8
         ro = collect(self.agent, c, layouts, rng, eps=eps, follow=follow)             # 5-12
         l_p, g_p, err = predictor_step(self.predictor, ro)                            # 10, 17
-        r_prime = ro.rewards + c.intrinsic_c * err - c.noop_penalty * wasted(ro)       # line 11
+        r_prime = ro.rewards + c.intrinsic_c * err - c.noop_penalty * wasted(
+            ro.oracle, ro.actions, ro.mask, ro.layouts)       # line 11
         target = None
         if self.target is not None:
             target = (self.target, self._features(self.target, ro.x))

@@ -58,7 +58,7 @@ def real_rollout(config, seed):
     for part in list(agent.parts.values()) + list(predictor.parts.values()):
         for v in part.params.values():           # biases too: away from the initial zeros
             v += rng.normal(0.0, 0.3, size=v.shape)
-    layouts = [sample_layout(rng, int(L), "default", 0.2) for L in rng.integers(6, 12, 5)]
+    layouts = [sample_layout(rng, int(L), "on_base", 0.2) for L in rng.integers(6, 12, 5)]
     ro = collect(agent, config, layouts, rng, eps=0.3)
     return agent, predictor, ro
 

@@ -27,7 +27,7 @@ def test_torch_twin_has_the_libraries_gradients(z_penalty):
     twin = TorchAgent(config, Schedule.fixed(7), seed=3)
     agent, predictor = twin.trainer.agent, twin.trainer.predictor
     rng = np.random.default_rng(5)
-    layouts = [sample_layout(rng, 7, "default", 0.2) for _ in range(6)]
+    layouts = [sample_layout(rng, 7, "on_base", 0.2) for _ in range(6)]
     ro = collect(agent, config, layouts, rng, eps=0.3)
     l_p, g_p, err = predictor_step(predictor, ro)
     idle = wasted(ro.oracle, ro.actions, ro.mask, ro.layouts)

@@ -20,7 +20,7 @@ from hrl_from_scratch.agents.config import (
 
 def test_bare_config_is_the_default_preset_and_only_two_presets_remain():
     assert Config() == Config.preset("default")
-    assert set(PRESETS) == {"default", "dissertation"}
+    assert set(PRESETS) == {"default", "dissertation", "dissertation_learns"}
 
 
 def test_dissertation_preset_holds_the_texts_values():
@@ -33,6 +33,14 @@ def test_dissertation_preset_holds_the_texts_values():
     assert c.target_every > 1 and c.replay_max_size > 0 and c.intrinsic_c > 0
     assert c.lr_end == 0.0 and c.slope_end <= c.slope and c.z_penalty == 0.0
     assert c.start == "random" and c.noop_penalty == 0.0
+
+
+def test_dissertation_learns_is_the_default_at_the_texts_size_with_two_literal_readings():
+    c = Config.preset("dissertation_learns")
+    literal = Config.preset("dissertation")
+    assert c.hidden_sizes == literal.hidden_sizes == (5, 5)
+    assert (c.critic, c.p_no_packet, c.start) == (literal.critic, literal.p_no_packet, "random")
+    assert c.replace(hidden_sizes=(8, 8), critic="compositional", p_no_packet=0.1) == Config()
 
 
 def test_every_field_is_set_by_a_preset_or_used_by_the_training():

@@ -34,7 +34,7 @@ def expected_bits(info):
     return [float(pos == 0), float(on_ground), float(info["base"] == pos), float(pos == L - 1)]
 
 
-@pytest.mark.parametrize("start", ["default", "random"])
+@pytest.mark.parametrize("start", ["on_base", "random"])
 @pytest.mark.parametrize("length", [4, 7, 12])
 def test_observation_bits_match_the_oracle_state_on_random_rollouts(start, length):
     rng = np.random.default_rng(length)
@@ -133,7 +133,7 @@ def test_seeding_reproduces_episodes_exactly():
     assert run(5) != run(6)
 
 
-@pytest.mark.parametrize("start", ["default", "random"])
+@pytest.mark.parametrize("start", ["on_base", "random"])
 @pytest.mark.parametrize("length", [4, 6, 10, 15])
 def test_start_distribution_covers_exactly_the_documented_layouts(start, length):
     env = Taxi1D(length, start=start)
@@ -142,7 +142,7 @@ def test_start_distribution_covers_exactly_the_documented_layouts(start, length)
     assert drawn == set(all_layouts(length, start))
     for lay in drawn:
         assert lay.base in start_cells(length) and lay.packet != lay.base
-        assert lay.cart == lay.base if start == "default" else lay.cart in start_cells(length)
+        assert lay.cart == lay.base if start == "on_base" else lay.cart in start_cells(length)
     assert list(start_cells(10)) == [1, 2, 3] and list(start_cells(4)) == [1]
 
 

@@ -2,15 +2,19 @@
 
 `Config()` is the default recipe: the M3LSTM agent `hrl-from-scratch train` and `demo` train
 (2 x 8 soft gates with peepholes, the compositional critic of Eq. 13, an advantage
-actor-critic, packet-free episodes and replay). Each of its differences from the literal
-reading is a field below with a `Departure:` line.
+actor-critic, line 4's random starts, packet-free episodes, a cost for idle actions and
+replay). Each of its differences from the literal reading is a field below with a
+`Departure:` line.
 
 `Config.preset("dissertation")` is the literal reading: gamma 0.95, step penalty -0.05, Adam at
 lr 1e-3 (Algorithm 1 line 2), 8 agents (Sec. 3.4.4), 2 layers of 5 units with peepholes (Sec.
 3.4.4), one indicator per layer and 4 inputs (Sec. 3.4.2, Fig. 23); the action is the argmax of
 the critic's noisy Q values (lines 7-8, agents/action_choice.py), the critic learns the reverse
 max-Q targets of line 14 from a target network, the actor "a(t) - argmax A(t)" (line 16), and
-the replay store has a maximum size (line 2).
+the replay store has a maximum size (line 2). It does not learn the taxi.
+
+`Config.preset("dissertation_learns")` is the text's 2 x 5 network with the default recipe's
+departures, less those the text's own choices can replace: it solves the taxi.
 
 Every value is checked once, here, when a Config is made (`check`): a wrong type, a non-finite
 number or a value out of its range raises ValueError naming the field. The caps on sizes and
@@ -112,8 +116,13 @@ class Config:
     max_steps_factor: int = 4          # an episode ends after max_steps_factor * length steps
     intrinsic_c: float = 0.0           # r' = r + c * error (line 11); 0 turns it off
     # Departure: r' also loses noop_penalty for every action that changes nothing (pick where no
-    # packet lies, drop with nothing carried, a move into an edge); 0 turns it off.
-    noop_penalty: float = 0.0
+    # packet lies, drop with nothing carried, a move into an edge); 0 turns it off. On an empty
+    # track every action sequence earns the same return, so without it nothing prefers Table 5's
+    # patrol; the Bayes-optimal policy never idles, so the optimum is unchanged. Measured over
+    # training seeds 0-3: the greedy agent patrols on all 112 packet-free start layouts on every
+    # seed (without it: none on seed 0), at 1.013-1.035 x the scripted steps
+    # (docs/experiments/idle_action_cost.md).
+    noop_penalty: float = 0.05
     # Departure: "lambda_return" (GAE) bootstrapped from the online network; "max_q": line 14
     critic_target: str = "lambda_return"
     gae_lambda: float = 0.95
@@ -146,8 +155,8 @@ class Config:
     # ---- world (line 4)
     p_no_packet: float = 0.1           # Departure: a tenth of the training tracks hold no packet
     # "random": line 4, base and cart independently towards the beginning of the track (cells
-    # 1 .. length // 3); "default" (Departure): the cart starts on the base
-    start: str = "default"
+    # 1 .. length // 3); "on_base": the cart starts on the base (Table 2's layout)
+    start: str = "random"
     # ---- trainer
     checkpoint_every: int = 50         # updates between checkpoints
 
@@ -211,7 +220,8 @@ class Config:
 
     @classmethod
     def preset(cls, name, **overrides):
-        """'default' (Config() itself) or 'dissertation' (the literal reading); overrides win.
+        """'default' (Config() itself), 'dissertation' (the literal reading) or
+        'dissertation_learns' (the text's size, learning); overrides win.
         arch 'lstm' without hidden_sizes takes FLAT_HIDDEN_SIZES (one layer)."""
         with _field("preset"):
             check_choice("preset", name, tuple(PRESETS))
@@ -274,6 +284,16 @@ DISSERTATION = dict(
     actor_loss="argmax_advantage", entropy_coef=0.0, lr=1e-3, lr_end=0.0, num_agents=8,
     action_choice="noisy_argmax_q", eps_start=0.5, eps_end=0.0, eps_decay_episodes=50_000,
     replay_decay_episodes=20_000, replay_max_size=1000, p_no_packet=0.0,
-    start="random")
+    noop_penalty=0.0)
 
-PRESETS = {"default": {}, "dissertation": DISSERTATION}
+# The text's size (2 x 5) with the default recipe's departures, less the literal readings that
+# cost nothing when switched on one at a time (the dueling critic of Eq. 12 and no packet-free
+# episodes). Each reading it keeps departing from (line 14's max-Q targets, line 2's lr, lines
+# 7-8's noisy argmax Q, line 16's argmax actor, the 4-bit input, line 2's replay store) stopped
+# or degraded learning at 2 x 5 when switched on alone; the other departures were not measured
+# one at a time. Seeds 0-2 on the demo's budget: success 1.000 on all, 1.013 / 1.019 / 1.035 x
+# the scripted steps, best-layer indicator F1 0.135 / 1.000 / 0.347
+# (docs/experiments/idle_action_cost.md).
+DISSERTATION_LEARNS = dict(hidden_sizes=(5, 5), critic="dueling", p_no_packet=0.0)
+
+PRESETS = {"default": {}, "dissertation": DISSERTATION, "dissertation_learns": DISSERTATION_LEARNS}

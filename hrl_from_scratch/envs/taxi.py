@@ -73,7 +73,7 @@ class Taxi1D:
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
 
-    def __init__(self, length=10, start="default", p_no_packet=0.0, max_steps=None,
+    def __init__(self, length=10, start="on_base", p_no_packet=0.0, max_steps=None,
                  delivery_reward=1.0, step_penalty=-0.05, render_mode=None):
         self.length = check_int("length", length, low=MIN_LENGTH)
         self.start = check_choice("start", start, STARTS)

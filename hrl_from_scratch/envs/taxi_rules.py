@@ -27,7 +27,7 @@ LEFT, RIGHT, PICK, DROP = 0, 1, 2, 3
 ACTION_NAMES = ("left", "right", "pick", "drop")
 NO_PACKET = -1
 MIN_LENGTH = 4
-STARTS = ("default", "random")
+STARTS = ("on_base", "random")
 BIT_NAMES = ("left edge", "packet", "base", "right edge")
 CODE_WEIGHTS = np.array([1, 2, 4, 8])
 
@@ -68,29 +68,29 @@ def check_layout(name, layout, length=None):
     return Layout(L, base, cart, packet)
 
 
-def sample_layout(rng, length, start="default", p_no_packet=0.0):
+def sample_layout(rng, length, start="on_base", p_no_packet=0.0):
     """Draw an initial world (Algorithm 1 line 4): base uniform over `start_cells(length)`; the
-    cart on the base (start="default") or independently uniform over the same cells
+    cart on the base (start="on_base") or independently uniform over the same cells
     (start="random"); the packet uniform over every cell but the base, or absent with
     probability p_no_packet. Always four draws in this order, so the stream does not depend on
     the arguments' values."""
     cells = start_cells(length)
     base = cells[int(rng.integers(len(cells)))]
     cart_draw = cells[int(rng.integers(len(cells)))]
-    cart = base if start == "default" else cart_draw
+    cart = base if start == "on_base" else cart_draw
     absent = rng.random() < p_no_packet
     k = int(rng.integers(length - 1))
     packet = None if absent else (k if k < base else k + 1)
     return Layout(length, base, cart, packet)
 
 
-def all_layouts(length, start="default"):
+def all_layouts(length, start="on_base"):
     """Every layout with a packet that `sample_layout` can draw, each once. Under the default
     start each is equally likely; under start="random" too (cart and base are independent)."""
     check_choice("start", start, STARTS)
     out = []
     for base in start_cells(length):
-        carts = [base] if start == "default" else list(start_cells(length))
+        carts = [base] if start == "on_base" else list(start_cells(length))
         for cart in carts:
             out += [Layout(length, base, cart, p) for p in range(length) if p != base]
     return out

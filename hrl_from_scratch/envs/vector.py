@@ -61,7 +61,7 @@ def layouts_from_info(info):
 class VectorTaxi:
     """B taxi tracks in lockstep. See the module docstring for the API and its conventions."""
 
-    def __init__(self, length=10, num_envs=None, *, start="default", p_no_packet=0.0,
+    def __init__(self, length=10, num_envs=None, *, start="on_base", p_no_packet=0.0,
                  max_steps=None, auto_reset=False, delivery_reward=1.0, step_penalty=-0.05,
                  seed=None):
         lengths = self._check_lengths(length, num_envs)

@@ -47,7 +47,7 @@ def running_mean(x, window):
     return (c[t] - c[start]) / (t - start)
 
 
-def scripted_ratio(lengths, start="default", clip=2.0):
+def scripted_ratio(lengths, start="on_base", clip=2.0):
     """The Bayes-optimal scripted policy's mean length ratio (clipped like Figs. 34-35) when
     each length of `lengths` is equally likely and, within a length, each layout (exact: every
     layout once). The best a policy that cannot see the packet can do on average; it stays

@@ -8,6 +8,7 @@ import math
 import pytest
 
 from hrl_from_scratch.agents.config import (
+    ADDED,
     CHOICES,
     FLOAT_RANGES,
     INT_RANGES,
@@ -96,3 +97,13 @@ def test_removed_fields_load_only_with_the_value_the_code_uses():
             Config.from_dict({**stored, name: other})
     with pytest.raises(ConfigError, match="unknown keys"):
         Config.from_dict({"gama": 0.9})
+
+
+def test_a_stored_config_from_before_a_field_existed_loads_as_it_was_trained():
+    old = Config().to_dict()
+    for name in ADDED:
+        del old[name]
+    c = Config.from_stored(old)
+    assert (c.start, c.noop_penalty) == ("on_base", 0.0)
+    assert Config.from_stored({**Config().to_dict(), "start": "default"}).start == "on_base"
+    assert Config.from_stored(Config().to_dict()) == Config()

@@ -67,8 +67,8 @@ def taxi_agent(checkpoint=None):
                 "from_checkpoint": os.path.basename(os.fspath(checkpoint))}
     info = {**made, "seed": 0, "eval_lengths": [10], "eval_episodes": 1000,
             "eval_seed": checks.EVAL_SEED, "first_episodes": budget["first"],
-            "stated": {"success_L10": ["==", 1.0], "steps_ratio_L10": ["~", 1.036, 0.0005],
-                       "best_f1_L10": ["~", 0.834, 0.0005]}}
+            "stated": {"success_L10": ["==", 1.0], "steps_ratio_L10": ["~", 1.0185, 0.0005],
+                       "best_f1_L10": ["~", 1.0, 0.0005]}}
     return {"taxi_agent": (*kinds.pack_trainer(tr), tr.history, info)}
 
 

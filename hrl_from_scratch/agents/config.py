@@ -78,6 +78,10 @@ def _check_sizes(sizes, arch):
 # checkpoint that stored one of them loads if it holds that value (docs/experiments/
 # removed_config_fields.md says what each did).
 REMOVED = {"top_indicator": True, "history_every": 1}
+# Fields added since, with the value the code used before they existed: a stored config without
+# one was trained so. And a value renamed since (start "default" is now "on_base").
+ADDED = {"start": "on_base", "noop_penalty": 0.0}
+RENAMED = {("start", "default"): "on_base"}
 
 
 @dataclass
@@ -120,7 +124,7 @@ class Config:
     # track every action sequence earns the same return, so without it nothing prefers Table 5's
     # patrol; the Bayes-optimal policy never idles, so the optimum is unchanged. Measured over
     # training seeds 0-3: the greedy agent patrols on all 112 packet-free start layouts on every
-    # seed (without it: none on seed 0), at 1.013-1.035 x the scripted steps
+    # seed (without it: none on seed 0), at 1.019-1.054 x the scripted policy's mean steps
     # (docs/experiments/idle_action_cost.md).
     noop_penalty: float = 0.05
     # Departure: "lambda_return" (GAE) bootstrapped from the online network; "max_q": line 14
@@ -215,6 +219,19 @@ class Config:
             raise ConfigError(unknown[0], f"config: unknown keys {unknown}")
         return cls(**d)
 
+    @classmethod
+    def from_stored(cls, d):
+        """The Config of a checkpoint's stored dict: from_dict, with the fields added since it
+        was written (ADDED) at the values its training used and renamed values (RENAMED)
+        mapped."""
+        if not isinstance(d, dict):
+            raise ValueError(f"config: expected a dict of fields, got {type(d).__name__}")
+        d = {**ADDED, **d}
+        for (name, old), new in RENAMED.items():
+            if d.get(name) == old:
+                d[name] = new
+        return cls.from_dict(d)
+
     def replace(self, **changes):
         return dataclasses.replace(self, **changes)
 
@@ -291,8 +308,8 @@ DISSERTATION = dict(
 # episodes). Each reading it keeps departing from (line 14's max-Q targets, line 2's lr, lines
 # 7-8's noisy argmax Q, line 16's argmax actor, the 4-bit input, line 2's replay store) stopped
 # or degraded learning at 2 x 5 when switched on alone; the other departures were not measured
-# one at a time. Seeds 0-2 on the demo's budget: success 1.000 on all, 1.013 / 1.019 / 1.035 x
-# the scripted steps, best-layer indicator F1 0.135 / 1.000 / 0.347
+# one at a time. Seeds 0-2 on the demo's budget: success 1.000 on all, 1.019 / 1.029 / 1.054 x
+# the scripted policy's mean steps, best-layer indicator F1 0.135 / 1.000 / 0.347
 # (docs/experiments/idle_action_cost.md).
 DISSERTATION_LEARNS = dict(hidden_sizes=(5, 5), critic="dueling", p_no_packet=0.0)
 

@@ -295,7 +295,7 @@ class Trainer:
     @classmethod
     def _from_checkpoint(cls, ck, schedule, reference=False):
         sched = Schedule.parse(ck.config["schedule"]) if schedule is None else schedule
-        tr = cls(Config.from_dict(ck.config["agent_config"]), sched, ck.config["seed"], reference)
+        tr = cls(Config.from_stored(ck.config["agent_config"]), sched, ck.config["seed"], reference)
         section = lambda p: {k[len(p):]: v for k, v in ck.params.items() if k.startswith(p)}  # noqa: E731
         assign_params(tr.params, section("agent/"), "checkpoint")
         assign_params(tr.pred_params, section("predictor/"), "checkpoint")

@@ -42,7 +42,7 @@ def unpack_trainer(parts, config, history):
     from hrl_from_scratch.agents.curriculum import Schedule
     from hrl_from_scratch.agents.networks import flat_params
     from hrl_from_scratch.agents.trainer import Trainer
-    tr = Trainer(Config.from_dict(config["agent_config"]), Schedule.parse(config["schedule"]),
+    tr = Trainer(Config.from_stored(config["agent_config"]), Schedule.parse(config["schedule"]),
                  config["seed"])
     targets = {"agent": tr.params, "predictor": tr.pred_params}
     if tr.target is not None:

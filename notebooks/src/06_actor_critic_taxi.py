@@ -27,6 +27,12 @@ from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
 from hrl_from_scratch.agents.evaluate import evaluate_agent
 from hrl_from_scratch.agents.networks import CompositionalCritic
+from hrl_from_scratch.agents.patrol import (
+    packet_free_layouts,
+    patrol_rows,
+    patrol_summary,
+    patrol_table,
+)
 from hrl_from_scratch.agents.trainer import Trainer
 from hrl_from_scratch.core.gradcheck import run_case
 from hrl_from_scratch.demo import FULL, phase_history, table_traces
@@ -274,6 +280,16 @@ assert t5.layout == TABLE4_LAYOUT
 trace_table_figure(t5, "Table 5: greedy trace on Table 4's layout (no packet)")
 
 # %% [markdown]
+# One layout says little. The same greedy run on every packet-free layout of lengths 6-15 with
+# base and cart on the cells training starts them from (112 layouts) counts, per length, how
+# many patrol: turn at both edges and press neither pick nor drop in the whole capped episode.
+
+# %%
+patrol = patrol_rows(trainer.agent, trainer.predictor, config,
+                     packet_free_layouts(range(6, 16), "start"))
+print(patrol_table(patrol) + NOTE)
+
+# %% [markdown]
 # ## Results: Q values, indicators and the predictor (Figs. 26-29)
 # Fig. 29 draws the indicators as levels, one panel per layer, as the dissertation draws its
 # discrete gates. The `default` agent's gates are soft, so these levels are soft values; runs
@@ -403,9 +419,15 @@ found.claim(
     {"best F1": (report["best_f1"], ">=", 0.8)},
     otherwise="No indicator marks the pickup well in this run")
 drops = int(np.sum(t5.actions == DROP))
-found.note(f"Table 5 shows what the agent has not learnt: on a track without a packet it turns "
-           f"at steps {', '.join(map(str, t5.edge_turn_steps.tolist())) or 'none'} and presses "
-           f"drop {drops} times before the episode ends.")
+patrolling = patrol_summary(patrol)
+found.claim(
+    f"Without a packet the agent patrols: on Table 4's layout it turns at steps "
+    f"{', '.join(map(str, t5.edge_turn_steps.tolist())) or 'none'} and presses drop {drops} "
+    f"times; over the 112 packet-free start layouts {patrolling['patrol']} patrol, "
+    f"{patrolling['with_drop']} press drop and {patrolling['with_pick']} press pick.",
+    {"drops on Table 4's layout": (drops, "==", 0),
+     "patrolling start layouts": (patrolling["patrol"], "==", patrolling["layouts"])},
+    otherwise="Without a packet the agent does not patrol everywhere")
 found.show()
 
 # %% [markdown]
@@ -416,15 +438,15 @@ found.show()
 #
 # | training seed | success | mean steps / scripted | best layer: precision / recall / F1 |
 # |---|---|---|---|
-# | 0 | 1.000 | 1.036 | layer 2: 0.715 / 1.000 / 0.834 |
-# | 1 | 1.000 | 1.036 | layer 2: 1.000 / 1.000 / 1.000 |
-# | 2 | 1.000 | 1.000 | layer 1: 1.000 / 1.000 / 1.000 |
+# | 0 | 1.000 | 1.019 | layer 2: 1.000 / 1.000 / 1.000 |
+# | 1 | 1.000 | 1.019 | layer 2: 1.000 / 0.872 / 0.932 |
+# | 2 | 1.000 | 1.019 | layer 2: 0.273 / 0.729 / 0.397 |
 #
-# Seed 0 on another CPU can differ in detail: floating-point results differ in the last bit
-# between CPUs and BLAS builds, and 72,000 episodes of training amplify that. Measured: the
-# shipped agent (Table 5 with 21 drops, layer-2 precision 0.715 and F1 0.834) and a full run of
-# the same training on another machine (18 drops, precision 0.792, F1 0.884) have training
-# histories that first differ at entry 2, by 2.2e-16.
+# Seed 2's upper indicator also fires at edge turns, so whether the indicator marks the
+# subgoal depends on the seed. Seed 0 on another CPU can differ in detail: floating-point
+# results differ in the last bit between CPUs and BLAS builds, and 72,000 episodes of training
+# amplify that (two machines' training histories of the same run first differed at entry 2, by
+# 2.2e-16, and their agents differed in Table 5 and in the indicator's precision).
 
 # %% [markdown]
 # ## Exercises

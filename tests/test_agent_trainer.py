@@ -16,7 +16,7 @@ SMALL = dict(hidden_sizes=(4, 4), num_agents=4, checkpoint_every=3, replay_start
 # the default recipe up to the 28,000-episode demo (docs/experiments/removed_config_fields.md)
 DUELING = dict(critic="dueling", eps_end=0.0, eps_decay_episodes=40_000, lr_end=0.0,
                replay_start=0.0, z_bias=0.0, slope_end=0.0, peepholes=False, z_penalty=0.0,
-               p_no_packet=0.0)
+               p_no_packet=0.0, start="on_base", noop_penalty=0.0)
 
 
 def same_state(a, b):

@@ -16,10 +16,14 @@ def test_lean_step_equals_cd_gradient(k, persistent):
     rbm.params["a"][:] = rng.normal(size=7)
     rbm.params["b"][:] = rng.normal(size=5)
     v0 = (rng.random((4, 7)) < 0.5).astype(float)
-    chain = (rng.random((4, 7)) < 0.5).astype(float) if persistent else None
+    chain = (rng.random((4, 5)) < 0.5).astype(float) if persistent else None   # hidden states
     ref = cd_gradient(rbm, v0, k, np.random.default_rng(3), chain=chain)
     lean = bernoulli_cd_gradient(rbm.params, v0, k, np.random.default_rng(3), chain)
-    np.testing.assert_array_equal(lean.chain, ref.chain)
+    if persistent:
+        assert ref.chain.shape == (4, 5) and set(np.unique(ref.chain)) <= {0.0, 1.0}
+        np.testing.assert_array_equal(lean.chain, ref.chain)
+    else:
+        assert ref.chain is None and lean.chain is None
     for name in ref.grads:
         np.testing.assert_allclose(lean.grads[name], ref.grads[name], rtol=0, atol=1e-12)
     assert np.abs(ref.grads["W"]).max() > 1e-3

@@ -3,13 +3,19 @@
 CD-k starts a Gibbs chain at the data, v_0 -> h_0 -> v_1 -> ... -> v_k, and estimates the
 log-likelihood gradient as data statistics minus chain statistics:
     dW ~ <v h^T>_0 - <v h^T>_k,   da ~ <v>_0 - <v>_k,   db ~ <h>_0 - <h>_k.
-Persistent CD (PCD) keeps the chain's state from one update to the next instead of restarting
-it at the data. Following the guide: the chain is driven by binary hidden samples, statistics
+Persistent CD (PCD, Tieleman 2008) keeps the chain's state from one update to the next instead
+of restarting it at the data. The state kept is the binary hidden sample h_k, so an update's
+chain goes h -> v_1 -> h_1 -> ... -> v_k -> h_k (scikit-learn's BernoulliRBM cuts its chain at
+h too). Cutting it at v instead is as valid: with the parameters held fixed both are the same
+Gibbs chain, observed at a different half-step. Cutting at h costs one p(h | v) pass and one
+matrix product less per update, because the p(h | v_k) of the statistics also gives h_k.
+Following the guide: the chain is driven by binary hidden samples, statistics
 are collected from the probabilities p(h | v); momentum 0.5 for the first epochs, then 0.9;
 L2 weight decay on W only (not on biases). Gaussian visibles use noise-free reconstructions
 (the mean a + W h), as in Taylor's CRBM code and the guide.
 """
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -22,7 +28,7 @@ from hrl_from_scratch.core.validate import check_array, check_float, check_int, 
 
 class CDEstimate(NamedTuple):
     grads: dict       # ascent direction: an estimate of d mean log P(v) / d theta
-    chain: np.ndarray  # the negative chain's final visible state (kept by PCD)
+    chain: np.ndarray | None  # PCD: the chain's final binary hidden sample h_k; CD-k: None
 
 
 @dataclass
@@ -70,7 +76,10 @@ def reconstruct(rbm, h, rng, sample_visible):
 def cd_gradient(rbm, v0, k, rng, chain=None, sample_visible=None):
     """Eq. (2): Delta w ~ <v_i h_j>_0 - <v_i h_j>_k, from a k-step Gibbs chain.
 
-    The chain starts at v0 (CD-k) or at `chain` (persistent CD). Returns CDEstimate.
+    CD-k (chain None): the chain starts at the data, v_0 -> h_0 -> v_1 -> ... -> v_k.
+    Persistent CD: `chain` holds binary hidden states (B', H), the h_k of the previous update,
+    and the chain goes on h -> v_1 -> h_1 -> ... -> v_k -> h_k; the new h_k is returned in
+    CDEstimate.chain for the next update. B' may differ from v0's B.
     """
     v0 = check_array("v0", v0, shape=(None, rbm.n_visible))
     k = check_int("k", k, low=1)
@@ -78,12 +87,19 @@ def cd_gradient(rbm, v0, k, rng, chain=None, sample_visible=None):
     if sample_visible is None:
         sample_visible = not rbm.layout.gaussian.any()
     positive = statistics(rbm, v0, rbm.p_h_given_v(v0))
-    v = v0 if chain is None else check_array("chain", chain, shape=(None, rbm.n_visible))
-    for _ in range(k):
-        h, _ = rbm.sample_h(v, rng)
-        v = reconstruct(rbm, h, rng, sample_visible)
-    negative = statistics(rbm, v, rbm.p_h_given_v(v))
-    return CDEstimate({name: positive[name] - negative[name] for name in positive}, v)
+    if chain is None:
+        v = v0
+        for _ in range(k):
+            h, _ = rbm.sample_h(v, rng)
+            v = reconstruct(rbm, h, rng, sample_visible)
+        p_k, h = rbm.p_h_given_v(v), None
+    else:
+        h = check_array("chain", chain, shape=(None, rbm.n_hidden))
+        for _ in range(k):
+            v = reconstruct(rbm, h, rng, sample_visible)
+            h, p_k = rbm.sample_h(v, rng)
+    negative = statistics(rbm, v, p_k)
+    return CDEstimate({name: positive[name] - negative[name] for name in positive}, h)
 
 
 def bernoulli_cd_gradient(params, v0, k, rng, chain=None):
@@ -107,23 +123,22 @@ def _bernoulli_cd(W, a, b, v0, k, rng, chain):
         x += 1.0
         return np.reciprocal(x, out=x)
 
-    def p_h(v):                                # p(h | v) = sigm(v W + b)
-        return sigm_of(v @ W, minus_b)
+    def draw(p):                               # a binary sample with probabilities p
+        return (rng.random(p.shape) < p).astype(W.dtype)
 
-    p0 = p_h(v0)
-    v, p = (v0, p0) if chain is None else (chain, None)
-    for _ in range(k):
-        p = p_h(v) if p is None else p
-        h = (rng.random(p.shape) < p).astype(W.dtype)
-        v = (rng.random(v0.shape) < sigm_of(h @ W.T, minus_a)).astype(W.dtype)
-        p = None
-    pk = p_h(v)
+    p0 = sigm_of(v0 @ W, minus_b)              # p(h | v_0)
+    h = draw(p0) if chain is None else chain   # CD-k's h_0 is a sample of p(h | v_0)
+    for step in range(k):
+        v = draw(sigm_of(h @ W.T, minus_a))
+        p = sigm_of(v @ W, minus_b)
+        if chain is not None or step < k - 1:  # CD-k ends at v_k; PCD keeps h_k
+            h = draw(p)
     dW = v0.T @ p0
-    dW -= v.T @ pk
+    dW -= v.T @ p
     dW /= n
     sums = np.add.reduce                                   # np.mean's sum without its wrapper
     return CDEstimate({"W": dW, "a": (sums(v0, 0) - sums(v, 0)) / n,
-                       "b": (sums(p0, 0) - sums(pk, 0)) / n}, v)
+                       "b": (sums(p0, 0) - sums(p, 0)) / n}, None if chain is None else h)
 
 
 @limit_threads
@@ -142,7 +157,10 @@ def train_rbm(rbm, data, rng, config=None, progress=True, monitor=None):
     check_rng("rng", rng)
     n = data.shape[0]
     velocity = {name: np.zeros_like(p) for name, p in rbm.params.items()}
-    chain = data[rng.integers(0, n, size=min(config.batch_size, n))] if config.persistent else None
+    chain = None        # PCD: hidden samples of p(h | v) at random rows of the data
+    if config.persistent:
+        chain, _ = rbm.sample_h(data[rng.integers(0, n, size=min(config.batch_size, n))], rng)
+    spare = spare_arrays(rbm.params)
     history = []
     # the plain RBM (Bernoulli visibles, sampled) takes the unchecked minibatch step
     lean = not rbm.layout.gaussian.any() and config.sample_visible in (None, True) and all(
@@ -152,19 +170,23 @@ def train_rbm(rbm, data, rng, config=None, progress=True, monitor=None):
         mom = config.momentum[0] if epoch < config.momentum_switch else config.momentum[1]
         lr = config.lr * (min(1.0, 2.0 * (1.0 - epoch / config.epochs)) if config.anneal else 1.0)
         order = rng.permutation(n)
-        for start in range(0, n, config.batch_size):
-            batch = data[order[start:start + config.batch_size]]
-            part = chain[: batch.shape[0]] if config.persistent else None
-            if lean:
-                est = bernoulli_cd_gradient(rbm.params, batch, config.k, rng, part)
-            else:
-                est = cd_gradient(rbm, batch, config.k, rng, chain=part,
-                                  sample_visible=config.sample_visible)
-            if config.persistent:
-                chain = est.chain if len(est.chain) == len(chain) else np.concatenate(
-                    [est.chain, chain[batch.shape[0]:]], axis=0)
-            apply_update(rbm.params, velocity, est.grads, lr, mom, config.weight_decay,
-                         where=f"epoch {epoch}, batch starting at row {start}")
+        # the lean step's exp may overflow (to the right limit); an update that overflows is
+        # still caught by apply_update's check, so no warning is lost that matters
+        with np.errstate(over="ignore"):
+            for start in range(0, n, config.batch_size):
+                batch = data[order[start:start + config.batch_size]]
+                part = chain[: batch.shape[0]] if config.persistent else None
+                if lean:
+                    est = _bernoulli_cd(rbm.params["W"], rbm.params["a"], rbm.params["b"],
+                                        batch, config.k, rng, part)
+                else:
+                    est = cd_gradient(rbm, batch, config.k, rng, chain=part,
+                                      sample_visible=config.sample_visible)
+                if config.persistent:
+                    chain = est.chain if len(est.chain) == len(chain) else np.concatenate(
+                        [est.chain, chain[batch.shape[0]:]], axis=0)
+                apply_update(rbm.params, velocity, est.grads, lr, mom, config.weight_decay,
+                             where=f"epoch {epoch}, batch starting at row {start}", spare=spare)
         if config.record and (epoch == config.epochs - 1
                               or epoch % max(1, config.epochs // 50) == 0):
             recon = rbm.p_v_given_h(rbm.p_h_given_v(data))
@@ -174,20 +196,43 @@ def train_rbm(rbm, data, rng, config=None, progress=True, monitor=None):
     return history
 
 
-def apply_update(params, velocity, grads, lr, momentum, weight_decay, where):
-    """velocity = momentum * velocity + lr * (grad - weight_decay * W); param += velocity."""
-    for name in params:
+def spare_arrays(params):
+    """(arrays, buffer) for apply_update's spare: one 1-D buffer as long as all of params, and a
+    view of it of each parameter's name and shape."""
+    buffer = np.empty(sum(p.size for p in params.values()), np.result_type(*params.values()))
+    arrays, start = {}, 0
+    for name, p in params.items():
+        arrays[name] = buffer[start:start + p.size].reshape(p.shape)
+        start += p.size
+    return arrays, buffer
+
+
+def apply_update(params, velocity, grads, lr, momentum, weight_decay, where, spare=None):
+    """velocity = momentum * velocity + lr * (grad - weight_decay * W); param += velocity.
+
+    The parameters are updated in place, and only once every new value is finite: a failed
+    update raises FloatingPointError naming the parameter and `where` and leaves the parameters
+    as they were. The new values go first to spare arrays (spare_arrays(params), made here if
+    None: train_rbm keeps one), whose buffer's dot product with itself proves them all finite at
+    once: it is NaN or inf whenever one of them is (and, only past 1e154, otherwise; the exact
+    check then clears it).
+    """
+    new, buffer = spare_arrays(params) if spare is None else spare
+    for name, param in params.items():
         step = grads[name]
         if weight_decay and name in ("W", "A", "B"):
-            step = step - weight_decay * params[name]
+            step = step - weight_decay * param
         vel = velocity[name]
         if momentum:
             vel *= momentum
             vel += lr * step
         else:
             np.multiply(step, lr, out=vel)
-        new = params[name] + vel
-        if not np.isfinite(new).all():
-            raise FloatingPointError(f"CD update of {name!r} became NaN or inf at {where}; "
-                                     f"lower the learning rate (lr={lr})")
-        params[name] = new
+        np.add(param, vel, out=new[name])
+    if not math.isfinite(buffer @ buffer):
+        for name, x in new.items():
+            if not np.isfinite(x).all():
+                raise FloatingPointError(f"CD update of {name!r} became NaN or inf at {where}; "
+                                         f"lower the learning rate (lr={lr})")
+    for name, x in new.items():
+        np.copyto(params[name], x)

@@ -129,7 +129,8 @@ def _bernoulli_cd(W, a, b, v0, k, rng, chain):
     p0 = sigm_of(v0 @ W, minus_b)              # p(h | v_0)
     h = draw(p0) if chain is None else chain   # CD-k's h_0 is a sample of p(h | v_0)
     for step in range(k):
-        v = draw(sigm_of(h @ W.T, minus_a))
+        p_v = sigm_of(h @ W.T, minus_a)
+        v = np.less(rng.random(p_v.shape), p_v, out=p_v)   # v ~ p(v | h), over p(v | h)
         p = sigm_of(v @ W, minus_b)
         if chain is not None or step < k - 1:  # CD-k ends at v_k; PCD keeps h_k
             h = draw(p)
@@ -137,8 +138,8 @@ def _bernoulli_cd(W, a, b, v0, k, rng, chain):
     dW -= v.T @ p
     dW /= n
     sums = np.add.reduce                                   # np.mean's sum without its wrapper
-    return CDEstimate({"W": dW, "a": (sums(v0, 0) - sums(v, 0)) / n,
-                       "b": (sums(p0, 0) - sums(p, 0)) / n}, None if chain is None else h)
+    return CDEstimate({"W": dW, "a": sums(v0 - v, 0) / n, "b": sums(p0 - p, 0) / n},
+                      None if chain is None else h)
 
 
 @limit_threads

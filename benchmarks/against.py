@@ -8,7 +8,11 @@
         weight decay, weights N(0, 0.01^2), zero biases; time per fit and the held-out
         pseudo-likelihood (exact: every bit, not sklearn's one random bit per row).
 
-Speed is a ratio here, never a test. Ratios below 1 mean ours is faster.
+Speed is a ratio here, never a test. Ratios below 1 mean ours is faster. One fit's
+pseudo-likelihood varies by about 0.5 nats from seed to seed (either library); rbm_seed_sweep
+compares the two over many seeds:
+
+    python -c "from benchmarks.against import rbm_seed_sweep; print(rbm_seed_sweep(30))"
 """
 
 import numpy as np
@@ -86,3 +90,21 @@ def rbm_fit_pair(seed=0):
         return rbm.components_.T, rbm.intercept_visible_, rbm.intercept_hidden_
 
     return ours, theirs, lambda W, a, b: pseudo_likelihood(W, a, b, held_out)
+
+
+def rbm_seed_sweep(n_seeds):
+    """Held-out pseudo-likelihood of both fits over seeds 0 .. n_seeds - 1 (each seed its own
+    split of the digits, our initial weights and scikit-learn's random_state): the means, and
+    ours minus theirs paired by seed with its standard error. None without scikit-learn."""
+    ours_pl, theirs_pl = [], []
+    for seed in range(n_seeds):
+        ours, theirs, score = rbm_fit_pair(seed)
+        if theirs is None:
+            return None
+        ours_pl.append(score(*ours()))
+        theirs_pl.append(score(*theirs()))
+    diff = np.subtract(ours_pl, theirs_pl)
+    se = float(diff.std(ddof=1) / np.sqrt(n_seeds)) if n_seeds > 1 else float("nan")
+    return {"seeds": n_seeds, "ours": float(np.mean(ours_pl)), "theirs": float(np.mean(theirs_pl)),
+            "ours_minus_theirs": float(diff.mean()), "standard_error": se,
+            "ours_better_seeds": int((diff > 0).sum())}

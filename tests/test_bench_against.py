@@ -6,7 +6,7 @@ import itertools
 import numpy as np
 import pytest
 
-from benchmarks.against import pseudo_likelihood
+from benchmarks.against import pseudo_likelihood, rbm_fit_pair, rbm_seed_sweep
 from hrl_from_scratch.agents.actor_critic import gradients, predictor_step
 from hrl_from_scratch.agents.config import Config
 from hrl_from_scratch.agents.curriculum import Schedule
@@ -79,3 +79,18 @@ def test_pseudo_likelihood_is_the_exact_conditional():
             total += lp[0] - np.logaddexp(lp[0], lp[1])
         want.append(total)
     assert pseudo_likelihood(W, a, b, v) == pytest.approx(np.mean(want), abs=1e-12)
+
+
+def test_rbm_seed_sweep_pairs_the_fits_by_seed():
+    pytest.importorskip("sklearn")
+    sweep = rbm_seed_sweep(2)
+    pairs = []
+    for seed in range(2):
+        ours, theirs, score = rbm_fit_pair(seed)
+        pairs.append((score(*ours()), score(*theirs())))
+    ours_pl, theirs_pl = np.array(pairs).T
+    assert sweep["ours"] == pytest.approx(ours_pl.mean(), abs=1e-12)
+    assert sweep["theirs"] == pytest.approx(theirs_pl.mean(), abs=1e-12)
+    assert sweep["ours_minus_theirs"] == pytest.approx((ours_pl - theirs_pl).mean(), abs=1e-12)
+    assert sweep["ours_better_seeds"] == int((ours_pl > theirs_pl).sum())
+    assert ours_pl[0] != ours_pl[1]                    # the seed changes the fit

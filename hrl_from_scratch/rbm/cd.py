@@ -151,7 +151,8 @@ def train_rbm(rbm, data, rng, config=None, progress=True, monitor=None):
     skips them (about a quarter of a 10-epoch fit at batch 10). monitor: None, or a function
     rbm -> {name: number} whose numbers join each record (for a tiny model, the exact
     log-likelihood: `lambda m: {"log_likelihood": exact.log_likelihood(m, data)}`). Raises
-    FloatingPointError naming the update if a parameter becomes NaN or inf.
+    FloatingPointError naming the update if a parameter would become NaN or inf; the parameters
+    then hold the last finite update's values. They are updated in place (apply_update).
     """
     config = CDConfig() if config is None else config
     data = check_array("data", data, shape=(None, rbm.n_visible))
@@ -170,12 +171,12 @@ def train_rbm(rbm, data, rng, config=None, progress=True, monitor=None):
     for epoch in tqdm(epochs, desc="CD training") if progress else epochs:
         mom = config.momentum[0] if epoch < config.momentum_switch else config.momentum[1]
         lr = config.lr * (min(1.0, 2.0 * (1.0 - epoch / config.epochs)) if config.anneal else 1.0)
-        order = rng.permutation(n)
-        # the lean step's exp may overflow (to the right limit); an update that overflows is
-        # still caught by apply_update's check, so no warning is lost that matters
+        shuffled = data[rng.permutation(n)]     # one copy per epoch: each minibatch a view
+        # exp in the lean step's sigm may overflow to inf, which gives the right limit 0; an
+        # update that overflows still raises, because apply_update checks every new value
         with np.errstate(over="ignore"):
             for start in range(0, n, config.batch_size):
-                batch = data[order[start:start + config.batch_size]]
+                batch = shuffled[start:start + config.batch_size]
                 part = chain[: batch.shape[0]] if config.persistent else None
                 if lean:
                     est = _bernoulli_cd(rbm.params["W"], rbm.params["a"], rbm.params["b"],
@@ -215,8 +216,8 @@ def apply_update(params, velocity, grads, lr, momentum, weight_decay, where, spa
     update raises FloatingPointError naming the parameter and `where` and leaves the parameters
     as they were. The new values go first to spare arrays (spare_arrays(params), made here if
     None: train_rbm keeps one), whose buffer's dot product with itself proves them all finite at
-    once: it is NaN or inf whenever one of them is (and, only past 1e154, otherwise; the exact
-    check then clears it).
+    once: it is NaN or inf whenever one of them is (and otherwise only if their squares
+    overflow, which the exact check per parameter then clears).
     """
     new, buffer = spare_arrays(params) if spare is None else spare
     for name, param in params.items():

@@ -74,11 +74,13 @@ def median_time(fn, repeats=5, warmup=1, budget=None):
     return statistics.median(times), repeats
 
 
-def median_times_interleaved(fns, repeats=5, warmup=1, budget=None):
+def median_times_interleaved(fns, repeats=5, warmup=1, budget=None, clock=time.perf_counter):
     """Like median_time for several callables, timed in turns (a, b, a, b, ...).
 
     On a shared machine the load drifts; alternating the calls exposes every callable to the
-    same drift, so their ratio is fairer than from two separate blocks of runs.
+    same drift, so their ratio is fairer than from two separate blocks of runs. clock: wall
+    time by default; time.process_time counts this process's CPU seconds instead (what a busy
+    machine leaves least disturbed). The budget is always wall time.
     Returns ([median seconds of each], timed calls of each).
     """
     t0 = time.perf_counter()
@@ -91,7 +93,7 @@ def median_times_interleaved(fns, repeats=5, warmup=1, budget=None):
     times = [[] for _ in fns]
     for _ in range(repeats):
         for fn, ts in zip(fns, times):
-            t0 = time.perf_counter()
+            t0 = clock()
             fn()
-            ts.append(time.perf_counter() - t0)
+            ts.append(clock() - t0)
     return [statistics.median(ts) for ts in times], repeats

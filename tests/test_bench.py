@@ -46,6 +46,13 @@ def test_interleaved_timing_runs_each_callable_in_turn():
     assert n == 3 and order == ["a", "b"] * 4 and ta >= 0 and tb >= 0
 
 
+def test_interleaved_timing_reads_the_clock_it_is_given():
+    ticks = iter(range(100))
+    (ta, tb), n = timing.median_times_interleaved((lambda: next(ticks), lambda: None), repeats=3,
+                                                  warmup=0, clock=lambda: next(ticks))
+    assert n == 3 and (ta, tb) == (2, 1)     # a's call reads one tick between its two readings
+
+
 def test_table_without_torch_says_not_installed(tiny, monkeypatch):
     monkeypatch.setattr(run, "import_torch", lambda: None)
     monkeypatch.setattr(throughput, "actor_critic_update", lambda *args: None)

@@ -104,9 +104,10 @@ def cd_gradient(rbm, v0, k, rng, chain=None, sample_visible=None):
 
 def bernoulli_cd_gradient(params, v0, k, rng, chain=None):
     """cd_gradient for an RBM whose visible units are all Bernoulli, without its checks: the
-    minibatch step of train_rbm, which checked the data once. The same chain, the same random
-    draws in the same order, and the positive p(h | v_0) reused for CD's first h sample (it is
-    the same number); tests hold it to cd_gradient within 1e-12. sigm as in
+    minibatch step of train_rbm, which checked the data once (and enters np.errstate once per
+    epoch, not per step). The same chain (for PCD `chain` holds hidden states, as there), the
+    same random draws in the same order, and the positive p(h | v_0) reused for CD's first h
+    sample (it is the same number); tests hold it to cd_gradient within 1e-12. sigm as in
     core/functional.sigmoid_into (within 5e-16 of functional.sigmoid), with the bias added in the
     same pass as the sign flip; exp may overflow to inf there, which gives the limit 0."""
     with np.errstate(over="ignore"):

@@ -48,7 +48,7 @@ def test_oracle_steps_is_the_shortest_path_with_full_knowledge():
             assert oracle_steps(lay) == shortest_path(mdp, mdp.initial_state(lay)), lay
 
 
-@pytest.mark.parametrize("start", ["default", "random"])
+@pytest.mark.parametrize("start", ["on_base", "random"])
 def test_scripted_policy_delivers_every_layout_of_every_length_within_max_steps(start):
     for length in range(4, 21):
         layouts = all_layouts(length, start)

@@ -330,10 +330,11 @@ def test_a_shipped_model_copied_into_a_run_folder_is_named_as_one_on_resume(tmp_
 def test_pretrained_lists_the_shipped_models_with_their_stated_numbers(capsys):
     assert main(["pretrained"]) == 0
     out = capsys.readouterr().out
-    from hrl_from_scratch.pretrained import names
+    from hrl_from_scratch.pretrained import info, names
 
     assert all(n in out for n in names())
-    assert "steps_ratio_L10 ~ 1.036" in out
+    stated = info("taxi_agent")["stated"]["steps_ratio_L10"][1]
+    assert f"steps_ratio_L10 ~ {stated}" in out
 
 
 # ------------------------------------------------------------------ odd files and names

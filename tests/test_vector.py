@@ -26,7 +26,7 @@ def oracle_actions(info):
 
 
 @pytest.mark.parametrize("auto_reset", [False, True])
-@pytest.mark.parametrize("start", ["default", "random"])
+@pytest.mark.parametrize("start", ["on_base", "random"])
 def test_vector_equals_single_envs_bit_for_bit(start, auto_reset):
     kw = dict(start=start, p_no_packet=0.2, delivery_reward=1.5, step_penalty=-0.03)
     vec = VectorTaxi(LENGTHS, auto_reset=auto_reset, seed=7, **kw)

@@ -289,18 +289,17 @@ found.show()
 #
 # | training seed | length-6 phase | then lengths 6-15, transferred | lengths 6-15 from scratch |
 # |---|---|---|---|
-# | 0 | 21,632 | 4,544 | 29,856 |
-# | 1 | 20,960 | 1,536 | 27,744 |
-# | 2 | 19,200 | 1,408 | 26,496 |
-# | median | | 1,536 | 27,744 (0.055 of the episodes) |
+# | 0 | 23,168 | 3,264 | 34,656 |
+# | 1 | 17,760 | 2,304 | 32,000 |
+# | 2 | 21,440 | 3,360 | 27,936 |
+# | median | | 3,264 | 32,000 (0.102 of the episodes) |
 #
 # A run of seed 0 on another CPU can differ in detail: floating-point results differ in the
 # last bit between CPUs and BLAS builds, and tens of thousands of training episodes amplify
-# that. Measured with the demo's agent: the shipped `taxi_agent` and a full run of the same
-# training on another machine have training histories that first differ at entry 2, by
-# 2.2e-16, and end with Table 5 at 21 and 18 drops and a layer-2 indicator F1 of 0.834 and
-# 0.884 (notebook 06). The runs behind these numbers are in
-# `docs/experiments/curriculum_transfer_variants.md`.
+# that (two machines' training histories of the same run first differed at entry 2, by 2.2e-16,
+# and their agents differed in Table 5 and in the indicator's precision; notebook 06). The runs
+# behind these numbers are in `docs/experiments/curriculum_transfer_variants.md` and
+# `docs/experiments/idle_action_cost.md`.
 
 # %% [markdown]
 # ## Exercises

@@ -48,6 +48,8 @@ def greedy_traces(agent, predictor, config, layouts, batch=250):
 
 
 def evaluation_layouts(length, episodes, seed, no_packet=False):
+    """Held-out layouts: the cart starts on the base (start "on_base"), whatever start the agent
+    trained with, so every agent is scored on the same episodes as the scripted policy."""
     rng = np.random.default_rng([check_int("seed", seed, low=0), EVAL_STREAM])
     length = check_int("length", length, low=MIN_LENGTH)
     return [sample_layout(rng, length, p_no_packet=1.0 if no_packet else 0.0)

@@ -15,6 +15,8 @@ from hrl_from_scratch.core.functional import softmax, softplus_and_sigmoid
 from hrl_from_scratch.rbm.clamped import free_configurations
 from hrl_from_scratch.rbm.crbm_cd import crbm_statistics
 
+BLOCK_ROWS = 16   # history rows per pass of the model term (exact_conditional_gradient)
+
 
 def _configurations(crbm):
     if crbm.layout.gaussian.any():
@@ -38,10 +40,12 @@ def _negative_free_energies(crbm, u, configs):
     x = b_hat[:, None, :] + cW[None]
     lateral = np.atleast_1d(crbm.lateral(configs))[None]         # x' V y' (0 if none)
     if np.abs(b_hat).max() + np.abs(cW).max() < 300 and crbm.n_hidden < 1000:
+        # two (B, S, H) arrays in all, each pass written into one of them (see BLOCK_ROWS)
         t = np.exp(b_hat)[:, None, :] * np.exp(cW)[None]
-        e = np.minimum(t, 1.0 / t)
-        softplus_sum = np.maximum(x, 0.0).sum(axis=2) + np.log(np.prod(1.0 + e, axis=2))
-        p_h = t / (1.0 + t)
+        softplus_sum = np.maximum(x, 0.0, out=x).sum(axis=2)
+        one_plus_e = np.add(np.minimum(t, np.reciprocal(t, out=x), out=x), 1.0, out=x)
+        softplus_sum += np.log(np.prod(one_plus_e, axis=2))
+        p_h = np.divide(t, np.add(t, 1.0, out=x), out=t)
     else:
         softplus, p_h = softplus_and_sigmoid(x)
         softplus_sum = softplus.sum(axis=2)
@@ -59,18 +63,27 @@ def conditional_log_likelihood(crbm, v, u):
 
 def exact_conditional_gradient(crbm, v, u):
     """The exact gradient of the mean of log p(v | u) over the rows (the ascent direction that
-    CD-k estimates); a dict keyed like crbm.params."""
+    CD-k estimates); a dict keyed like crbm.params.
+
+    The model term is taken BLOCK_ROWS history rows at a time, so that its (rows, S, H)
+    temporaries stay near 1 MB: a whole minibatch at once (100 x 256 x 32 doubles, 6.5 MB per
+    temporary, allocated afresh on every call) spends as long in page faults as in arithmetic."""
     v, u = crbm._vu(v, u)
     configs = _configurations(crbm)
     positive = crbm_statistics(crbm, v, u, crbm.p_h(v, u))
-    neg_F, p_h = _negative_free_energies(crbm, u, configs)
-    p = softmax(neg_F)                                   # p(v' | u), (B, S)
-    p_h = p[:, :, None] * p_h                            # p(v' | u) p(h = 1 | v', u)
-    n = v.shape[0]
-    Ev, Eh = p @ configs, p_h.sum(axis=1)                # E[v' | u], E[h | u], per row
-    negative = {"W": configs.T @ p_h.sum(axis=0) / n * crbm.w_mask, "A": u.T @ Ev / n,
+    Ev, Eh, vh, p_sum = [], [], 0.0, 0.0
+    for a in range(0, v.shape[0], BLOCK_ROWS):
+        neg_F, p_h = _negative_free_energies(crbm, u[a:a + BLOCK_ROWS], configs)
+        p = softmax(neg_F)                               # p(v' | u), (rows, S)
+        p_h *= p[:, :, None]                             # p(v' | u) p(h = 1 | v', u)
+        Ev.append(p @ configs)                           # E[v' | u], per row
+        Eh.append(p_h.sum(axis=1))                       # E[h | u], per row
+        vh = vh + configs.T @ p_h.sum(axis=0)            # sum over rows of E[v' h^T | u]
+        p_sum = p_sum + p.sum(axis=0)
+    n, Ev, Eh = v.shape[0], np.concatenate(Ev), np.concatenate(Eh)
+    negative = {"W": vh / n * crbm.w_mask, "A": u.T @ Ev / n,
                 "B": u.T @ Eh / n, "a": Ev.mean(axis=0), "b": Eh.mean(axis=0)}
     if crbm.hidden_side:
         xs, ys = configs[:, crbm.x_units], configs[:, crbm.y_units]
-        negative["V"] = xs.T @ (p.mean(axis=0)[:, None] * ys)
+        negative["V"] = xs.T @ (p_sum[:, None] / n * ys)
     return {name: positive[name] - negative[name] for name in positive}

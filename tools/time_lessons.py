@@ -1,10 +1,11 @@
 """Time each lesson notebook executed top to bottom: the kernel's wall and CPU seconds, per cell.
 
-    python tools/time_lessons.py 02 04    # full mode, threads as the shell has them
+    python tools/time_lessons.py 02 04               # full mode, threads as the shell has them
     python tools/time_lessons.py --fast 02              # HRL_FAST=1
     python tools/time_lessons.py --threads 1 07         # OMP_NUM_THREADS=1 for the kernel
     python tools/time_lessons.py --threads default 07   # OMP_NUM_THREADS, HRL_THREADS unset
     python tools/time_lessons.py --cells 5 04           # also the 5 costliest cells
+    python tools/time_lessons.py --save /tmp/run 04     # and keep the executed notebook
 
 The notebook runs in a fresh kernel (nbclient) in a scratch folder, one notebook at a time. CPU
 seconds are the kernel process's own user + system time (with its children), read inside the
@@ -51,8 +52,9 @@ def notebook(name):
     return found[0]
 
 
-def time_notebook(path, timeout=1800):
-    """Execute the notebook at `path` in a fresh kernel; return wall, CPU and per-cell CPU."""
+def time_notebook(path, timeout=1800, save=None):
+    """Execute the notebook at `path` in a fresh kernel; return wall, CPU and per-cell CPU.
+    save: a folder to write the executed notebook to (without the timing cells)."""
     nb = nbformat.read(path, as_version=4)
     code = [c for c in nb.cells if c.cell_type == "code"]
     nb.cells = ([nbformat.v4.new_code_cell(HOOK)] + nb.cells
@@ -64,6 +66,10 @@ def time_notebook(path, timeout=1800):
         client.execute()
         wall = time.perf_counter() - start
     out = json.loads(nb.cells[-1].outputs[0]["text"].strip().splitlines()[-1])
+    if save is not None:
+        executed = nbformat.from_dict(nb)
+        executed.cells = nb.cells[1:-1]
+        nbformat.write(executed, Path(save) / path.name)
     cells = [(nb.cells.index(c), cpu, c.source.strip().splitlines()[0] if c.source.strip()
               else "") for c, cpu in zip(code, out["cells"])]
     return {"wall": wall, "cpu": out["cpu"], "cells": cells}
@@ -77,6 +83,7 @@ def main(argv=None):
                    help="1: OMP_NUM_THREADS=1; default: the thread variables unset; "
                         "shell: as they are (default)")
     p.add_argument("--cells", type=int, default=0, help="print the N costliest cells")
+    p.add_argument("--save", metavar="DIR", help="write the executed notebooks into DIR")
     args = p.parse_args(argv)
     paths = [notebook(n) for n in args.names]
     if args.threads != "shell":
@@ -92,7 +99,7 @@ def main(argv=None):
     threads = {v: os.environ[v] for v in THREAD_VARS if v in os.environ} or "none set"
     print(f"mode {'fast' if args.fast else 'full'}; thread variables: {threads}")
     for path in paths:
-        t = time_notebook(path)
+        t = time_notebook(path, save=args.save)
         print(f"{path.stem}: wall {t['wall']:.1f} s, kernel CPU {t['cpu']:.1f} s", flush=True)
         for n, cpu, first in sorted(t["cells"], key=lambda c: -c[1])[:args.cells]:
             print(f"    cell {n - 1:3d}  {cpu:7.1f} s  {first[:60]}")

@@ -65,22 +65,28 @@ def exact_conditional_gradient(crbm, v, u):
     """The exact gradient of the mean of log p(v | u) over the rows (the ascent direction that
     CD-k estimates); a dict keyed like crbm.params.
 
-    The model term is taken BLOCK_ROWS history rows at a time, so that its (rows, S, H)
-    temporaries stay near 1 MB: a whole minibatch at once (100 x 256 x 32 doubles, 6.5 MB per
-    temporary, allocated afresh on every call) spends as long in page faults as in arithmetic."""
+    The model term depends on the history alone, so it is computed once per distinct history
+    row and counted as often as that row occurs (the cart's histories repeat: a minibatch of 100
+    holds about 30 distinct ones). It is taken BLOCK_ROWS histories at a time, so that its
+    (rows, S, H) temporaries stay near 1 MB: a whole minibatch at once (100 x 256 x 32 doubles,
+    6.5 MB per temporary, allocated afresh on every call) spends as long in page faults as in
+    arithmetic."""
     v, u = crbm._vu(v, u)
     configs = _configurations(crbm)
     positive = crbm_statistics(crbm, v, u, crbm.p_h(v, u))
+    u_distinct, row_of, counts = np.unique(u, axis=0, return_inverse=True, return_counts=True)
     Ev, Eh, vh, p_sum = [], [], 0.0, 0.0
-    for a in range(0, v.shape[0], BLOCK_ROWS):
-        neg_F, p_h = _negative_free_energies(crbm, u[a:a + BLOCK_ROWS], configs)
+    for a in range(0, len(u_distinct), BLOCK_ROWS):
+        n_a = counts[a:a + BLOCK_ROWS].astype(u.dtype)   # how often each history occurs
+        neg_F, p_h = _negative_free_energies(crbm, u_distinct[a:a + BLOCK_ROWS], configs)
         p = softmax(neg_F)                               # p(v' | u), (rows, S)
         p_h *= p[:, :, None]                             # p(v' | u) p(h = 1 | v', u)
-        Ev.append(p @ configs)                           # E[v' | u], per row
-        Eh.append(p_h.sum(axis=1))                       # E[h | u], per row
-        vh = vh + configs.T @ p_h.sum(axis=0)            # sum over rows of E[v' h^T | u]
-        p_sum = p_sum + p.sum(axis=0)
-    n, Ev, Eh = v.shape[0], np.concatenate(Ev), np.concatenate(Eh)
+        Ev.append(p @ configs)                           # E[v' | u], per history
+        Eh.append(p_h.sum(axis=1))                       # E[h | u], per history
+        vh = vh + configs.T @ np.tensordot(n_a, p_h, axes=1)   # sum over rows of E[v' h^T | u]
+        p_sum = p_sum + n_a @ p
+    n = v.shape[0]
+    Ev, Eh = np.concatenate(Ev)[row_of.ravel()], np.concatenate(Eh)[row_of.ravel()]
     negative = {"W": vh / n * crbm.w_mask, "A": u.T @ Ev / n,
                 "B": u.T @ Eh / n, "a": Ev.mean(axis=0), "b": Eh.mean(axis=0)}
     if crbm.hidden_side:

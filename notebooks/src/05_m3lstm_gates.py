@@ -72,7 +72,10 @@ FAST = bool(os.environ.get("HRL_FAST"))
 
 # %%
 model = M3LSTM(4, (5, 5), np.random.default_rng(0), gating="discrete")
-print(model)
+print(f"{len(model.params)} parameter arrays, {sum(p.size for p in model.params.values())} "
+      f"numbers in all:")
+for name, p in model.params.items():
+    print(f"  {name:6s} {' x '.join(map(str, p.shape))}")
 
 # %% [markdown]
 # ## The code: Eq. (7) as one product

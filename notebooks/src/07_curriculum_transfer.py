@@ -212,19 +212,29 @@ for name, run in (("length-6 parent", parent), ("after lengths 6-15", moved)):
 # the previous action and reward as inputs. Both are trained with the same recipe on the demo's
 # curriculum (16,000 episodes on length 6, then lengths 6-15 to 72,000). The flat network has
 # no indicator. Its closest number is the best single hidden unit on the same pickup-alignment
-# measure (`best_unit_alignment`). Fast mode loads the demo's agent (`taxi_agent`) and the
-# shipped flat network (`taxi_flat_lstm`), both made by exactly this training.
+# measure (`best_unit_alignment`). Both networks are shipped, made by exactly this training:
+# the M3LSTM is the demo's agent `taxi_agent` (notebook 06 trains it), the flat network is
+# `taxi_flat_lstm`. Both modes load them rather than spend nearly three more minutes training
+# them; a full run trains a network here only if the shipped one was made with another recipe
+# than today's default. `hrl-from-scratch train --arch lstm --hidden 15 --schedule 6:16000,6-15
+# --episodes 72000 --seed 0` trains the flat network yourself.
 
 # %%
 flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
-if FAST:
-    m3, flat = load("taxi_agent").model, load("taxi_flat_lstm").model
-    assert flat.config == flat_config and flat.episodes == FULL["total"]
-    print("loaded the shipped `taxi_agent` and `taxi_flat_lstm`, made by:",
-          load("taxi_flat_lstm").info["training_command"])
-else:
-    m3 = Trainer(config, schedule, seed=0).train(FULL["total"], progress=False)
-    flat = Trainer(flat_config, schedule, seed=0).train(FULL["total"], progress=False)
+runs, WHO = {}, {}
+for name, shipped_name, cfg in (("M3LSTM 2 x 8", "taxi_agent", config),
+                                ("flat LSTM 15", "taxi_flat_lstm", flat_config)):
+    shipped_run = load(shipped_name)
+    if FAST or shipped_run.model.config == cfg:
+        runs[name], WHO[name] = shipped_run.model, f"the shipped `{shipped_name}`"
+        print(f"{name}: loaded `{shipped_name}`, made by "
+              f"`{shipped_run.info['training_command']}`")
+    else:   # the shipped model predates today's recipe: train it as it was trained
+        runs[name] = Trainer(cfg, schedule, seed=0).train(FULL["total"], progress=False)
+        WHO[name] = "trained by this run"
+        print(f"{name}: trained here, {FULL['total']:,} episodes")
+    assert runs[name].episodes == FULL["total"]
+m3, flat = runs["M3LSTM 2 x 8"], runs["flat LSTM 15"]
 baseline = {}
 for name, run in (("M3LSTM 2 x 8", m3), ("flat LSTM 15", flat)):
     rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
@@ -244,7 +254,9 @@ for name, run in (("M3LSTM 2 x 8", m3), ("flat LSTM 15", flat)):
 # %%
 found = Findings("Measured by this run, on the shipped runs `taxi_agent_length6`, "
                  "`taxi_transfer`, `taxi_scratch`, `taxi_agent` and `taxi_flat_lstm` (seed 0)"
-                 if FAST else "Measured by this run (training seed 0)")
+                 if FAST else "Measured by this run (training seed 0); beside the transfer runs "
+                 f"it trains, the M3LSTM and the flat baseline are {WHO['M3LSTM 2 x 8']} and "
+                 f"{WHO['flat LSTM 15']}")
 faster = (fresh if fresh is not None else np.inf) / transferred if transferred else 0.0
 found.claim(
     f"The curriculum transfers. The length-6 phase takes {count(first)} episodes; after it the "

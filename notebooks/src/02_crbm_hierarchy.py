@@ -109,15 +109,16 @@ assert all(r.passed for r in rows)
 
 # %% [markdown]
 # ### The domain and an expert trace
-# A cart on a track sees three bits, [at left edge, packet here, at right edge]; the expert
-# alternates deliveries to the two edges.
+# A cart on a track sees three bits, [at left edge, packet here, at right edge] (the `obs`
+# column: 100 is the left edge without a packet); the expert alternates deliveries to the two
+# edges.
 
 # %%
 trace = expert_traces([4], 1, np.random.default_rng(3))[0]
-print("obs     ", trace.obs.astype(int).T.tolist())
-print("actions ", [ACTIONS[a] for a in trace.action])
-print("level 1 ", [LEVEL1[k] for k in trace.label1])
-print("level 2 ", [LEVEL2[k] for k in trace.label2])
+print("step  obs  action  level 1   level 2")
+for t, (o, a, k1, k2) in enumerate(zip(trace.obs.astype(int), trace.action, trace.label1,
+                                       trace.label2)):
+    print(f"{t:4d}  {''.join(map(str, o))}  {ACTIONS[a]:7s} {LEVEL1[k1]:9s} {LEVEL2[k2]}")
 
 # %% [markdown]
 # ### Training the three-level stack (greedy, level by level)

@@ -83,7 +83,7 @@ schedule = Schedule.curriculum(FULL["first"], 6, 15)
 rng = np.random.default_rng(0)
 assert set(schedule.lengths(0, 100, rng)) == {6}
 assert set(schedule.lengths(FULL["first"], 1000, rng)) == set(range(6, 16))
-print(f"schedule {schedule}; lengths of a first batch: "
+print(f"schedule {schedule.to_text()}; lengths of a first batch: "
       f"{' '.join(map(str, schedule.lengths(0, 8, rng)))}; after 16,000 episodes: "
       f"{' '.join(map(str, schedule.lengths(20_000, 8, rng)))}")
 

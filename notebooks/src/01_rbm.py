@@ -1,12 +1,13 @@
 # %% [markdown]
 # # 01 Restricted Boltzmann machines
 #
-# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
-# other jobs: full mode (without `HRL_FAST`) 7 s with one thread (`OMP_NUM_THREADS=1`), 8 s with
-# the default threading; fast mode (`HRL_FAST=1`) 6 s with one thread, 9 s with the default
-# threading. On an idle machine a one-thread run takes about its CPU time in wall-clock time;
-# the default threading spreads its CPU time over both cores. `HRL_FAST=1` changes nothing in
-# this lesson. Every number below is printed by the run in front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
+# (`python tools/time_lessons.py 01`): full mode (without `HRL_FAST`) about 6 s with the default
+# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 7 s and about
+# 8 s respectively. The library runs its training on one BLAS thread whatever the threading
+# (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU time.
+# `HRL_FAST=1` changes nothing in this lesson. Every number below is printed by the run in front of
+# you.
 #
 # **Background.** An RBM (Sec. 3.1.1.1) is a product of experts: each binary hidden unit is one
 # expert, and the bipartite graph makes the hidden units independent given the visibles, and the

@@ -1,14 +1,14 @@
 # %% [markdown]
 # # 02 A CRBM hierarchy for the cart-delivery domain (Sec. 3.2)
 #
-# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
-# other jobs: full mode (without `HRL_FAST`) 156 s (about 3 min) with one thread
-# (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 16 s with one thread, 17 s with the default
-# threading. Full mode with the default threading was not measured. On an idle machine a
-# one-thread run takes about its CPU time in wall-clock time; the default threading spreads its
-# CPU time over both cores. Fast mode loads the stack from the shipped checkpoint `crbm_stack`
-# (made by the same training, `python tools/export_pretrained.py crbm_stack`) instead of
-# training it. Every number below is printed by the run in front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
+# (`python tools/time_lessons.py 02`): full mode (without `HRL_FAST`) about 55 s with the default
+# threading and about 60 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 20
+# s both ways. The library runs its training on one BLAS thread whatever the threading
+# (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU time.
+# Fast mode loads the stack from the shipped checkpoint `crbm_stack` (made by the same training,
+# `python tools/export_pretrained.py crbm_stack`) instead of training it. Every number below is
+# printed by the run in front of you.
 
 # %% [markdown]
 # **Background.** A conditional RBM (Taylor, Hinton & Roweis 2006; Sec. 3.1.1.2) is an RBM whose

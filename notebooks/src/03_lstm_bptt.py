@@ -126,13 +126,20 @@ show_source(SequenceLayer.backward)
 rng = np.random.default_rng(0)
 B, D, H = 3, 4, 5
 cell = LSTMCell(D, H, rng, peepholes=True)
-print("parameters:", ", ".join(f"{k} {v.shape}" for k, v in cell.params.items()))
-print("forget-gate bias:", cell.params["b"][gate_slice("f", H)])
+
+
+def shape(a):
+    return " x ".join(map(str, a.shape))
+
+
+print("parameters:", ", ".join(f"{k} {shape(v)}" for k, v in cell.params.items()))
+print("forget-gate bias:", " ".join(f"{b:g}" for b in cell.params["b"][gate_slice("f", H)]))
 x = rng.normal(size=(B, D))
 state0 = LSTMState(rng.normal(size=(B, H)), rng.normal(size=(B, H)))
 state1, cache = cell.step_forward(x, state0)
 dx, dstate0, grads = cell.step_backward(LSTMState(np.ones((B, H)), np.zeros((B, H))), cache)
-print("h1", state1.h.shape, "dx", dx.shape, "dm0", dstate0.m.shape, sorted(grads))
+print(f"h1 {shape(state1.h)}, dx {shape(dx)}, dm0 {shape(dstate0.m)}; gradients of "
+      f"{', '.join(sorted(grads))}")
 assert dx.shape == (B, D) and dstate0.m.shape == (B, H) and set(grads) == set(cell.params)
 
 # %% [markdown]

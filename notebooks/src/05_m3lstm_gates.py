@@ -239,7 +239,7 @@ else:
     slope, lone_slope, soft_slope = hist["slope"], lone_hist["slope"], soft_hist["slope"]
 p, r, f1, loss = boundary_toy.evaluate(toy_model, head, slope)
 lone_loss = boundary_toy.evaluate(lone, lone_head, lone_slope)[3]
-print(f"M3LSTM (3, 16): z^1 against the word ends: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}"
+print(f"M3LSTM, layers of 3 and 16 units: z^1 against the word ends: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}"
       f"; next-symbol loss {loss:.3f} nats per symbol")
 soft_loss = boundary_toy.evaluate(soft, soft_head, soft_slope)[3]
 print(f"lone 3-unit LSTM: next-symbol loss {lone_loss:.3f}")

@@ -211,7 +211,7 @@ show_source(segment_value_grads)
 # %%
 for name in ("dissertation", "default"):
     c = Config.preset(name)
-    print(f"{name:12s} hidden {c.hidden_sizes} inputs {c.input_size} critic {c.critic} target "
+    print(f"{name:12s} layers {', '.join(map(str, c.hidden_sizes))} inputs {c.input_size} critic {c.critic} target "
           f"{c.critic_target} actor {c.actor_loss} agents {c.num_agents} lr {c.lr} -> {c.lr_end}")
 
 # %% [markdown]

@@ -8,6 +8,8 @@ import math
 import pytest
 
 from hrl_from_scratch.agents.config import (
+    ADDED,
+    CHOICES,
     FLOAT_RANGES,
     INT_RANGES,
     PRESETS,
@@ -19,7 +21,7 @@ from hrl_from_scratch.agents.config import (
 
 def test_bare_config_is_the_default_preset_and_only_two_presets_remain():
     assert Config() == Config.preset("default")
-    assert set(PRESETS) == {"default", "dissertation"}
+    assert set(PRESETS) == {"default", "dissertation", "dissertation_learns"}
 
 
 def test_dissertation_preset_holds_the_texts_values():
@@ -31,14 +33,22 @@ def test_dissertation_preset_holds_the_texts_values():
         ("noisy_argmax_q", "max_q", "argmax_advantage", "dueling")
     assert c.target_every > 1 and c.replay_max_size > 0 and c.intrinsic_c > 0
     assert c.lr_end == 0.0 and c.slope_end <= c.slope and c.z_penalty == 0.0
+    assert c.start == "random" and c.noop_penalty == 0.0
+
+
+def test_dissertation_learns_is_the_default_at_the_texts_size_with_two_literal_readings():
+    c = Config.preset("dissertation_learns")
+    literal = Config.preset("dissertation")
+    assert c.hidden_sizes == literal.hidden_sizes == (5, 5)
+    assert (c.critic, c.p_no_packet, c.start) == (literal.critic, literal.p_no_packet, "random")
+    assert c.replace(hidden_sizes=(8, 8), critic="compositional", p_no_packet=0.1) == Config()
 
 
 def test_every_field_is_set_by_a_preset_or_used_by_the_training():
     names = {f.name for f in dataclasses.fields(Config)}
     assert not names & set(REMOVED)
-    checked = set(INT_RANGES) | set(FLOAT_RANGES) | {
-        "arch", "hidden_sizes", "gating", "critic", "critic_target", "actor_loss",
-        "action_choice", "peepholes", "prev_action_input", "prev_reward_input"}
+    checked = set(INT_RANGES) | set(FLOAT_RANGES) | set(CHOICES) | {
+        "hidden_sizes", "peepholes", "prev_action_input", "prev_reward_input"}
     assert names == checked      # every field has its check
 
 
@@ -87,3 +97,13 @@ def test_removed_fields_load_only_with_the_value_the_code_uses():
             Config.from_dict({**stored, name: other})
     with pytest.raises(ConfigError, match="unknown keys"):
         Config.from_dict({"gama": 0.9})
+
+
+def test_a_stored_config_from_before_a_field_existed_loads_as_it_was_trained():
+    old = Config().to_dict()
+    for name in ADDED:
+        del old[name]
+    c = Config.from_stored(old)
+    assert (c.start, c.noop_penalty) == ("on_base", 0.0)
+    assert Config.from_stored({**Config().to_dict(), "start": "default"}).start == "on_base"
+    assert Config.from_stored(Config().to_dict()) == Config()

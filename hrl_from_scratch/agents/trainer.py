@@ -34,12 +34,20 @@ from hrl_from_scratch.core.io import (
 from hrl_from_scratch.core.optim import Adam, clip_by_global_norm
 from hrl_from_scratch.core.threads import limit_threads
 from hrl_from_scratch.core.validate import check_int
-from hrl_from_scratch.envs.taxi_rules import sample_layout
+from hrl_from_scratch.envs.taxi_rules import no_effect, sample_layout
 from hrl_from_scratch.rnn.slope import SlopeSchedule
 
 EPISODE_KEYS = ("episodes", "steps", "oracle_steps", "success", "length")
 UPDATE_KEYS = ("update_episodes", "q_error_targets", "q_error_qstar", "eps", "loss_critic",
                "loss_actor", "loss_predictor", "entropy", "grad_norm")
+
+
+def wasted(oracle, actions, mask, layouts):
+    """(T, B) 1 where a running track's action changed nothing (taxi_rules.no_effect); oracle
+    holds the (T, B) pos, carrying and packet when each action was chosen."""
+    lengths = np.array([lay.length for lay in layouts])
+    idle = no_effect(oracle["pos"], oracle["carrying"], oracle["packet"], lengths, actions)
+    return (idle & mask).astype(float)
 
 
 def build_networks(config, seed, reference=False):
@@ -117,13 +125,14 @@ class Trainer:
         c, rng, k = self.config, self.rng, self.updates
         B = c.num_agents
         lengths = self.schedule.lengths(self.episodes, B, rng)
-        layouts = [sample_layout(rng, int(L), p_no_packet=c.p_no_packet) for L in lengths]  # line 4
+        layouts = [sample_layout(rng, int(L), c.start, c.p_no_packet) for L in lengths]  # line 4
         eps = self.exploration()
         ratio = decayed(c.replay_start, self.episodes, c.replay_decay_episodes)
         follow = self.store.choose(layouts, ratio, rng)                                 # line 8
         ro = collect(self.agent, c, layouts, rng, eps=eps, follow=follow)             # 5-12
         l_p, g_p, err = predictor_step(self.predictor, ro)                            # 10, 17
-        r_prime = ro.rewards + c.intrinsic_c * err                                     # line 11
+        r_prime = ro.rewards + c.intrinsic_c * err - c.noop_penalty * wasted(
+            ro.oracle, ro.actions, ro.mask, ro.layouts)       # line 11
         target = None
         if self.target is not None:
             target = (self.target, self._features(self.target, ro.x))
@@ -286,7 +295,7 @@ class Trainer:
     @classmethod
     def _from_checkpoint(cls, ck, schedule, reference=False):
         sched = Schedule.parse(ck.config["schedule"]) if schedule is None else schedule
-        tr = cls(Config.from_dict(ck.config["agent_config"]), sched, ck.config["seed"], reference)
+        tr = cls(Config.from_stored(ck.config["agent_config"]), sched, ck.config["seed"], reference)
         section = lambda p: {k[len(p):]: v for k, v in ck.params.items() if k.startswith(p)}  # noqa: E731
         assign_params(tr.params, section("agent/"), "checkpoint")
         assign_params(tr.pred_params, section("predictor/"), "checkpoint")

@@ -1,14 +1,15 @@
 # %% [markdown]
 # # 05 The M3LSTM: boundary indicators that gate UPDATE, COPY and FLUSH
 #
-# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
-# other jobs: full mode (without `HRL_FAST`) 65 s with one thread (`OMP_NUM_THREADS=1`), 364 s
-# (about 6 min) with the default threading; fast mode (`HRL_FAST=1`) 5 s with one thread, 7 s
-# with the default threading. On an idle machine a one-thread run takes about its CPU time in
-# wall-clock time; the default threading spreads its CPU time over both cores. Full mode trains
-# the boundary-toy model (1,500 updates), its soft-gated twin and a lone-layer baseline, and
-# runs seven gradient checks of the cell; fast mode loads the shipped models of those same runs
-# and runs three of the checks. Every number below is printed by the run in front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
+# (`python tools/time_lessons.py 05`): full mode (without `HRL_FAST`) about 65 s with the default
+# threading and about 75 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 6
+# s and about 5 s respectively. The library runs its training on one BLAS thread whatever the
+# threading (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the
+# CPU time. Full mode trains the boundary-toy model (1,500 updates), its soft-gated twin and a
+# lone-layer baseline, and runs seven gradient checks of the cell; fast mode loads the shipped
+# models of those same runs and runs three of the checks. Every number below is printed by the run
+# in front of you.
 #
 # **Background.** Sec. 3.4.1.1 of the dissertation stacks LSTM layers and gives each layer one
 # scalar *indicator* $z$ per step. The indicator of the layer below decides whether a layer hears
@@ -72,7 +73,10 @@ FAST = bool(os.environ.get("HRL_FAST"))
 
 # %%
 model = M3LSTM(4, (5, 5), np.random.default_rng(0), gating="discrete")
-print(model)
+print(f"{len(model.params)} parameter arrays, {sum(p.size for p in model.params.values())} "
+      f"numbers in all:")
+for name, p in model.params.items():
+    print(f"  {name:6s} {' x '.join(map(str, p.shape))}")
 
 # %% [markdown]
 # ## The code: Eq. (7) as one product
@@ -235,7 +239,7 @@ else:
     slope, lone_slope, soft_slope = hist["slope"], lone_hist["slope"], soft_hist["slope"]
 p, r, f1, loss = boundary_toy.evaluate(toy_model, head, slope)
 lone_loss = boundary_toy.evaluate(lone, lone_head, lone_slope)[3]
-print(f"M3LSTM (3, 16): z^1 against the word ends: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}"
+print(f"M3LSTM, layers of 3 and 16 units: z^1 against the word ends: precision {p:.3f} recall {r:.3f} F1 {f1:.3f}"
       f"; next-symbol loss {loss:.3f} nats per symbol")
 soft_loss = boundary_toy.evaluate(soft, soft_head, soft_slope)[3]
 print(f"lone 3-unit LSTM: next-symbol loss {lone_loss:.3f}")

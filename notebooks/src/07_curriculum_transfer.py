@@ -1,16 +1,16 @@
 # %% [markdown]
 # # 07 Curriculum and transfer: length 6 first, then lengths 6-15
 #
-# **Running time**, measured as the notebook kernel's CPU time on a 2-core machine shared with
-# other jobs: full mode (without `HRL_FAST`) 287 s (about 5 min) with one thread
-# (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) 7 s with one thread, 7 s with the default
-# threading. Full mode with the default threading was not measured. On an idle machine a
-# one-thread run takes about its CPU time in wall-clock time; the default threading spreads its
-# CPU time over both cores. Full mode runs the transfer experiment on seed 0 (a length-6 phase,
-# the move to lengths 6-15, and the same from scratch), then trains the demo's agent and a flat
-# LSTM baseline; fast mode loads the shipped checkpoints and training histories of the same runs
-# (seed 0, made on the machine that exported them). Every number below is printed by the run in
-# front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
+# (`python tools/time_lessons.py 07`): full mode (without `HRL_FAST`) about 2 min with the default
+# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 6 s both
+# ways. The library runs its training on one BLAS thread whatever the threading (`HRL_THREADS=N`
+# asks for more). On an idle machine the wall-clock time is about the CPU time. Full mode runs the
+# transfer experiment on seed 0 (a length-6 phase, the move to lengths 6-15, and the same from
+# scratch); fast mode loads the shipped checkpoints and training histories of the same runs (seed
+# 0, made on the machine that exported them). Both modes load the demo's agent and the flat LSTM
+# baseline, shipped and made by the training that the baseline's section names. Every number below
+# is printed by the run in front of you.
 
 # %%
 import copy
@@ -83,7 +83,7 @@ schedule = Schedule.curriculum(FULL["first"], 6, 15)
 rng = np.random.default_rng(0)
 assert set(schedule.lengths(0, 100, rng)) == {6}
 assert set(schedule.lengths(FULL["first"], 1000, rng)) == set(range(6, 16))
-print(f"schedule {schedule}; lengths of a first batch: "
+print(f"schedule {schedule.to_text()}; lengths of a first batch: "
       f"{' '.join(map(str, schedule.lengths(0, 8, rng)))}; after 16,000 episodes: "
       f"{' '.join(map(str, schedule.lengths(20_000, 8, rng)))}")
 
@@ -212,19 +212,29 @@ for name, run in (("length-6 parent", parent), ("after lengths 6-15", moved)):
 # the previous action and reward as inputs. Both are trained with the same recipe on the demo's
 # curriculum (16,000 episodes on length 6, then lengths 6-15 to 72,000). The flat network has
 # no indicator. Its closest number is the best single hidden unit on the same pickup-alignment
-# measure (`best_unit_alignment`). Fast mode loads the demo's agent (`taxi_agent`) and the
-# shipped flat network (`taxi_flat_lstm`), both made by exactly this training.
+# measure (`best_unit_alignment`). Both networks are shipped, made by exactly this training:
+# the M3LSTM is the demo's agent `taxi_agent` (notebook 06 trains it), the flat network is
+# `taxi_flat_lstm`. Both modes load them rather than spend nearly three more minutes training
+# them; a full run trains a network here only if the shipped one was made with another recipe
+# than today's default. `hrl-from-scratch train --arch lstm --hidden 15 --schedule 6:16000,6-15
+# --episodes 72000 --seed 0` trains the flat network yourself.
 
 # %%
 flat_config = config.replace(arch="lstm", hidden_sizes=(15,))
-if FAST:
-    m3, flat = load("taxi_agent").model, load("taxi_flat_lstm").model
-    assert flat.config == flat_config and flat.episodes == FULL["total"]
-    print("loaded the shipped `taxi_agent` and `taxi_flat_lstm`, made by:",
-          load("taxi_flat_lstm").info["training_command"])
-else:
-    m3 = Trainer(config, schedule, seed=0).train(FULL["total"], progress=False)
-    flat = Trainer(flat_config, schedule, seed=0).train(FULL["total"], progress=False)
+runs, WHO = {}, {}
+for name, shipped_name, cfg in (("M3LSTM 2 x 8", "taxi_agent", config),
+                                ("flat LSTM 15", "taxi_flat_lstm", flat_config)):
+    shipped_run = load(shipped_name)
+    if FAST or shipped_run.model.config == cfg:
+        runs[name], WHO[name] = shipped_run.model, f"the shipped `{shipped_name}`"
+        print(f"{name}: loaded `{shipped_name}`, made by "
+              f"`{shipped_run.info['training_command']}`")
+    else:   # the shipped model predates today's recipe: train it as it was trained
+        runs[name] = Trainer(cfg, schedule, seed=0).train(FULL["total"], progress=False)
+        WHO[name] = "trained by this run"
+        print(f"{name}: trained here, {FULL['total']:,} episodes")
+    assert runs[name].episodes == FULL["total"]
+m3, flat = runs["M3LSTM 2 x 8"], runs["flat LSTM 15"]
 baseline = {}
 for name, run in (("M3LSTM 2 x 8", m3), ("flat LSTM 15", flat)):
     rep = evaluate_agent(run.agent, run.predictor, run.config, 10, 1000, seed=12345)
@@ -244,7 +254,9 @@ for name, run in (("M3LSTM 2 x 8", m3), ("flat LSTM 15", flat)):
 # %%
 found = Findings("Measured by this run, on the shipped runs `taxi_agent_length6`, "
                  "`taxi_transfer`, `taxi_scratch`, `taxi_agent` and `taxi_flat_lstm` (seed 0)"
-                 if FAST else "Measured by this run (training seed 0)")
+                 if FAST else "Measured by this run (training seed 0); beside the transfer runs "
+                 f"it trains, the M3LSTM and the flat baseline are {WHO['M3LSTM 2 x 8']} and "
+                 f"{WHO['flat LSTM 15']}")
 faster = (fresh if fresh is not None else np.inf) / transferred if transferred else 0.0
 found.claim(
     f"The curriculum transfers. The length-6 phase takes {count(first)} episodes; after it the "

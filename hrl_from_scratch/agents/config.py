@@ -123,7 +123,7 @@ class Config:
     # packet lies, drop with nothing carried, a move into an edge); 0 turns it off. On an empty
     # track every action sequence earns the same return, so without it nothing prefers Table 5's
     # patrol; the Bayes-optimal policy never idles, so the optimum is unchanged. Measured over
-    # training seeds 0-3: the greedy agent patrols on all 112 packet-free start layouts on every
+    # training seeds 0-4: the greedy agent patrols on all 112 packet-free start layouts on every
     # seed (without it: none on seed 0), at 1.019-1.054 x the scripted policy's mean steps
     # (docs/experiments/idle_action_cost.md).
     noop_penalty: float = 0.05

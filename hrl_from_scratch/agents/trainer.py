@@ -131,8 +131,8 @@ class Trainer:
         follow = self.store.choose(layouts, ratio, rng)                                 # line 8
         ro = collect(self.agent, c, layouts, rng, eps=eps, follow=follow)             # 5-12
         l_p, g_p, err = predictor_step(self.predictor, ro)                            # 10, 17
-        r_prime = ro.rewards + c.intrinsic_c * err - c.noop_penalty * wasted(
-            ro.oracle, ro.actions, ro.mask, ro.layouts)       # line 11
+        idle = wasted(ro.oracle, ro.actions, ro.mask, ro.layouts)
+        r_prime = ro.rewards + c.intrinsic_c * err - c.noop_penalty * idle             # line 11
         target = None
         if self.target is not None:
             target = (self.target, self._features(self.target, ro.x))

@@ -293,7 +293,7 @@ def test_an_exception_inside_a_library_call_is_reported_at_the_students_line():
     assert report.status == "failed" and report.wrong == "the call", text
     assert f"line {line} of _calls_the_library_badly" in text, text
     assert "`out = cell.forward(x[None], dstate)" in text
-    assert "inside the call of hrl_from_scratch.rnn.lstm.forward (raised in " \
+    assert "inside the call of hrl_from_scratch.rnn.sequence.forward (raised in " \
            "hrl_from_scratch.core.validate.check_array)" in text, text
     assert "check_array" not in text.split("(line")[0]
 

@@ -18,9 +18,8 @@ import numpy as np
 
 from hrl_from_scratch.core import init
 from hrl_from_scratch.core.functional import sigmoid
-from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_input, check_int, check_rng
-from hrl_from_scratch.rnn.sequence import SequenceLayer, check_state, copy_state
+from hrl_from_scratch.core.validate import check_int, check_rng
+from hrl_from_scratch.rnn.sequence import SequenceLayer, StepCell
 
 GATES = ("f", "i", "o", "g")
 
@@ -59,8 +58,10 @@ def init_lstm_params(rng, D, H, peepholes, forget_bias=1.0):
     return params
 
 
-class LSTMCell(Module):
+class LSTMCell(StepCell):
     """One LSTM step. forward(x (B, D), state) -> (state_new, cache), state = LSTMState(h, m)."""
+
+    state_type = LSTMState
 
     def __init__(self, input_size, hidden_size, rng, peepholes=False, forget_bias=1.0,
                  dtype=np.float64):
@@ -125,24 +126,6 @@ class LSTMCell(Module):
             grads.update(p_f=(ds_f * m_prev).sum(axis=0), p_i=(ds_i * m_prev).sum(axis=0),
                          p_o=(ds_o * m).sum(axis=0))
         return ds @ p["W"].T, LSTMState(ds @ p["U"].T, dm_prev), grads
-
-    def forward(self, x, state):
-        """Module form of one step: (x (B, D), state) -> (state_new, cache). x and state are
-        copied in (and cast to the parameters' dtype), state_new is copied out, so that neither
-        the caller's arrays nor the returned ones are arrays of the cache."""
-        dt = self.params["W"].dtype
-        x = check_input("x", x, (None, self.input_size), dt)
-        state = check_state("state", state, LSTMState, (x.shape[0], self.hidden_size), dt)
-        new, cache = self.step_forward(x, state)
-        return copy_state(new), cache
-
-    def backward(self, dstate, cache):
-        """(dstate_new, cache) -> ((dx, dstate_prev), grads); dstate checked like any dout."""
-        dstate = check_state("dstate", dstate, LSTMState,
-                             cache[0].shape[:1] + (self.hidden_size,), self.params["W"].dtype,
-                             grad=True)
-        dx, dstate_prev, grads = self.step_backward(dstate, cache)
-        return (dx, dstate_prev), grads
 
 
 class LSTM(SequenceLayer):

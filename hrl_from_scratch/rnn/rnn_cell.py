@@ -11,17 +11,18 @@ from typing import NamedTuple
 import numpy as np
 
 from hrl_from_scratch.core import init
-from hrl_from_scratch.core.module import Module
-from hrl_from_scratch.core.validate import check_input, check_int, check_rng
-from hrl_from_scratch.rnn.sequence import SequenceLayer, check_state, copy_state
+from hrl_from_scratch.core.validate import check_int, check_rng
+from hrl_from_scratch.rnn.sequence import SequenceLayer, StepCell
 
 
 class RNNState(NamedTuple):
     h: np.ndarray  # (B, H)
 
 
-class RNNCell(Module):
+class RNNCell(StepCell):
     """One tanh RNN step; params W (D, H), U (H, H), b (H,)."""
+
+    state_type = RNNState
 
     def __init__(self, input_size, hidden_size, rng, dtype=np.float64):
         super().__init__()
@@ -50,23 +51,6 @@ class RNNCell(Module):
         ds = dstate.h * (1.0 - h * h)
         grads = {"W": x.T @ ds, "U": h_prev.T @ ds, "b": ds.sum(axis=0)}
         return ds @ p["W"].T, RNNState(ds @ p["U"].T), grads
-
-    def forward(self, x, state):
-        """Module form of one step: (x (B, D), state) -> (state_new, cache). x and state are
-        copied in (and cast to the parameters' dtype), state_new is copied out, so that neither
-        the caller's arrays nor the returned ones are arrays of the cache."""
-        dt = self.params["W"].dtype
-        x = check_input("x", x, (None, self.input_size), dt)
-        state = check_state("state", state, RNNState, (x.shape[0], self.hidden_size), dt)
-        new, cache = self.step_forward(x, state)
-        return copy_state(new), cache
-
-    def backward(self, dstate, cache):
-        """(dstate_new, cache) -> ((dx, dstate_prev), grads); dstate checked like any dout."""
-        dstate = check_state("dstate", dstate, RNNState, cache[0].shape[:1] + (self.hidden_size,),
-                             self.params["W"].dtype, grad=True)
-        dx, dstate_prev, grads = self.step_backward(dstate, cache)
-        return (dx, dstate_prev), grads
 
 
 class RNN(SequenceLayer):

@@ -36,6 +36,31 @@ def copy_state(state):
     return type(state)(*(a.copy() for a in state))
 
 
+class StepCell(Module):
+    """The public one-step form of a cell whose state is the NamedTuple `state_type`: forward
+    and backward check and copy at the boundary, then call step_forward / step_backward."""
+
+    state_type = None
+
+    def _state(self, name, state, B, grad=False):
+        return check_state(name, state, self.state_type, (B, self.hidden_size),
+                           self.params["W"].dtype, grad=grad)
+
+    def forward(self, x, state):
+        """(x (B, D), state) -> (state_new, cache). x and state are copied in (and cast to the
+        parameters' dtype), state_new is copied out, so that neither the caller's arrays nor
+        the returned ones are arrays of the cache."""
+        x = check_input("x", x, (None, self.input_size), self.params["W"].dtype)
+        new, cache = self.step_forward(x, self._state("state", state, x.shape[0]))
+        return copy_state(new), cache
+
+    def backward(self, dstate, cache):
+        """(dstate_new, cache) -> ((dx, dstate_prev), grads); dstate checked like any dout."""
+        dstate = self._state("dstate", dstate, cache[0].shape[0], grad=True)
+        dx, dstate_prev, grads = self.step_backward(dstate, cache)
+        return (dx, dstate_prev), grads
+
+
 class SequenceLayer(Module):
     """Runs `self.cell` over x of shape (T, B, D); shares the cell's params dict."""
 

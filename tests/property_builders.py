@@ -267,4 +267,5 @@ BUILDERS = {
     "hrl_from_scratch.agents.networks.Predictor": b_predictor,
 }
 # Abstract bases: their forward is the subclass's.
-ABSTRACT = {"hrl_from_scratch.core.module.Module", "hrl_from_scratch.rnn.composite.Composite"}
+ABSTRACT = {"hrl_from_scratch.core.module.Module", "hrl_from_scratch.rnn.composite.Composite",
+            "hrl_from_scratch.rnn.sequence.StepCell"}

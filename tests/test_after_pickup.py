@@ -1,0 +1,36 @@
+"""tools/after_pickup.py: the first move after the pick, per layout, and its linear read-out."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def _tool():
+    path = Path(__file__).resolve().parents[1] / "tools" / "after_pickup.py"
+    spec = importlib.util.spec_from_file_location("after_pickup", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_probe_scores_a_separable_read_out_one_and_noise_about_a_half():
+    probe = _tool().probe_accuracy
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(400, 5))
+    y = rng.random(400) < 0.2
+    X[:, 2] += np.where(y, 3.0, -3.0)       # one feature tells the class, with a margin
+    assert probe(X, y) == 1.0
+    assert abs(probe(X, rng.random(400) < 0.5) - 0.5) < 0.1
+
+
+def test_shipped_agent_report(tmp_path, capsys):
+    out = tmp_path / "after.json"
+    assert _tool().main(["pretrained:taxi_agent", "--episodes", "300", "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    rows = report["behind_base"]
+    assert rows and all(0.0 <= r["pi_right"] <= 1.0 and r["packet"] < r["base"] for r in rows)
+    assert sum(r["episodes"] for r in rows) <= 300
+    assert 0.0 <= report["probe_balanced_accuracy"] <= 1.0
+    assert "pi(right)" in capsys.readouterr().out

@@ -10,7 +10,9 @@ probability of moving right there, per base and packet cell; how well a linear r
 network's features at that step tells "the base lies right" (balanced accuracy of a least-squares
 classifier fitted on one half of the episodes and scored on the other, packets on the edge cell
 left out because the edge bit alone tells it); and, when the checkpoint holds a replay store, the
-shortest trajectory it recorded for each of those layouts. A few seconds on one core.
+shortest trajectory it recorded for each of those layouts. Last, the same episodes once more
+with one move forced: right at the step after the pick, the greedy actor acting before and after,
+to tell whether one exploratory move is enough to find the shorter way. A few seconds on one core.
 """
 
 import argparse
@@ -34,18 +36,36 @@ def load_trainer(spec):
     return Trainer.load(spec)
 
 
+def greedy_rollout(trainer, layouts, follow=None):
+    return collect(trainer.agent, trainer.config, layouts, np.random.default_rng(0),
+                   greedy=True, follow=follow, record_q=True)
+
+
 def after_pick_steps(trainer, layouts):
-    """Per delivered-or-not episode with a pick: (layout, index of the step after the pick,
-    pi at that step, features there). Greedy actions, as in the evaluation."""
-    ro, _, pi = collect(trainer.agent, trainer.config, layouts, np.random.default_rng(0),
-                        greedy=True, record_q=True)
+    """Per episode with a pick: (layout, index of the step after the pick, pi at that step,
+    features there, cart cell there, greedy actions up to it, steps). Greedy actions, as in the
+    evaluation."""
+    ro, _, pi = greedy_rollout(trainer, layouts)
     rows = []
     for b, lay in enumerate(layouts):
-        carrying = ro.oracle["carrying"][:int(ro.steps[b]), b]
+        T = int(ro.steps[b])
+        carrying = ro.oracle["carrying"][:T, b]
         if carrying.any():
             k = int(np.argmax(carrying))
-            rows.append((lay, k, pi[k, b], ro.feats[k, b], int(ro.oracle["pos"][k, b])))
+            rows.append((lay, k, pi[k, b], ro.feats[k, b], int(ro.oracle["pos"][k, b]),
+                         ro.actions[:k, b].astype(int), T))
     return rows
+
+
+def forced_right(trainer, rows):
+    """The greedy episodes again with the move after the pick forced to right: (mean steps
+    greedy, mean steps forced, share of the forced episodes that deliver)."""
+    if not rows:
+        return None
+    follow = [np.append(acts, RIGHT) for *_, acts, _ in rows]
+    ro, _, _ = greedy_rollout(trainer, [r[0] for r in rows], follow)
+    return (float(np.mean([r[-1] for r in rows])), float(np.mean(ro.steps)),
+            float(np.mean(ro.delivered)))
 
 
 def probe_accuracy(X, y):
@@ -62,10 +82,10 @@ def probe_accuracy(X, y):
 def report(trainer, length, episodes, seed):
     rows = after_pick_steps(trainer, evaluation_layouts(length, episodes, seed))
     behind = defaultdict(list)
-    for lay, _, pi, _, pos in rows:
+    for lay, _, pi, _, pos, _, _ in rows:
         if lay.base > pos:
             behind[(lay.base, lay.packet)].append(float(pi[RIGHT]))
-    inner = [(f, lay.base > pos) for lay, _, _, f, pos in rows if lay.packet != 0]
+    inner = [(f, lay.base > pos) for lay, _, _, f, pos, _, _ in rows if lay.packet != 0]
     y = np.array([b for _, b in inner])
     probe = (probe_accuracy(np.array([f for f, _ in inner]), y)
              if y.any() and not y.all() and len(y) >= 20 else None)
@@ -74,7 +94,12 @@ def report(trainer, length, episodes, seed):
         actions = trainer.store.get(Layout(length, base, base, packet))
         if actions is not None:
             store[f"{base},{packet}"] = "".join(ACTION_NAMES[a][0].upper() for a in actions)
+    wrong = [r for r in rows if r[0].base > r[4] and r[2][RIGHT] < 0.5]
+    forced = forced_right(trainer, wrong)
     return {
+        "forced_right": None if forced is None else {
+            "episodes": len(wrong), "greedy_steps": forced[0], "forced_steps": forced[1],
+            "forced_delivered": forced[2]},
         "behind_base": [{"base": b, "packet": p, "episodes": len(v),
                          "pi_right": round(float(np.mean(v)), 4)}
                         for (b, p), v in sorted(behind.items())],
@@ -104,6 +129,12 @@ def main(argv=None):
         print("\nthe replay store's shortest trajectory for those layouts (cart on the base):")
         for k, v in out["store"].items():
             print(f"  base,packet {k}: {v} ({len(v)} actions)")
+    fr = out["forced_right"]
+    if fr:
+        print(f"\nthe {fr['episodes']} of them where the actor moves left: "
+              f"{fr['greedy_steps']:.2f} steps greedy, {fr['forced_steps']:.2f} with one forced "
+              f"move right after the pick "
+              f"(delivered: {fr['forced_delivered']:.3f})")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(out, f, indent=1)

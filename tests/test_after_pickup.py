@@ -1,18 +1,13 @@
 """tools/after_pickup.py: the first move after the pick, per layout, and its linear read-out."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
+from tool_module import load_tool
 
 
 def _tool():
-    path = Path(__file__).resolve().parents[1] / "tools" / "after_pickup.py"
-    spec = importlib.util.spec_from_file_location("after_pickup", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("after_pickup")
 
 
 def test_probe_scores_a_separable_read_out_one_and_noise_about_a_half():

@@ -187,14 +187,9 @@ def test_top_down_off_holds_U_td_at_zero():
 
 
 def _oracle():
-    import importlib.util
-    from pathlib import Path
+    from tool_module import load_tool
 
-    path = Path(__file__).resolve().parents[1] / "tools" / "boundary_oracle.py"
-    spec = importlib.util.spec_from_file_location("boundary_oracle", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("boundary_oracle")
 
 
 def test_oracle_patterns_move_the_ends():

@@ -1,19 +1,13 @@
 """tools/boundary_toy_search.py: the boundary toy's seeds and options from the shell."""
 
-import importlib.util
-from pathlib import Path
-
 import pytest
+from tool_module import load_tool
 
 from hrl_from_scratch.tasks import boundary_toy
 
 
 def _search():
-    path = Path(__file__).resolve().parents[1] / "tools" / "boundary_toy_search.py"
-    spec = importlib.util.spec_from_file_location("boundary_toy_search", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("boundary_toy_search")
 
 
 def test_cli_runs_the_named_seeds_with_the_given_recipe(capsys):

@@ -1,21 +1,10 @@
 """Seed sweeps in separate processes (hrl_from_scratch.sweep) give the sequential run's results,
 seed by seed and in seed order: the per-seed table and the RBM target tool at --jobs 2."""
 
-import importlib.util
-from pathlib import Path
-
 import pytest
+from tool_module import load_tool
 
 from hrl_from_scratch.sweep import run_seeds
-
-TOOLS = Path(__file__).resolve().parents[1] / "tools"
-
-
-def load_tool(name):
-    spec = importlib.util.spec_from_file_location(name, TOOLS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def without_time(rows):

@@ -36,7 +36,9 @@ def sigmoid_into(x, out):
     np.negative(x, out=out)
     np.exp(out, out=out)
     np.add(out, _one(out.dtype), out=out)
-    return np.reciprocal(out, out=out)
+    # divide rather than reciprocal: the same correctly rounded 1 / x, but NumPy's float divide
+    # loop is vectorised and its reciprocal is not (about 2x on 10^4 entries)
+    return np.divide(_one(out.dtype), out, out=out)
 
 
 def tanh_into(x, out):

@@ -241,18 +241,23 @@ class MDLSTMSequence(Module):
         (dx, dstate), grads = self.layer.backward(dout, cache)
         return (dx.sum(axis=(1, 2)) if shared else dx, dstate), grads
 
-    def forward(self, x, state0=None, return_states=False):
-        """return_states=True also returns the per-step grid states (for Fig. 14) in the cache."""
+    def _start(self, x, state0):
+        """The checked inputs of forward: (xs copied in, in the parameters' dtype, shared)."""
         xs, shared = self._grid_input(x)
         xs = np.array(xs, self.params["W"].dtype)  # copied in: the cache holds the layer's own
-        T, B = xs.shape[:2]
         if state0 is not None:
-            want = (len(self.layer.directions), B) + self.grid + (self.hidden_size,)
+            want = (len(self.layer.directions), xs.shape[1]) + self.grid + (self.hidden_size,)
             if not isinstance(state0, LSTMState):
                 raise ValueError(f"state0: expected an LSTMState of two {want} arrays, "
                                  f"got {type(state0).__name__}")
             check_array("state0.h", state0.h, shape=want)
             check_array("state0.m", state0.m, shape=want)
+        return xs, shared
+
+    def forward(self, x, state0=None, return_states=False):
+        """return_states=True also returns the per-step grid states (for Fig. 14) in the cache."""
+        xs, shared = self._start(x, state0)
+        T, B = xs.shape[:2]
         ys = np.empty((T, B, self.output_size), np.result_type(xs, self.params["W"]))
         state, caches, states = state0, [], []
         for t in range(T):

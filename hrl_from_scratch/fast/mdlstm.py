@@ -17,8 +17,8 @@ short strided runs, such as the H = 4 columns of one gate in a row-major (n B, G
 the products transposed: U^T h computes the rows of h U, one column per cell and batch entry.
 
 The step itself (the cell's equations, MDLSTMCell.recurrent_step_forward / _backward) is written
-out for these blocks: the gates are computed in place in the pre-activation (one sigmoid pass
-over all the sigmoid gates, one tanh over g), the backward forms sigm' = sigm (1 - sigm) for
+out for these blocks: one sigmoid pass over all the sigmoid gates and one tanh over g, each
+into a contiguous array of its own, the backward forms sigm' = sigm (1 - sigm) for
 all the sigmoid gates at once, d h_up, d h_left (and d h_time) come from one product with
 [U_up; U_left; U_time], and the gradients of the U_k from one product of the stacked
 [h_up; h_left; h_time] with ds. A missing previous state (the first step of a sequence without
@@ -125,9 +125,11 @@ class FastMDLSTM2D(MDLSTM2D):
         """The diagonals of one sweep, written into the padded skewed grids Hs, Ms (n_dir, H,
         K + 1, R + 1, B) in place. s_in: x W + b, skewed (n_dir, G, K, R, B), or (n_dir, G, n_max,
         B) the same at every cell; P: the previous step's state, skewed (n_dir, H, K, R, B), or
-        None. Returns the per-diagonal cache [(sigmoid gates (n_dir, G, n B), g, tanh(m))]."""
+        None. Returns the per-diagonal cache [(sigm of the gates f_k | i | o, g, tanh(m))], each
+        (n_dir, rows, n B). Every array computed in place here is a contiguous one of its own:
+        NumPy's in-place passes over strided views cost 2-3 times as much, exp about 3 times."""
         p, gate, shared = self.params, self._gate, s_in.ndim == 4
-        n_sig, B = gate["g"].start, Hs.shape[-1]
+        n_sig, H, B = gate["g"].start, self.hidden_size, Hs.shape[-1]
         U_up, U_left = _T(p["U_up"]), _T(p["U_left"])              # (n_dir, G, H)
         U_time = None if P is None else _T(p["U_time"])
         steps = []
@@ -136,25 +138,25 @@ class FastMDLSTM2D(MDLSTM2D):
                 n = r1 - r0
                 # rows r0 - 1 .. r1 - 1 of diagonal k - 1: [:n] the up-, [1:] the left-neighbours
                 h_prev = _cols(Hs[:, :, k, r0:r1 + 1])
-                a = U_up @ h_prev[:, :, :n * B]     # s, then in place the gates f_k | i | o | g
-                a.reshape(a.shape[:2] + (n, B))[...] += s_in[:, :, :n] if shared else \
+                s = U_up @ h_prev[:, :, :n * B]     # s = x W + b + sum_k h_k U_k, transposed
+                s.reshape(s.shape[:2] + (n, B))[...] += s_in[:, :, :n] if shared else \
                     s_in[:, :, k, r0:r1]
-                a += U_left @ h_prev[:, :, B:]
+                s += U_left @ h_prev[:, :, B:]
                 if P is not None:
-                    a += U_time @ _cols(P.h[:, :, k, r0:r1])
-                g = a[:, n_sig:].copy()     # s_g; the sigmoid runs over all of a, contiguous
-                sigmoid_into(a, a)          # (its g rows are not used: g is kept apart)
-                tanh_into(g, g)
-                m = _cols(Ms[:, :, k + 1, r0 + 1:r1 + 1])   # m = i g + inv_n sum_k f_k m_k
-                np.multiply(a[:, gate["f_up"]], _cols(Ms[:, :, k, r0:r1]), out=m)
-                m += a[:, gate["f_left"]] * _cols(Ms[:, :, k, r0 + 1:r1 + 1])
+                    s += U_time @ _cols(P.h[:, :, k, r0:r1])
+                sig = sigmoid_into(s[:, :n_sig], np.empty(s.shape[:1] + (n_sig,) + s.shape[2:],
+                                                          s.dtype))
+                g = tanh_into(s[:, n_sig:], np.empty_like(sig[:, :H]))
+                m = sig[:, gate["f_up"]] * _cols(Ms[:, :, k, r0:r1])  # m = i g + inv_n sum f_k m_k
+                m += sig[:, gate["f_left"]] * _cols(Ms[:, :, k, r0 + 1:r1 + 1])
                 if P is not None:
-                    m += a[:, gate["f_time"]] * _cols(P.m[:, :, k, r0:r1])
+                    m += sig[:, gate["f_time"]] * _cols(P.m[:, :, k, r0:r1])
                 m *= inv_n[k]
-                m += a[:, gate["i"]] * g
-                tanh_m = tanh_into(m, np.empty_like(m))
-                np.multiply(a[:, gate["o"]], tanh_m, out=_cols(Hs[:, :, k + 1, r0 + 1:r1 + 1]))
-                steps.append((a, g, tanh_m))
+                m += sig[:, gate["i"]] * g
+                _cols(Ms[:, :, k + 1, r0 + 1:r1 + 1])[...] = m
+                tanh_m = tanh_into(m, m)
+                np.multiply(sig[:, gate["o"]], tanh_m, out=_cols(Hs[:, :, k + 1, r0 + 1:r1 + 1]))
+                steps.append((sig, g, tanh_m))
         return steps
 
     def _sweep_backward(self, steps, Hs, Ms, P, dHs, dMs, dP, inv_n, acc, X=None, dX=None):
@@ -169,15 +171,15 @@ class FastMDLSTM2D(MDLSTM2D):
         skewed input X given, acc["W"] += X ds and acc["b"] += sum ds, dX = W ds; without X,
         acc["ds"] (n_dir, G, n_max, B) += ds, the n-th cell of each diagonal into row n."""
         p, gate, H = self.params, self._gate, self.hidden_size
-        B = Hs.shape[-1]
+        B, G = Hs.shape[-1], p["b"].shape[1]
         V = np.concatenate([p[f"U_{k}"] for k in self.cell.dims if k != "time" or P is not None],
                            axis=1)                                 # [U_up; U_left; U_time]
         nU = V.shape[1]
         for k in reversed(range(len(self._diagonals))):
             r0, r1, _ = self._diagonals[k]
             n = r1 - r0
-            a, g, tanh_m = steps[k]
-            dh, i, o = _cols(dHs[:, :, k + 1, r0 + 1:r1 + 1]), a[:, gate["i"]], a[:, gate["o"]]
+            sig, g, tanh_m = steps[k]
+            dh, i, o = _cols(dHs[:, :, k + 1, r0 + 1:r1 + 1]), sig[:, gate["i"]], sig[:, gate["o"]]
             dm = 1.0 - tanh_m * tanh_m
             dm *= dh
             dm *= o
@@ -189,27 +191,28 @@ class FastMDLSTM2D(MDLSTM2D):
             if P is not None:
                 h_k.append(_cols(P.h[:, :, k, r0:r1]))
                 m_k.append(_cols(P.m[:, :, k, r0:r1]))
-            ds = np.subtract(1.0, a)
-            ds *= a                     # sigm' of the sigmoid gates (the g rows are set below)
+            d_sig = 1.0 - sig
+            d_sig *= sig                                           # sigm' of every sigmoid gate
+            ds = np.empty(sig.shape[:1] + (G,) + sig.shape[2:], sig.dtype)
             for name, m_pred in zip(self.cell.dims, m_k):
-                ds[:, gate[f"f_{name}"]] *= dm_n * m_pred
+                f = gate[f"f_{name}"]
+                np.multiply(d_sig[:, f], dm_n * m_pred, out=ds[:, f])
             if P is None and self.temporal:         # a zero m_time passes no gradient to f_time
                 ds[:, gate["f_time"]] = 0.0
-            ds[:, gate["i"]] *= dm * g
-            ds[:, gate["o"]] *= dh * tanh_m
-            ds_g = ds[:, gate["g"]]
-            np.multiply(g, g, out=ds_g)
-            np.subtract(1.0, ds_g, out=ds_g)
-            ds_g *= dm * i
+            np.multiply(d_sig[:, gate["i"]], dm * g, out=ds[:, gate["i"]])
+            np.multiply(d_sig[:, gate["o"]], dh * tanh_m, out=ds[:, gate["o"]])
+            d_g = 1.0 - g * g
+            d_g *= i
+            np.multiply(d_g, dm, out=ds[:, gate["g"]])
             dh_k = V @ ds                                          # [dh_up; dh_left; dh_time]
             acc["U"][:, :nU] += np.concatenate(h_k, axis=1) @ _T(ds)
             _cols(dHs[:, :, k, r0:r1])[...] += dh_k[:, :H]
             _cols(dHs[:, :, k, r0 + 1:r1 + 1])[...] += dh_k[:, H:2 * H]
-            _cols(dMs[:, :, k, r0:r1])[...] += dm_n * a[:, gate["f_up"]]
-            _cols(dMs[:, :, k, r0 + 1:r1 + 1])[...] += dm_n * a[:, gate["f_left"]]
+            _cols(dMs[:, :, k, r0:r1])[...] += dm_n * sig[:, gate["f_up"]]
+            _cols(dMs[:, :, k, r0 + 1:r1 + 1])[...] += dm_n * sig[:, gate["f_left"]]
             if P is not None:
                 _cols(dP.h[:, :, k, r0:r1])[...] += dh_k[:, 2 * H:]
-                _cols(dP.m[:, :, k, r0:r1])[...] += dm_n * a[:, gate["f_time"]]
+                _cols(dP.m[:, :, k, r0:r1])[...] += dm_n * sig[:, gate["f_time"]]
             if X is None:       # summed over the cells by the caller: acc["ds"] (.., n_max, B)
                 acc["ds"][:, :, :n] += ds.reshape(ds.shape[:2] + (n, B))
             else:

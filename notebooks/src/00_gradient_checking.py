@@ -1,12 +1,12 @@
 # %% [markdown]
 # # 00 Gradient checking
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
 # (`python tools/time_lessons.py 00`): full mode (without `HRL_FAST`) about 2 s with the default
-# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 2 s both
-# ways. The library runs its training on one BLAS thread whatever the threading (`HRL_THREADS=N`
-# asks for more). On an idle machine the wall-clock time is about the CPU time. `HRL_FAST=1`
-# changes nothing in this lesson. Every number below is printed by the run in front of you.
+# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 2 s both ways.
+# The library runs its training on one BLAS thread whatever the threading (`HRL_THREADS=N` asks for
+# more). On an idle machine the wall-clock time is about the CPU time. `HRL_FAST=1` changes nothing
+# in this lesson. Every number below is printed by the run in front of you.
 #
 # **Background.** Every network in this project has a backward pass written by hand. A hand-written
 # backward pass is a derivation, and derivations have typos. The cheapest proof that a backward

@@ -1,10 +1,10 @@
 # %% [markdown]
 # # 01 Restricted Boltzmann machines
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
-# (`python tools/time_lessons.py 01`): full mode (without `HRL_FAST`) about 6 s with the default
-# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 7 s and about
-# 8 s respectively. The library runs its training on one BLAS thread whatever the threading
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
+# (`python tools/time_lessons.py 01`): full mode (without `HRL_FAST`) about 7 s with the default
+# threading and about 8 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 7 s
+# both ways. The library runs its training on one BLAS thread whatever the threading
 # (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU time.
 # `HRL_FAST=1` changes nothing in this lesson. Every number below is printed by the run in front of
 # you.

@@ -1,14 +1,14 @@
 # %% [markdown]
 # # 02 A CRBM hierarchy for the cart-delivery domain (Sec. 3.2)
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
-# (`python tools/time_lessons.py 02`): full mode (without `HRL_FAST`) about 55 s with the default
-# threading and about 60 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 20
-# s both ways. The library runs its training on one BLAS thread whatever the threading
-# (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU time.
-# Fast mode loads the stack from the shipped checkpoint `crbm_stack` (made by the same training,
-# `python tools/export_pretrained.py crbm_stack`) instead of training it. Every number below is
-# printed by the run in front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
+# (`python tools/time_lessons.py 02`): full mode (without `HRL_FAST`) about 50 s with the default
+# threading and about 45 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 10
+# s and about 16 s respectively. The library runs its training on one BLAS thread whatever the
+# threading (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU
+# time. Fast mode loads the stack from the shipped checkpoint `crbm_stack` (made by the same
+# training, `python tools/export_pretrained.py crbm_stack`) instead of training it. Every number
+# below is printed by the run in front of you.
 
 # %% [markdown]
 # **Background.** A conditional RBM (Taylor, Hinton & Roweis 2006; Sec. 3.1.1.2) is an RBM whose

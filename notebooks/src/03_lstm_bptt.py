@@ -1,13 +1,13 @@
 # %% [markdown]
 # # 03 LSTM and backpropagation through time
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
-# (`python tools/time_lessons.py 03`): full mode (without `HRL_FAST`) about 15 s with the default
-# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 10 s and
-# about 8 s respectively. The library runs its training on one BLAS thread whatever the threading
-# (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU time.
-# Fast mode gives the RNN 400 updates instead of 1,500, still more than twice what the LSTM needs.
-# Every number below is printed by the run in front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
+# (`python tools/time_lessons.py 03`): full mode (without `HRL_FAST`) about 12 s with the default
+# threading and about 10 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 8 s
+# and about 7 s respectively. The library runs its training on one BLAS thread whatever the
+# threading (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU
+# time. Fast mode gives the RNN 400 updates instead of 1,500, still more than twice what the LSTM
+# needs. Every number below is printed by the run in front of you.
 #
 # **Background.** A recurrent network reuses one set of weights at every step of a sequence.
 # Training it by gradient descent means backpropagating through the unrolled computation

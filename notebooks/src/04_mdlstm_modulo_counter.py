@@ -1,14 +1,14 @@
 # %% [markdown]
 # # 04 The multidimensional multidirectional LSTM and the modulo counter
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
-# (`python tools/time_lessons.py 04`): full mode (without `HRL_FAST`) about 3 min with the default
-# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 10 s both
-# ways. The library runs its training on one BLAS thread whatever the threading (`HRL_THREADS=N`
-# asks for more). On an idle machine the wall-clock time is about the CPU time. Fast mode loads the
-# two counters from the shipped checkpoints `modulo_counter` and `modulo_counter_memory` (made by
-# the same training) instead of training them. Every number below is printed by the run in front of
-# you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
+# (`python tools/time_lessons.py 04`): full mode (without `HRL_FAST`) about 85 s with the default
+# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 10 s and about
+# 7 s respectively. The library runs its training on one BLAS thread whatever the threading
+# (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU time.
+# Fast mode loads the two counters from the shipped checkpoints `modulo_counter` and
+# `modulo_counter_memory` (made by the same training) instead of training them. Every number below
+# is printed by the run in front of you.
 #
 # **Background.** A multidimensional LSTM (Graves, Fernandez & Schmidhuber 2007; Sec. 3.3.1,
 # Fig. 7) replaces the time axis by a grid: the cell at $(r, c)$ reads its input and the states

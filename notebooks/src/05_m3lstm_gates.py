@@ -1,12 +1,12 @@
 # %% [markdown]
 # # 05 The M3LSTM: boundary indicators that gate UPDATE, COPY and FLUSH
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
-# (`python tools/time_lessons.py 05`): full mode (without `HRL_FAST`) about 65 s with the default
-# threading and about 75 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 6
-# s and about 5 s respectively. The library runs its training on one BLAS thread whatever the
-# threading (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the
-# CPU time. Full mode trains the boundary-toy model (1,500 updates), its soft-gated twin and a
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
+# (`python tools/time_lessons.py 05`): full mode (without `HRL_FAST`) about 55 s with the default
+# threading and about 50 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 5 s
+# and about 6 s respectively. The library runs its training on one BLAS thread whatever the
+# threading (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU
+# time. Full mode trains the boundary-toy model (1,500 updates), its soft-gated twin and a
 # lone-layer baseline, and runs seven gradient checks of the cell; fast mode loads the shipped
 # models of those same runs and runs three of the checks. Every number below is printed by the run
 # in front of you.

@@ -1,15 +1,14 @@
 # %% [markdown]
 # # 06 The M3LSTM actor-critic on the sparse taxi (Algorithm 1)
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
-# (`python tools/time_lessons.py 06`): full mode (without `HRL_FAST`) about 2.5 min with the
-# default threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 9 s
-# and about 10 s respectively. The library runs its training on one BLAS thread whatever the
-# threading (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the
-# CPU time. Full mode trains the `default` agent exactly as `hrl-from-scratch demo` does (72,000
-# episodes); fast mode loads the shipped agent `taxi_agent`, that training run (seed 0) as made on
-# the machine that exported it, with its training history. Every number below is printed by the run
-# in front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
+# (`python tools/time_lessons.py 06`): full mode (without `HRL_FAST`) about 110 s with the default
+# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 10 s both
+# ways. The library runs its training on one BLAS thread whatever the threading (`HRL_THREADS=N`
+# asks for more). On an idle machine the wall-clock time is about the CPU time. Full mode trains the
+# `default` agent exactly as `hrl-from-scratch demo` does (72,000 episodes); fast mode loads the
+# shipped agent `taxi_agent`, that training run (seed 0) as made on the machine that exported it,
+# with its training history. Every number below is printed by the run in front of you.
 
 # %%
 import os

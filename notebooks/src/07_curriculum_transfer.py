@@ -1,16 +1,16 @@
 # %% [markdown]
 # # 07 Curriculum and transfer: length 6 first, then lengths 6-15
 #
-# **Running time**, the notebook kernel's CPU time on a 2-core machine shared with other jobs
-# (`python tools/time_lessons.py 07`): full mode (without `HRL_FAST`) about 2 min with the default
-# threading and with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 6 s both
-# ways. The library runs its training on one BLAS thread whatever the threading (`HRL_THREADS=N`
-# asks for more). On an idle machine the wall-clock time is about the CPU time. Full mode runs the
-# transfer experiment on seed 0 (a length-6 phase, the move to lengths 6-15, and the same from
-# scratch); fast mode loads the shipped checkpoints and training histories of the same runs (seed
-# 0, made on the machine that exported them). Both modes load the demo's agent and the flat LSTM
-# baseline, shipped and made by the training that the baseline's section names. Every number below
-# is printed by the run in front of you.
+# **Running time**, the notebook kernel's CPU time on a 2-core machine
+# (`python tools/time_lessons.py 07`): full mode (without `HRL_FAST`) about 100 s with the default
+# threading and about 95 s with one thread (`OMP_NUM_THREADS=1`); fast mode (`HRL_FAST=1`) about 7 s
+# and about 5 s respectively. The library runs its training on one BLAS thread whatever the
+# threading (`HRL_THREADS=N` asks for more). On an idle machine the wall-clock time is about the CPU
+# time. Full mode runs the transfer experiment on seed 0 (a length-6 phase, the move to lengths
+# 6-15, and the same from scratch); fast mode loads the shipped checkpoints and training histories
+# of the same runs (seed 0, made on the machine that exported them). Both modes load the demo's
+# agent and the flat LSTM baseline, shipped and made by the training that the baseline's section
+# names. Every number below is printed by the run in front of you.
 
 # %%
 import copy

@@ -6,12 +6,8 @@ import numpy as np
 from tool_module import load_tool
 
 
-def _tool():
-    return load_tool("after_pickup")
-
-
 def test_probe_scores_a_separable_read_out_one_and_noise_about_a_half():
-    probe = _tool().probe_accuracy
+    probe = load_tool("after_pickup").probe_accuracy
     rng = np.random.default_rng(0)
     X = rng.normal(size=(400, 5))
     y = rng.random(400) < 0.2
@@ -22,7 +18,8 @@ def test_probe_scores_a_separable_read_out_one_and_noise_about_a_half():
 
 def test_shipped_agent_report(tmp_path, capsys):
     out = tmp_path / "after.json"
-    assert _tool().main(["pretrained:taxi_agent", "--episodes", "300", "--json", str(out)]) == 0
+    main = load_tool("after_pickup").main
+    assert main(["pretrained:taxi_agent", "--episodes", "300", "--json", str(out)]) == 0
     report = json.loads(out.read_text())
     rows = report["behind_base"]
     assert rows and all(0.0 <= r["pi_right"] <= 1.0 and r["packet"] < r["base"] for r in rows)

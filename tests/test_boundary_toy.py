@@ -3,6 +3,7 @@ gradient, and that a short training lowers the next-symbol loss."""
 
 import numpy as np
 import pytest
+from tool_module import load_tool
 
 from hrl_from_scratch.core.gradcheck import TOL_STEP, check_function
 from hrl_from_scratch.tasks.boundary_toy import (
@@ -186,14 +187,8 @@ def test_top_down_off_holds_U_td_at_zero():
     assert not np.array_equal(off.params["W1"], on.params["W1"])
 
 
-def _oracle():
-    from tool_module import load_tool
-
-    return load_tool("boundary_oracle")
-
-
 def test_oracle_patterns_move_the_ends():
-    pattern = _oracle().pattern
+    pattern = load_tool("boundary_oracle").pattern
     ends = np.array([[0, 0], [1, 0], [0, 1], [0, 0], [1, 1]], dtype=bool)
     assert np.array_equal(pattern(ends, "0"), ends)
     assert np.array_equal(pattern(ends, "-1"), [[1, 0], [0, 1], [0, 0], [1, 1], [0, 0]])
@@ -204,7 +199,7 @@ def test_oracle_patterns_move_the_ends():
 def test_oracle_trains_with_the_given_indicator_and_reads_dL_dz():
     """train_given never uses the indicator's weights (z^1 is given), and the straight-through
     view has one mean per (first symbol, position) of the toy's words."""
-    oracle = _oracle()
+    oracle = load_tool("boundary_oracle")
     model, head = oracle.train_given(0, "0", top_down=False, readout_hidden=0, updates=2,
                                      batch=4, T=12)
     assert not np.any(model.params["U_td1"])

@@ -6,12 +6,8 @@ from tool_module import load_tool
 from hrl_from_scratch.tasks import boundary_toy
 
 
-def _search():
-    return load_tool("boundary_toy_search")
-
-
 def test_cli_runs_the_named_seeds_with_the_given_recipe(capsys):
-    main = _search().main
+    main = load_tool("boundary_toy_search").main
     f1s = main(["--seeds", "2", "--first-seed", "10", "--updates", "2",
                 "--z-penalty", "0", "--hidden", "2", "3"])
     printed = capsys.readouterr().out
@@ -36,7 +32,7 @@ def test_cli_recipe_ends_passes_the_recipe_and_a_given_flag_wins(monkeypatch):
     for argv in (["--recipe", "ends"], ["--recipe", "ends", "--updates", "7", "--lr", "0.5"],
                  []):
         with pytest.raises(KeyboardInterrupt):
-            _search().main(argv + ["--seeds", "1"])
+            load_tool("boundary_toy_search").main(argv + ["--seeds", "1"])
     recipe, overridden, default = calls
     assert {k: recipe[k] for k in boundary_toy.ENDS_RECIPE} == boundary_toy.ENDS_RECIPE
     assert overridden["updates"] == 7 and overridden["lr"] == 0.5

@@ -24,5 +24,9 @@ def test_shipped_agent_report(tmp_path, capsys):
     rows = report["behind_base"]
     assert rows and all(0.0 <= r["pi_right"] <= 1.0 and r["packet"] < r["base"] for r in rows)
     assert sum(r["episodes"] for r in rows) <= 300
-    assert 0.0 <= report["probe_balanced_accuracy"] <= 1.0
+    # what docs/experiments/after_pickup_and_patrol.md states: the features tell where the base
+    # lies, the actor does not act on it, and one forced move right shortens those episodes
+    assert report["probe_balanced_accuracy"] >= 0.95
+    forced = report["forced_right"]
+    assert forced["forced_delivered"] == 1.0 and forced["forced_steps"] < forced["greedy_steps"]
     assert "pi(right)" in capsys.readouterr().out

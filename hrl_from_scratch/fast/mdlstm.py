@@ -122,7 +122,10 @@ class FastMDLSTM2D(MDLSTM2D):
 
     # ----------------------------------------------------------------- one sweep
     def _sweep_forward(self, s_in, Hs, Ms, P, inv_n):
-        """The diagonals of one sweep, written into the padded skewed grids Hs, Ms (n_dir, H,
+        """The cell's forward (MDLSTMCell.recurrent_step_forward) for every cell of a diagonal,
+            s = s_in + sum_k h_k U_k; f_k, i, o = sigm(s_f_k), sigm(s_i), sigm(s_o); g = tanh(s_g);
+            m = i g + inv_n sum_k f_k m_k; h = o tanh(m),
+        the diagonals in order, written into the padded skewed grids Hs, Ms (n_dir, H,
         K + 1, R + 1, B) in place. s_in: x W + b, skewed (n_dir, G, K, R, B), or (n_dir, G, n_max,
         B) the same at every cell; P: the previous step's state, skewed (n_dir, H, K, R, B), or
         None. Returns the per-diagonal cache [(sigm of the gates f_k | i | o, g, tanh(m))], each

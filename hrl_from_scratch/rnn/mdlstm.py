@@ -94,12 +94,10 @@ class MDLSTM2D(Module):
     def params(self, value):
         self.cell.params = value
 
-    def _check(self, x, state_prev, shared=False):
-        """x (B, R, C, D), or (B, D) with shared=True (one vector for every cell, as the fast
-        twin's sequence passes it), and state_prev, before any work starts."""
+    def _check(self, x, state_prev):
+        """x (B, R, C, D) and state_prev, before any work starts."""
         R, C = self.grid
-        check_array("x", x, shape=(None, self.input_size) if shared else
-                    (None, R, C, self.input_size))
+        check_array("x", x, shape=(None, R, C, self.input_size))
         if state_prev is not None and not self.temporal:
             raise ValueError("state_prev: expected None for a layer built with temporal=False, "
                              "got a state")
